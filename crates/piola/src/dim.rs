@@ -1,0 +1,179 @@
+//! Dimension genericity: one code path for triangles in 2D and tetrahedra in 3D.
+//!
+//! Engine code is generic over `const D: usize` and bounded by
+//! `Dim<D>: Spatial<D>`; the few operations whose closed form depends on the
+//! dimension (determinant, cofactor, rotation-variant SVD, the measure of a
+//! simplex) live in the [`Spatial`] implementations for `Dim<2>` and `Dim<3>`.
+
+use nalgebra::{SMatrix, SVector};
+
+/// A point or vector in D-dimensional space.
+pub type Vector<const D: usize> = SVector<f64, D>;
+/// A D x D matrix (deformation gradients, stresses, rotations).
+pub type Matrix<const D: usize> = SMatrix<f64, D, D>;
+
+/// Derivative of a matrix-valued function of a matrix, `T[i][j] = d(.)/dF_ij`.
+/// Applying it to a differential: `dP = sum_ij T[i][j] dF_ij`.
+pub type Tangent<const D: usize> = [[Matrix<D>; D]; D];
+
+/// Marker type that carries the spatial dimension.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Dim<const D: usize>;
+
+/// Operations whose closed form depends on the dimension.
+pub trait Spatial<const D: usize>: Send + Sync + 'static {
+    /// Number of nodes of a simplex element (3 for a triangle, 4 for a tetrahedron).
+    const NODES: usize = D + 1;
+    /// 1/D!: the measure of a simplex is `det(Dm) / D!`.
+    const SIMPLEX_FACTOR: f64;
+
+    fn determinant(m: &Matrix<D>) -> f64;
+
+    /// Cofactor matrix `cof(F) = det(F) F^-T`, a polynomial in F, so it is
+    /// defined (and smooth) for singular and inverted F as well.
+    fn cofactor(m: &Matrix<D>) -> Matrix<D>;
+
+    /// Derivative of the cofactor in direction `dm` (Jacobi's formula, polynomial).
+    fn cofactor_differential(m: &Matrix<D>, dm: &Matrix<D>) -> Matrix<D>;
+
+    /// Rotation-variant SVD (Irving, Teran & Fedkiw 2004): `m = U diag(s) V^T`
+    /// with U and V proper rotations; when det m < 0 the smallest singular
+    /// value carries the sign. Singular values are sorted by decreasing
+    /// magnitude.
+    fn svd_rotation_variant(m: &Matrix<D>) -> (Matrix<D>, Vector<D>, Matrix<D>);
+
+    /// Unit outward normal times measure of the facet opposite each node is
+    /// computed from these: in 3D the cross product of two edges, in 2D the
+    /// perpendicular of one edge. `edges` holds D-1 edge vectors of the facet;
+    /// returns the facet's area-weighted normal (measure times unit normal,
+    /// orientation given by the right-hand rule of the edges).
+    fn facet_area_normal(edges: &[Vector<D>]) -> Vector<D>;
+}
+
+impl Spatial<2> for Dim<2> {
+    const SIMPLEX_FACTOR: f64 = 0.5;
+
+    #[inline(always)]
+    fn determinant(m: &Matrix<2>) -> f64 {
+        m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]
+    }
+
+    #[inline(always)]
+    fn cofactor(m: &Matrix<2>) -> Matrix<2> {
+        Matrix::<2>::new(m[(1, 1)], -m[(1, 0)], -m[(0, 1)], m[(0, 0)])
+    }
+
+    #[inline(always)]
+    fn cofactor_differential(_m: &Matrix<2>, dm: &Matrix<2>) -> Matrix<2> {
+        Self::cofactor(dm)
+    }
+
+    fn svd_rotation_variant(m: &Matrix<2>) -> (Matrix<2>, Vector<2>, Matrix<2>) {
+        crate::linalg::svd::svd2(m)
+    }
+
+    fn facet_area_normal(edges: &[Vector<2>]) -> Vector<2> {
+        // A 2D facet is one edge e; its normal (e_y, -e_x) has length |e|.
+        let e = edges[0];
+        Vector::<2>::new(e.y, -e.x)
+    }
+}
+
+impl Spatial<3> for Dim<3> {
+    const SIMPLEX_FACTOR: f64 = 1.0 / 6.0;
+
+    #[inline(always)]
+    fn determinant(m: &Matrix<3>) -> f64 {
+        m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)])
+            - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
+            + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)])
+    }
+
+    #[inline(always)]
+    fn cofactor(m: &Matrix<3>) -> Matrix<3> {
+        // Columns of cof(F) are cross products of the columns of F.
+        let (a, b, c) = (m.column(0), m.column(1), m.column(2));
+        Matrix::<3>::from_columns(&[b.cross(&c), c.cross(&a), a.cross(&b)])
+    }
+
+    #[inline(always)]
+    fn cofactor_differential(m: &Matrix<3>, dm: &Matrix<3>) -> Matrix<3> {
+        let (a, b, c) = (m.column(0), m.column(1), m.column(2));
+        let (da, db, dc) = (dm.column(0), dm.column(1), dm.column(2));
+        Matrix::<3>::from_columns(&[
+            db.cross(&c) + b.cross(&dc),
+            dc.cross(&a) + c.cross(&da),
+            da.cross(&b) + a.cross(&db),
+        ])
+    }
+
+    fn svd_rotation_variant(m: &Matrix<3>) -> (Matrix<3>, Vector<3>, Matrix<3>) {
+        crate::linalg::svd::svd3(m)
+    }
+
+    fn facet_area_normal(edges: &[Vector<3>]) -> Vector<3> {
+        // Area-weighted normal of a triangle: half the cross product of two edges.
+        0.5 * edges[0].cross(&edges[1])
+    }
+}
+
+/// Inverse through the cofactor; `None` when the determinant is not a usable
+/// nonzero number.
+pub fn inverse<const D: usize>(m: &Matrix<D>) -> Option<Matrix<D>>
+where
+    Dim<D>: Spatial<D>,
+{
+    let det = Dim::<D>::determinant(m);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    Some(Dim::<D>::cofactor(m).transpose() / det)
+}
+
+/// Double contraction `A : B = sum_ij A_ij B_ij`.
+#[inline(always)]
+pub fn ddot<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> f64 {
+    a.component_mul(b).sum()
+}
+
+/// Apply a tangent to a differential: `sum_ij T[i][j] dF_ij`.
+pub fn apply_tangent<const D: usize>(t: &Tangent<D>, df: &Matrix<D>) -> Matrix<D> {
+    let mut out = Matrix::<D>::zeros();
+    for i in 0..D {
+        for j in 0..D {
+            out += t[i][j] * df[(i, j)];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample3() -> Matrix<3> {
+        Matrix::<3>::new(1.2, -0.3, 0.4, 0.1, 0.9, -0.2, 0.5, 0.7, 1.1)
+    }
+
+    #[test]
+    fn determinant_and_cofactor_match_nalgebra() {
+        let m = sample3();
+        assert!((Dim::<3>::determinant(&m) - m.determinant()).abs() < 1e-14);
+        let inv = inverse::<3>(&m).unwrap();
+        assert!((inv * m - Matrix::<3>::identity()).norm() < 1e-14);
+        let m2 = Matrix::<2>::new(1.3, 0.2, -0.4, 0.8);
+        let inv2 = inverse::<2>(&m2).unwrap();
+        assert!((inv2 * m2 - Matrix::<2>::identity()).norm() < 1e-14);
+    }
+
+    #[test]
+    fn cofactor_differential_matches_finite_difference() {
+        let m = sample3();
+        let dm = Matrix::<3>::new(0.3, 0.1, -0.2, 0.5, -0.4, 0.2, 0.1, 0.6, -0.3);
+        let h = 1e-6;
+        let fd = (Dim::<3>::cofactor(&(m + h * dm)) - Dim::<3>::cofactor(&(m - h * dm))) / (2.0 * h);
+        let an = Dim::<3>::cofactor_differential(&m, &dm);
+        // Central differences of a quadratic are exact up to rounding (~1e-10 here).
+        assert!((fd - an).norm() < 1e-8 * an.norm());
+    }
+}

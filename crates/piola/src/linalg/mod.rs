@@ -1,0 +1,3 @@
+//! Small dense linear algebra the physics needs beyond nalgebra.
+
+pub mod svd;
