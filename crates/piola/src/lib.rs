@@ -5,10 +5,14 @@
 //! See `docs/ARCHITECTURE.md` for the module layout and the data flow of one
 //! time step.
 
+pub mod deformable;
 pub mod dim;
 pub mod error;
 pub mod linalg;
 pub mod material;
+pub mod integrator;
+pub mod mesh_gen;
+pub mod world;
 
 pub use dim::{Dim, Matrix, Spatial, Vector};
 pub use error::{PiolaError, Result};

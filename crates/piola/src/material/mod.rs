@@ -81,3 +81,66 @@ where
         })
     })
 }
+
+/// Any of the constitutive models, as stored by a body.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MaterialModel {
+    LinearIsotropic(LinearIsotropic),
+}
+
+/// A computation that is monomorphised per material model: a hot loop is
+/// written once as `visit<M: Material<D>>` and [`MaterialModel::visit`]
+/// dispatches with one `match` outside the loop.
+pub trait MaterialVisitor<const D: usize>
+where
+    Dim<D>: Spatial<D>,
+{
+    type Output;
+    fn visit<M: Material<D>>(self, material: &M) -> Self::Output;
+}
+
+impl MaterialModel {
+    pub fn visit<const D: usize, V: MaterialVisitor<D>>(&self, visitor: V) -> V::Output
+    where
+        Dim<D>: Spatial<D>,
+    {
+        match self {
+            MaterialModel::LinearIsotropic(m) => visitor.visit(m),
+        }
+    }
+}
+
+impl<const D: usize> Material<D> for MaterialModel
+where
+    Dim<D>: Spatial<D>,
+{
+    fn energy_density(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> f64 {
+        match self {
+            MaterialModel::LinearIsotropic(m) => m.energy_density(f, point),
+        }
+    }
+
+    fn first_piola(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        match self {
+            MaterialModel::LinearIsotropic(m) => m.first_piola(f, point),
+        }
+    }
+
+    fn first_piola_differential(&self, f: &Matrix<D>, df: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        match self {
+            MaterialModel::LinearIsotropic(m) => m.first_piola_differential(f, df, point),
+        }
+    }
+
+    fn stress_derivative_definite(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Tangent<D> {
+        match self {
+            MaterialModel::LinearIsotropic(m) => m.stress_derivative_definite(f, point),
+        }
+    }
+
+    fn wave_modulus(&self) -> f64 {
+        match self {
+            MaterialModel::LinearIsotropic(m) => <LinearIsotropic as Material<D>>::wave_modulus(m),
+        }
+    }
+}

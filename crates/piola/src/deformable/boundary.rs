@@ -1,0 +1,132 @@
+//! Boundary conditions: regions that select nodes and facets, and
+//! constraints that pin or script the motion of nodes (per axis).
+
+use super::mesh::{BoundaryFacet, SimplexMesh};
+use crate::dim::{Dim, Spatial, Vector};
+use crate::error::{PiolaError, Result};
+
+/// A region of space, evaluated on rest positions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Region<const D: usize> {
+    /// Axis-aligned box `[min, max]` (inclusive, with a tolerance of 1e-9 of its diagonal).
+    Box { min: Vector<D>, max: Vector<D> },
+    /// The closed half-space `(x - point) . normal >= 0` (tolerance 1e-9 |normal|
+    /// scaled by the distance of `point` from the origin plus one).
+    HalfSpace { point: Vector<D>, normal: Vector<D> },
+    /// Every node.
+    All,
+}
+
+impl<const D: usize> Region<D> {
+    pub fn contains(&self, x: &Vector<D>) -> bool {
+        match self {
+            Region::Box { min, max } => {
+                let tol = 1e-9 * (max - min).norm().max(1e-300);
+                (0..D).all(|k| x[k] >= min[k] - tol && x[k] <= max[k] + tol)
+            }
+            Region::HalfSpace { point, normal } => {
+                let tol = 1e-9 * normal.norm() * (1.0 + point.norm());
+                (x - point).dot(normal) >= -tol
+            }
+            Region::All => true,
+        }
+    }
+
+    /// Rest-position node indices inside the region, ascending.
+    pub fn select_nodes(&self, mesh: &SimplexMesh<D>) -> Vec<u32>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        (0..mesh.node_count() as u32).filter(|&n| self.contains(&mesh.positions[n as usize])).collect()
+    }
+
+    /// Boundary facets whose nodes all lie in the region.
+    pub fn select_facets(&self, mesh: &SimplexMesh<D>) -> Vec<BoundaryFacet>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        mesh.boundary_facets()
+            .into_iter()
+            .filter(|f| f.nodes.iter().all(|&n| self.contains(&mesh.positions[n as usize])))
+            .collect()
+    }
+}
+
+/// Prescribed displacement of constrained nodes from their anchor positions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion<const D: usize> {
+    /// Stay at the anchor.
+    Fixed,
+    /// Move with constant velocity from t = 0.
+    Linear { velocity: Vector<D> },
+    /// Oscillate: `amplitude * sin(2 pi frequency t)`.
+    Sinusoid { amplitude: Vector<D>, frequency: f64 },
+    /// Piecewise-linear offsets through `(time, offset)` keys (held constant
+    /// outside the keyed interval); times strictly increasing.
+    Keyframes { keys: Vec<(f64, Vector<D>)> },
+}
+
+impl<const D: usize> Motion<D> {
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Motion::Keyframes { keys } => {
+                if keys.is_empty() {
+                    return Err(PiolaError::InvalidInput("keyframe motion needs at least one key".into()));
+                }
+                for w in keys.windows(2) {
+                    if !(w[1].0 > w[0].0) {
+                        return Err(PiolaError::InvalidInput(format!(
+                            "keyframe times must increase strictly ({} then {})",
+                            w[0].0, w[1].0
+                        )));
+                    }
+                }
+                Ok(())
+            }
+            Motion::Sinusoid { frequency, .. } if !frequency.is_finite() => {
+                Err(PiolaError::InvalidInput(format!("sinusoid frequency {frequency} is not finite")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Offset from the anchor at time t.
+    pub fn offset(&self, t: f64) -> Vector<D> {
+        match self {
+            Motion::Fixed => Vector::<D>::zeros(),
+            Motion::Linear { velocity } => velocity * t,
+            Motion::Sinusoid { amplitude, frequency } => {
+                amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin()
+            }
+            Motion::Keyframes { keys } => {
+                let first = keys[0];
+                let last = keys[keys.len() - 1];
+                if t <= first.0 {
+                    return first.1;
+                }
+                if t >= last.0 {
+                    return last.1;
+                }
+                let i = keys.partition_point(|k| k.0 <= t) - 1;
+                let (t0, a) = keys[i];
+                let (t1, b) = keys[i + 1];
+                a + (b - a) * ((t - t0) / (t1 - t0))
+            }
+        }
+    }
+}
+
+/// Nodes whose listed axes follow a motion; the other axes stay free.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Constraint<const D: usize> {
+    pub nodes: Vec<u32>,
+    pub axes: [bool; D],
+    pub motion: Motion<D>,
+}
+
+impl<const D: usize> Constraint<D> {
+    /// All axes of the nodes fixed in place.
+    pub fn pin(nodes: Vec<u32>) -> Self {
+        Self { nodes, axes: [true; D], motion: Motion::Fixed }
+    }
+}

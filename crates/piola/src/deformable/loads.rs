@@ -1,0 +1,58 @@
+//! External loads on a deformable body: surface traction and pressure on
+//! boundary facets, and body forces per unit mass.
+
+use super::mesh::{facet_area_normal_at, BoundaryFacet};
+use crate::dim::{Dim, Spatial, Vector};
+
+/// A load applied every step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Load<const D: usize> {
+    /// Nominal (first Piola) traction: force per unit rest area, fixed in
+    /// direction (a dead load). Each facet's force `t A_rest` is shared
+    /// equally by its D nodes.
+    Traction { facets: Vec<BoundaryFacet>, traction: Vector<D> },
+    /// Pressure on the deformed surface, acting against the outward normal
+    /// (a follower load): force `-p a n` on each facet, shared equally.
+    Pressure { facets: Vec<BoundaryFacet>, pressure: f64 },
+    /// Acceleration applied to every node (force `m a`), besides gravity.
+    BodyAcceleration { acceleration: Vector<D> },
+}
+
+impl<const D: usize> Load<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    /// Adds this load's nodal forces (for the given current and rest positions) to `forces`.
+    pub fn accumulate(&self, rest: &[Vector<D>], current: &[Vector<D>], masses: &[f64], forces: &mut [Vector<D>]) {
+        let share = 1.0 / D as f64;
+        match self {
+            Load::Traction { facets, traction } => {
+                for f in facets {
+                    let area = facet_area_normal_at::<D>(rest, &f.nodes).norm();
+                    let force = traction * (area * share);
+                    for &n in &f.nodes {
+                        forces[n as usize] += force;
+                    }
+                }
+            }
+            Load::Pressure { facets, pressure } => {
+                for f in facets {
+                    let force = facet_area_normal_at::<D>(current, &f.nodes) * (-pressure * share);
+                    for &n in &f.nodes {
+                        forces[n as usize] += force;
+                    }
+                }
+            }
+            Load::BodyAcceleration { acceleration } => {
+                for (f, &m) in forces.iter_mut().zip(masses) {
+                    *f += acceleration * m;
+                }
+            }
+        }
+    }
+
+    /// Whether the load depends on the current configuration.
+    pub fn is_follower(&self) -> bool {
+        matches!(self, Load::Pressure { .. })
+    }
+}

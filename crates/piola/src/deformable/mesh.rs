@@ -1,0 +1,126 @@
+//! Simplicial meshes: triangles in 2D, tetrahedra in 3D, stored flat.
+
+use std::collections::HashMap;
+
+use crate::dim::{Dim, Spatial, Vector};
+use crate::error::{PiolaError, Result};
+
+/// A mesh of D-simplices. Connectivity is flat: element `e` has nodes
+/// `elements[e * (D + 1) .. (e + 1) * (D + 1)]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimplexMesh<const D: usize> {
+    pub positions: Vec<Vector<D>>,
+    pub elements: Vec<u32>,
+}
+
+/// A boundary facet (an edge in 2D, a triangle in 3D) with its nodes ordered
+/// so that `Spatial::facet_area_normal` of its edges points out of the mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryFacet {
+    pub nodes: Vec<u32>,
+    /// The element the facet belongs to.
+    pub element: u32,
+}
+
+impl<const D: usize> SimplexMesh<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    /// Builds a mesh, checking that every index is in range, no element
+    /// repeats a node and every position is finite. Element orientation and
+    /// rest measure are checked where the body is built (`DeformableModel`).
+    pub fn new(positions: Vec<Vector<D>>, elements: Vec<u32>) -> Result<Self> {
+        let k = D + 1;
+        if positions.is_empty() {
+            return Err(PiolaError::InvalidInput("mesh has no nodes".into()));
+        }
+        if elements.is_empty() {
+            return Err(PiolaError::InvalidInput("mesh has no elements".into()));
+        }
+        if elements.len() % k != 0 {
+            return Err(PiolaError::InvalidInput(format!(
+                "element connectivity has {} indices, not a multiple of {k}",
+                elements.len()
+            )));
+        }
+        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite())) {
+            return Err(PiolaError::InvalidInput(format!("node {i}: position {:?} is not finite", p.as_slice())));
+        }
+        for (e, nodes) in elements.chunks_exact(k).enumerate() {
+            for (a, &n) in nodes.iter().enumerate() {
+                if n as usize >= positions.len() {
+                    return Err(PiolaError::InvalidInput(format!(
+                        "element {e}: node index {n} out of range (mesh has {} nodes)",
+                        positions.len()
+                    )));
+                }
+                if nodes[..a].contains(&n) {
+                    return Err(PiolaError::InvalidInput(format!("element {e}: node {n} appears twice")));
+                }
+            }
+        }
+        Ok(Self { positions, elements })
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn element_count(&self) -> usize {
+        self.elements.len() / (D + 1)
+    }
+
+    #[inline(always)]
+    pub fn element(&self, e: usize) -> &[u32] {
+        &self.elements[e * (D + 1)..(e + 1) * (D + 1)]
+    }
+
+    /// Facets that belong to exactly one element, oriented outward.
+    /// Sorted by element then local index, so the order is deterministic.
+    pub fn boundary_facets(&self) -> Vec<BoundaryFacet> {
+        let mut count: HashMap<Vec<u32>, u32> = HashMap::new();
+        for e in 0..self.element_count() {
+            for opposite in 0..=D {
+                *count.entry(sorted_facet(self.element(e), opposite)).or_insert(0) += 1;
+            }
+        }
+        let mut facets = Vec::new();
+        for e in 0..self.element_count() {
+            let nodes = self.element(e);
+            for opposite in 0..=D {
+                if count[&sorted_facet(nodes, opposite)] != 1 {
+                    continue;
+                }
+                let mut facet: Vec<u32> = (0..=D).filter(|&a| a != opposite).map(|a| nodes[a]).collect();
+                let normal = self.facet_area_normal(&facet);
+                let to_opposite = self.positions[nodes[opposite] as usize] - self.positions[facet[0] as usize];
+                if normal.dot(&to_opposite) > 0.0 {
+                    facet.swap(0, 1);
+                }
+                facets.push(BoundaryFacet { nodes: facet, element: e as u32 });
+            }
+        }
+        facets
+    }
+
+    /// Area-weighted normal (length = facet measure) of a facet at the rest positions.
+    pub fn facet_area_normal(&self, facet: &[u32]) -> Vector<D> {
+        facet_area_normal_at::<D>(&self.positions, facet)
+    }
+}
+
+/// Area-weighted normal of a facet for the given node positions.
+pub fn facet_area_normal_at<const D: usize>(positions: &[Vector<D>], facet: &[u32]) -> Vector<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    let x0 = positions[facet[0] as usize];
+    let edges: Vec<Vector<D>> = facet[1..].iter().map(|&n| positions[n as usize] - x0).collect();
+    Dim::<D>::facet_area_normal(&edges)
+}
+
+fn sorted_facet(nodes: &[u32], opposite: usize) -> Vec<u32> {
+    let mut f: Vec<u32> = nodes.iter().enumerate().filter(|&(a, _)| a != opposite).map(|(_, &n)| n).collect();
+    f.sort_unstable();
+    f
+}

@@ -1,0 +1,14 @@
+//! Meshes as deformable bodies (Teran et al. 2003 finite-volume forces).
+
+mod body;
+mod boundary;
+pub mod forces;
+mod loads;
+mod mesh;
+mod outputs;
+
+pub use body::{edge_matrix, Damping, DeformableDesc, DeformableModel, DeformableState};
+pub use boundary::{Constraint, Motion, Region};
+pub use loads::Load;
+pub use mesh::{facet_area_normal_at, BoundaryFacet, SimplexMesh};
+pub use outputs::{element_outputs, von_mises, ElementOutput};

@@ -1,0 +1,154 @@
+//! Explicit symplectic Euler: `v += dt f(x, v) / m`, then `x += dt v`.
+
+use rayon::prelude::*;
+
+use crate::deformable::forces::{element_forces, gather_node, NODE_CHUNK};
+use crate::deformable::{DeformableModel, DeformableState};
+use crate::dim::{Dim, Spatial, Vector};
+use crate::error::Result;
+use crate::world::{Model, State};
+
+/// Largest stable step of the explicit integrator: the CFL condition
+/// `dt = cfl * h_min / c` with `h_min` the smallest element altitude and
+/// `c = sqrt(M / rho)` the dilatational wave speed (M the P-wave modulus).
+/// `cfl` around 0.5 is safe for symplectic Euler on linear simplices.
+pub fn stable_time_step<const D: usize>(model: &Model<D>, cfl: f64) -> f64
+where
+    Dim<D>: Spatial<D>,
+{
+    model
+        .deformables
+        .iter()
+        .map(|b| {
+            let c = (crate::material::Material::<D>::wave_modulus(&b.material) / b.density).sqrt();
+            cfl * b.min_altitude() / c
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Symplectic Euler with scratch buffers allocated once.
+#[derive(Debug, Clone)]
+pub struct ExplicitIntegrator<const D: usize> {
+    /// Fraction of the CFL limit used by [`ExplicitIntegrator::advance`].
+    pub cfl: f64,
+    slots: Vec<Vec<Vector<D>>>,
+    external: Vec<Vec<Vector<D>>>,
+}
+
+impl<const D: usize> ExplicitIntegrator<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    pub fn new(model: &Model<D>) -> Self {
+        Self {
+            cfl: 0.5,
+            slots: model.deformables.iter().map(|b| vec![Vector::<D>::zeros(); b.element_count() * (D + 1)]).collect(),
+            external: model.deformables.iter().map(|b| vec![Vector::<D>::zeros(); b.node_count()]).collect(),
+        }
+    }
+
+    /// One step of size dt.
+    pub fn step(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
+        let t0 = state.time;
+        for (i, (body, s)) in model.deformables.iter().zip(state.deformables.iter_mut()).enumerate() {
+            step_body(body, s, model.gravity, t0, dt, &mut self.slots[i], &mut self.external[i]);
+        }
+        state.time = t0 + dt;
+    }
+
+    /// Advances by `duration` in equal sub-steps no larger than the stable
+    /// step; returns the number of sub-steps. Fails if the state becomes non-finite.
+    pub fn advance(&mut self, model: &Model<D>, state: &mut State<D>, duration: f64) -> Result<usize> {
+        let dt_max = stable_time_step(model, self.cfl);
+        let steps = (duration / dt_max).ceil().max(1.0) as usize;
+        let dt = duration / steps as f64;
+        for _ in 0..steps {
+            self.step(model, state, dt);
+        }
+        model.check_finite(state)?;
+        Ok(steps)
+    }
+}
+
+fn step_body<const D: usize>(
+    body: &DeformableModel<D>,
+    s: &mut DeformableState<D>,
+    gravity: Vector<D>,
+    t0: f64,
+    dt: f64,
+    slots: &mut [Vector<D>],
+    external: &mut [Vector<D>],
+) where
+    Dim<D>: Spatial<D>,
+{
+    if !body.activation.is_empty() {
+        s.activations.fill(body.activation_at(t0));
+    }
+    element_forces(body, &s.positions, &s.velocities, &s.activations, slots);
+    let has_loads = !body.loads.is_empty();
+    if has_loads {
+        external.fill(Vector::<D>::zeros());
+        for load in &body.loads {
+            load.accumulate(&body.mesh.positions, &s.positions, &body.mass, external);
+        }
+    }
+    let mass_damping = body.damping.mass;
+    let slots = &*slots;
+    let external = &*external;
+    s.positions.par_chunks_mut(NODE_CHUNK).zip(s.velocities.par_chunks_mut(NODE_CHUNK)).enumerate().for_each(
+        |(chunk, (xs, vs))| {
+            for (i, (x, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
+                let n = chunk * NODE_CHUNK + i;
+                let m = body.mass[n];
+                let mut f = gather_node(body, slots, n) - *v * (mass_damping * m);
+                if has_loads {
+                    f += external[n];
+                }
+                *v += (f / m + gravity) * dt;
+                *x += *v * dt;
+            }
+        },
+    );
+    apply_constraints(body, s, t0, dt);
+}
+
+/// Prescribed axes take their scripted position at `t0 + dt` and the
+/// matching average velocity over the step.
+pub(crate) fn apply_constraints<const D: usize>(body: &DeformableModel<D>, s: &mut DeformableState<D>, t0: f64, dt: f64)
+where
+    Dim<D>: Spatial<D>,
+{
+    prescribe(body, s, t0 + dt, Some((t0, dt)));
+}
+
+/// Prescribed axes take their scripted position at time t (velocities untouched).
+pub(crate) fn prescribe_positions<const D: usize>(body: &DeformableModel<D>, s: &mut DeformableState<D>, t: f64)
+where
+    Dim<D>: Spatial<D>,
+{
+    prescribe(body, s, t, None);
+}
+
+/// Positions at `t` (offsets from the rest position); with `step = (t0, dt)`
+/// also the average velocity over `[t0, t0 + dt]`.
+fn prescribe<const D: usize>(body: &DeformableModel<D>, s: &mut DeformableState<D>, t: f64, step: Option<(f64, f64)>)
+where
+    Dim<D>: Spatial<D>,
+{
+    for c in &body.constraints {
+        let offset = c.motion.offset(t);
+        let velocity = step.map(|(t0, dt)| (offset - c.motion.offset(t0)) / dt);
+        for &n in &c.nodes {
+            let n = n as usize;
+            let rest = body.mesh.positions[n];
+            for k in 0..D {
+                if c.axes[k] {
+                    s.positions[n][k] = rest[k] + offset[k];
+                    if let Some(v) = velocity {
+                        s.velocities[n][k] = v[k];
+                    }
+                }
+            }
+        }
+    }
+}

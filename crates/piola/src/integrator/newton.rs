@@ -1,0 +1,483 @@
+//! Newton's method on an incremental potential of one deformable body
+//!
+//! `E(x) = sum_n m_n/(2 dt^2) |x_n - x_hat_n|^2 + Psi(x) + Phi_d(x) - f_ext . x`
+//!
+//! with a definiteness-fixed Hessian (each element's stress derivative is
+//! projected to positive semi-definite before assembly, Teran et al. 2005),
+//! a sparse Cholesky solve, and a backtracking (Armijo) line search on E.
+//! Prescribed degrees of freedom are eliminated. The same minimiser serves
+//! backward Euler (with the inertia term) and quasistatics (without).
+
+use rayon::prelude::*;
+
+use super::sparse::SparseSpd;
+use crate::deformable::forces::{gather_node, write_node_forces, ELEMENT_CHUNK};
+use crate::deformable::DeformableModel;
+use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
+use crate::error::{PiolaError, Result};
+use crate::material::{Material, MaterialPoint};
+
+/// Convergence settings of Newton's method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonSettings {
+    /// Stop when the gradient norm over free degrees of freedom falls to this
+    /// fraction of its value at the initial guess.
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        Self { tolerance: 1e-6, max_iterations: 50 }
+    }
+}
+
+/// What one minimisation did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonReport {
+    pub iterations: usize,
+    /// `|grad E(x_final)| / |grad E(x_initial)|` over free degrees of freedom.
+    pub relative_residual: f64,
+    pub converged: bool,
+}
+
+/// The terms of the potential besides elasticity.
+pub(crate) struct Potential<'a, const D: usize> {
+    pub body: &'a DeformableModel<D>,
+    pub activations: &'a [f64],
+    /// Inertia: `(x_hat, 1/dt^2)`.
+    pub inertia: Option<(&'a [Vector<D>], f64)>,
+    /// Mass-proportional damping: `(x_n, c/dt)` adds `c m /(2 dt) |x - x_n|^2`.
+    pub mass_damping: Option<(&'a [Vector<D>], f64)>,
+    /// Viscous stress with F frozen at the step start: `(F_n per element, 1/dt)`.
+    /// `P_d = F_n (2 eta A + zeta tr(A) I) / dt` with `A = sym(F_n^T (F - F_n))`,
+    /// the gradient of `V (eta |A|^2 + zeta/2 tr(A)^2) / dt`.
+    pub viscous: Option<(&'a [Matrix<D>], f64)>,
+    /// Dead external node forces (gravity, traction, ...).
+    pub external: &'a [Vector<D>],
+}
+
+impl<const D: usize> Potential<'_, D>
+where
+    Dim<D>: Spatial<D>,
+{
+    fn point(&self, e: usize) -> MaterialPoint<D> {
+        MaterialPoint { fiber: self.body.fibers[e], activation: self.activations[e] }
+    }
+
+    fn viscous_stress(&self, e: usize, f: &Matrix<D>) -> Option<Matrix<D>> {
+        self.viscous.map(|(f_n, inv_dt)| {
+            let fe = f_n[e];
+            let a = fe.transpose() * (f - fe);
+            let a = 0.5 * (a + a.transpose());
+            let d = self.body.damping;
+            fe * (2.0 * d.shear_viscosity * a + Matrix::<D>::identity() * (d.volume_viscosity * a.trace())) * inv_dt
+        })
+    }
+
+    fn element_energy(&self, e: usize, x: &[Vector<D>]) -> f64 {
+        let body = self.body;
+        let f = body.deformation_gradient(e, x);
+        let mut psi = body.material.energy_density(&f, &self.point(e));
+        if let Some((f_n, inv_dt)) = self.viscous {
+            let fe = f_n[e];
+            let a = fe.transpose() * (f - fe);
+            let a = 0.5 * (a + a.transpose());
+            let d = body.damping;
+            psi += (d.shear_viscosity * a.norm_squared() + 0.5 * d.volume_viscosity * a.trace().powi(2)) * inv_dt;
+        }
+        body.rest_measure[e] * psi
+    }
+
+    fn node_energy(&self, n: usize, x: &Vector<D>) -> f64 {
+        let m = self.body.mass[n];
+        let mut e = -self.external[n].dot(x);
+        if let Some((x_hat, inv_dt2)) = self.inertia {
+            e += 0.5 * m * inv_dt2 * (x - x_hat[n]).norm_squared();
+        }
+        if let Some((x_n, c)) = self.mass_damping {
+            e += 0.5 * m * c * (x - x_n[n]).norm_squared();
+        }
+        e
+    }
+
+    /// E(x), summed in fixed chunks so the value is independent of the thread count.
+    pub fn energy(&self, x: &[Vector<D>]) -> f64 {
+        let body = self.body;
+        let elements = chunked_sum(body.element_count(), |e| self.element_energy(e, x));
+        let nodes = chunked_sum(body.node_count(), |n| self.node_energy(n, &x[n]));
+        elements + nodes
+    }
+
+    /// grad E(x) into `grad` (per node), using `slots` as element scratch.
+    pub fn gradient(&self, x: &[Vector<D>], slots: &mut [Vector<D>], grad: &mut [Vector<D>]) {
+        let body = self.body;
+        let k = D + 1;
+        slots.par_chunks_mut(ELEMENT_CHUNK * k).enumerate().for_each(|(chunk, out)| {
+            for (i, g) in out.chunks_exact_mut(k).enumerate() {
+                let e = chunk * ELEMENT_CHUNK + i;
+                let f = body.deformation_gradient(e, x);
+                let mut p = body.material.first_piola(&f, &self.point(e));
+                if let Some(pd) = self.viscous_stress(e, &f) {
+                    p += pd;
+                }
+                write_node_forces(&(p * body.b[e]), g);
+            }
+        });
+        let slots = &*slots;
+        grad.par_iter_mut().enumerate().for_each(|(n, g)| {
+            // The slots hold forces, minus the gradient of the elastic energy.
+            let m = body.mass[n];
+            let mut v = -gather_node(body, slots, n) - self.external[n];
+            if let Some((x_hat, inv_dt2)) = self.inertia {
+                v += (x[n] - x_hat[n]) * (m * inv_dt2);
+            }
+            if let Some((x_n, c)) = self.mass_damping {
+                v += (x[n] - x_n[n]) * (m * c);
+            }
+            *g = v;
+        });
+    }
+
+    /// Element Hessian (row (a, i), column (b, k)), `(D+1) D` square, row-major.
+    fn element_hessian(&self, e: usize, x: &[Vector<D>], out: &mut [f64]) {
+        let body = self.body;
+        let f = body.deformation_gradient(e, x);
+        let mut t = body.material.stress_derivative_definite(&f, &self.point(e));
+        if let Some((f_n, inv_dt)) = self.viscous {
+            add_viscous_tangent(&mut t, &f_n[e], &body.damping, inv_dt);
+        }
+        let inv = body.dm_inv[e];
+        // Barycentric gradients: dF = sum_b dx_b h_b^T.
+        // D + 1 <= 4 for the supported dimensions.
+        let mut h = [Vector::<D>::zeros(); 4];
+        let mut sum = Vector::<D>::zeros();
+        for a in 0..D {
+            h[a + 1] = inv.row(a).transpose();
+            sum += h[a + 1];
+        }
+        h[0] = -sum;
+        let v = body.rest_measure[e];
+        let n = (D + 1) * D;
+        for b in 0..=D {
+            for kk in 0..D {
+                // dP for dF = e_kk h_b^T.
+                let mut dp = Matrix::<D>::zeros();
+                for l in 0..D {
+                    dp += t[kk][l] * h[b][l];
+                }
+                for a in 0..=D {
+                    let col = dp * h[a] * v;
+                    for i in 0..D {
+                        out[(a * D + i) * n + b * D + kk] = col[i];
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn add_viscous_tangent<const D: usize>(t: &mut Tangent<D>, f_n: &Matrix<D>, d: &crate::deformable::Damping, inv_dt: f64) {
+    for (k, row) in t.iter_mut().enumerate() {
+        for (l, entry) in row.iter_mut().enumerate() {
+            let mut unit = Matrix::<D>::zeros();
+            unit[(k, l)] = 1.0;
+            let a = f_n.transpose() * unit;
+            let a = 0.5 * (a + a.transpose());
+            *entry += f_n * (2.0 * d.shear_viscosity * a + Matrix::<D>::identity() * (d.volume_viscosity * a.trace())) * inv_dt;
+        }
+    }
+}
+
+/// Sum of `f(i)` for i in 0..n in fixed chunks of `ELEMENT_CHUNK`, partial
+/// sums added in chunk order: deterministic for any thread count.
+fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let chunks = n.div_ceil(ELEMENT_CHUNK);
+    let partial: Vec<f64> = (0..chunks)
+        .into_par_iter()
+        .map(|c| (c * ELEMENT_CHUNK..((c + 1) * ELEMENT_CHUNK).min(n)).map(&f).sum())
+        .collect();
+    partial.iter().sum()
+}
+
+/// Newton solver state for one body: the free-DOF numbering, the sparse
+/// pattern with its symbolic factorisation, and scratch buffers.
+pub(crate) struct NewtonSolver<const D: usize> {
+    /// Free index of DOF `node * D + axis`, or `u32::MAX` if prescribed.
+    dof: Vec<u32>,
+    matrix: SparseSpd,
+    /// For each element Hessian entry, its index into the matrix values
+    /// (`u32::MAX` when it is prescribed or in the upper triangle).
+    entries: Vec<u32>,
+    element_hessians: Vec<f64>,
+    slots: Vec<Vector<D>>,
+    grad: Vec<Vector<D>>,
+    rhs: Vec<f64>,
+    trial: Vec<Vector<D>>,
+}
+
+impl<const D: usize> NewtonSolver<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    pub fn new(body: &DeformableModel<D>) -> Result<Self> {
+        let mut dof = vec![u32::MAX; body.node_count() * D];
+        let mut free = 0u32;
+        for (n, &mask) in body.constrained_axes.iter().enumerate() {
+            for k in 0..D {
+                if mask & (1 << k) == 0 {
+                    dof[n * D + k] = free;
+                    free += 1;
+                }
+            }
+        }
+        let free = free as usize;
+        let mut columns: Vec<Vec<usize>> = (0..free).map(|j| vec![j]).collect();
+        let local = (D + 1) * D;
+        for e in 0..body.element_count() {
+            let nodes = body.mesh.element(e);
+            for p in 0..local {
+                let i = dof[nodes[p / D] as usize * D + p % D];
+                for q in 0..local {
+                    let j = dof[nodes[q / D] as usize * D + q % D];
+                    if i != u32::MAX && j != u32::MAX && i > j {
+                        columns[j as usize].push(i as usize);
+                    }
+                }
+            }
+        }
+        let matrix = SparseSpd::new(columns)?;
+        let mut entries = Vec::with_capacity(body.element_count() * local * local);
+        for e in 0..body.element_count() {
+            let nodes = body.mesh.element(e);
+            for p in 0..local {
+                let i = dof[nodes[p / D] as usize * D + p % D];
+                for q in 0..local {
+                    let j = dof[nodes[q / D] as usize * D + q % D];
+                    let slot = if i != u32::MAX && j != u32::MAX && i >= j {
+                        matrix.entry(i as usize, j as usize) as u32
+                    } else {
+                        u32::MAX
+                    };
+                    entries.push(slot);
+                }
+            }
+        }
+        Ok(Self {
+            dof,
+            element_hessians: vec![0.0; entries.len()],
+            entries,
+            matrix,
+            slots: vec![Vector::<D>::zeros(); body.element_count() * (D + 1)],
+            grad: vec![Vector::<D>::zeros(); body.node_count()],
+            rhs: vec![0.0; free],
+            trial: vec![Vector::<D>::zeros(); body.node_count()],
+        })
+    }
+
+    fn free_norm(&self, g: &[Vector<D>]) -> f64 {
+        let mut s = 0.0;
+        for (n, gn) in g.iter().enumerate() {
+            for k in 0..D {
+                if self.dof[n * D + k] != u32::MAX {
+                    s += gn[k] * gn[k];
+                }
+            }
+        }
+        s.sqrt()
+    }
+
+    fn assemble(&mut self, potential: &Potential<'_, D>, x: &[Vector<D>]) {
+        let body = potential.body;
+        let local2 = ((D + 1) * D).pow(2);
+        self.element_hessians.par_chunks_mut(local2 * ELEMENT_CHUNK).enumerate().for_each(|(chunk, out)| {
+            for (i, h) in out.chunks_exact_mut(local2).enumerate() {
+                potential.element_hessian(chunk * ELEMENT_CHUNK + i, x, h);
+            }
+        });
+        let values = &mut self.matrix.values;
+        values.fill(0.0);
+        for (&slot, &h) in self.entries.iter().zip(&self.element_hessians) {
+            if slot != u32::MAX {
+                values[slot as usize] += h;
+            }
+        }
+        let mut diagonal_mass = |n: usize, coefficient: f64| {
+            for k in 0..D {
+                let i = self.dof[n * D + k];
+                if i != u32::MAX {
+                    let d = self.matrix.diagonal[i as usize];
+                    self.matrix.values[d] += body.mass[n] * coefficient;
+                }
+            }
+        };
+        let inertia = potential.inertia.map_or(0.0, |(_, c)| c) + potential.mass_damping.map_or(0.0, |(_, c)| c);
+        if inertia != 0.0 {
+            for n in 0..body.node_count() {
+                diagonal_mass(n, inertia);
+            }
+        }
+    }
+
+    /// Minimises the potential over the free DOFs starting from `x`
+    /// (prescribed DOFs of `x` must already hold their values).
+    pub fn minimise(&mut self, potential: &Potential<'_, D>, x: &mut [Vector<D>], settings: &NewtonSettings) -> Result<NewtonReport> {
+        let mut grad = std::mem::take(&mut self.grad);
+        let mut slots = std::mem::take(&mut self.slots);
+        let mut trial = std::mem::take(&mut self.trial);
+        let result = self.minimise_with(potential, x, settings, &mut grad, &mut slots, &mut trial);
+        self.grad = grad;
+        self.slots = slots;
+        self.trial = trial;
+        result
+    }
+
+    fn minimise_with(
+        &mut self,
+        potential: &Potential<'_, D>,
+        x: &mut [Vector<D>],
+        settings: &NewtonSettings,
+        grad: &mut [Vector<D>],
+        slots: &mut [Vector<D>],
+        trial: &mut [Vector<D>],
+    ) -> Result<NewtonReport> {
+        potential.gradient(x, slots, grad);
+        let g0 = self.free_norm(grad);
+        if !g0.is_finite() {
+            return Err(PiolaError::NonFinite { quantity: "energy gradient", location: format!("body '{}'", potential.body.name), time: f64::NAN });
+        }
+        let mut report = NewtonReport { iterations: 0, relative_residual: 0.0, converged: g0 == 0.0 };
+        if report.converged || self.matrix.dimension() == 0 {
+            report.converged = true;
+            return Ok(report);
+        }
+        let mut energy = potential.energy(x);
+        while report.iterations < settings.max_iterations {
+            report.iterations += 1;
+            self.assemble(potential, x);
+            for (n, g) in grad.iter().enumerate() {
+                for k in 0..D {
+                    let i = self.dof[n * D + k];
+                    if i != u32::MAX {
+                        self.rhs[i as usize] = -g[k];
+                    }
+                }
+            }
+            self.matrix.solve(&mut self.rhs)?;
+            let mut slope = 0.0;
+            for (n, g) in grad.iter().enumerate() {
+                for k in 0..D {
+                    let i = self.dof[n * D + k];
+                    if i != u32::MAX {
+                        slope += g[k] * self.rhs[i as usize];
+                    }
+                }
+            }
+            // Backtracking line search (Armijo, c = 1e-4). The slack of a few
+            // ulps of |E| accepts steps whose energy change is below rounding,
+            // which happens once the residual is tiny.
+            let slack = 1e3 * f64::EPSILON * energy.abs();
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..40 {
+                for (n, t) in trial.iter_mut().enumerate() {
+                    *t = x[n];
+                    for k in 0..D {
+                        let i = self.dof[n * D + k];
+                        if i != u32::MAX {
+                            t[k] += alpha * self.rhs[i as usize];
+                        }
+                    }
+                }
+                let e = potential.energy(trial);
+                if e.is_finite() && e <= energy + 1e-4 * alpha * slope + slack {
+                    energy = e;
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                report.relative_residual = self.free_norm(grad) / g0;
+                return Ok(report);
+            }
+            x.copy_from_slice(trial);
+            potential.gradient(x, slots, grad);
+            report.relative_residual = self.free_norm(grad) / g0;
+            if report.relative_residual <= settings.tolerance {
+                report.converged = true;
+                break;
+            }
+        }
+        Ok(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::deformable::{DeformableDesc, SimplexMesh};
+    use crate::material::{Lame, LinearIsotropic, MaterialModel};
+
+    #[test]
+    fn element_hessian_matches_finite_difference_of_gradient() {
+        let mesh = SimplexMesh::<3>::new(
+            vec![Vector::<3>::zeros(), Vector::<3>::x(), Vector::<3>::y(), Vector::<3>::z()],
+            vec![0, 1, 2, 3],
+        )
+        .unwrap();
+        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(Lame::from_young_poisson(1e3, 0.3).unwrap()));
+        let mut desc = DeformableDesc::new("tet", mesh, material, 10.0);
+        desc.damping = crate::deformable::Damping { shear_viscosity: 2.0, volume_viscosity: 1.0, mass: 0.5 };
+        let body = DeformableModel::new(desc).unwrap();
+        let x: Vec<Vector<3>> = vec![
+            Vector::<3>::new(0.01, -0.02, 0.0),
+            Vector::<3>::new(1.1, 0.05, -0.1),
+            Vector::<3>::new(0.1, 0.9, 0.05),
+            Vector::<3>::new(-0.05, 0.1, 1.2),
+        ];
+        let x_hat: Vec<Vector<3>> = x.iter().map(|p| p * 0.9).collect();
+        let f_n = vec![Matrix::<3>::identity() * 1.05];
+        let ext = vec![Vector::<3>::new(0.0, -1.0, 0.0); 4];
+        let acts = vec![0.0];
+        let pot = Potential {
+            body: &body,
+            activations: &acts,
+            inertia: Some((&x_hat, 100.0)),
+            mass_damping: Some((&x_hat, 5.0)),
+            viscous: Some((&f_n, 10.0)),
+            external: &ext,
+        };
+        let mut h = vec![0.0; 144];
+        pot.element_hessian(0, &x, &mut h);
+        let mut slots = vec![Vector::<3>::zeros(); 4];
+        let (mut gp, mut gm) = (vec![Vector::<3>::zeros(); 4], vec![Vector::<3>::zeros(); 4]);
+        let eps = 1e-6;
+        for col in 0..12 {
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[col / 3][col % 3] += eps;
+            xm[col / 3][col % 3] -= eps;
+            pot.gradient(&xp, &mut slots, &mut gp);
+            pot.gradient(&xm, &mut slots, &mut gm);
+            for row in 0..12 {
+                let fd = (gp[row / 3][row % 3] - gm[row / 3][row % 3]) / (2.0 * eps);
+                // Node-mass diagonal terms are added at assembly, not in the element Hessian.
+                let m = if row == col { body.mass[row / 3] * (100.0 + 5.0) } else { 0.0 };
+                // The gradient is linear in x here (linear material, frozen viscous F):
+                // central differences are exact up to rounding, ~1e-8 of the entries.
+                assert!((fd - h[row * 12 + col] - m).abs() < 1e-6 * (1.0 + fd.abs()), "({row},{col}) fd {fd} h {}", h[row * 12 + col] + m);
+            }
+        }
+        // The energy gradient is consistent with the energy (central difference).
+        pot.gradient(&x, &mut slots, &mut gp);
+        for col in 0..12 {
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[col / 3][col % 3] += eps;
+            xm[col / 3][col % 3] -= eps;
+            let fd = (pot.energy(&xp) - pot.energy(&xm)) / (2.0 * eps);
+            assert!((fd - gp[col / 3][col % 3]).abs() < 1e-6 * (1.0 + fd.abs()));
+        }
+    }
+}

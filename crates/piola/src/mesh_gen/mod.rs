@@ -1,0 +1,5 @@
+//! Structured mesh generators.
+
+mod grid;
+
+pub use grid::{structured_grid, GridSpec};
