@@ -8,9 +8,9 @@
 pub mod deformable;
 pub mod dim;
 pub mod error;
+pub mod integrator;
 pub mod linalg;
 pub mod material;
-pub mod integrator;
 pub mod mesh_gen;
 pub mod world;
 

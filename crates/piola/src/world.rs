@@ -25,7 +25,10 @@ where
     Dim<D>: Spatial<D>,
 {
     pub fn new(gravity: Vector<D>) -> Self {
-        Self { deformables: Vec::new(), gravity }
+        Self {
+            deformables: Vec::new(),
+            gravity,
+        }
     }
 
     /// Precomputes and adds a deformable body; returns its index.
@@ -36,7 +39,14 @@ where
 
     /// All bodies at rest at t = 0.
     pub fn initial_state(&self) -> State<D> {
-        State { time: 0.0, deformables: self.deformables.iter().map(DeformableState::at_rest).collect() }
+        State {
+            time: 0.0,
+            deformables: self
+                .deformables
+                .iter()
+                .map(DeformableState::at_rest)
+                .collect(),
+        }
     }
 
     /// Kinetic energy `sum m v^2 / 2`.
@@ -44,13 +54,23 @@ where
         self.deformables
             .iter()
             .zip(&state.deformables)
-            .map(|(b, s)| b.mass.iter().zip(&s.velocities).map(|(m, v)| 0.5 * m * v.norm_squared()).sum::<f64>())
+            .map(|(b, s)| {
+                b.mass
+                    .iter()
+                    .zip(&s.velocities)
+                    .map(|(m, v)| 0.5 * m * v.norm_squared())
+                    .sum::<f64>()
+            })
             .sum()
     }
 
     /// Elastic (strain) energy of all bodies.
     pub fn elastic_energy(&self, state: &State<D>) -> f64 {
-        self.deformables.iter().zip(&state.deformables).map(|(b, s)| b.elastic_energy(&s.positions, &s.activations)).sum()
+        self.deformables
+            .iter()
+            .zip(&state.deformables)
+            .map(|(b, s)| b.elastic_energy(&s.positions, &s.activations))
+            .sum()
     }
 
     /// Gravitational potential energy `-sum m g . x`.
@@ -58,7 +78,13 @@ where
         self.deformables
             .iter()
             .zip(&state.deformables)
-            .map(|(b, s)| b.mass.iter().zip(&s.positions).map(|(m, x)| -m * self.gravity.dot(x)).sum::<f64>())
+            .map(|(b, s)| {
+                b.mass
+                    .iter()
+                    .zip(&s.positions)
+                    .map(|(m, x)| -m * self.gravity.dot(x))
+                    .sum::<f64>()
+            })
             .sum()
     }
 

@@ -28,7 +28,11 @@ pub struct Damping {
 impl Damping {
     /// Rayleigh stiffness-proportional damping with coefficient `k` seconds.
     pub fn stiffness_proportional(k: f64, lame: crate::material::Lame) -> Self {
-        Self { shear_viscosity: k * lame.mu, volume_viscosity: k * lame.lambda, mass: 0.0 }
+        Self {
+            shear_viscosity: k * lame.mu,
+            volume_viscosity: k * lame.lambda,
+            mass: 0.0,
+        }
     }
 
     pub fn is_viscous(&self) -> bool {
@@ -40,7 +44,8 @@ impl Damping {
     pub fn first_piola<const D: usize>(&self, f: &Matrix<D>, f_dot: &Matrix<D>) -> Matrix<D> {
         let ft_fdot = f.transpose() * f_dot;
         let e_dot = 0.5 * (ft_fdot + ft_fdot.transpose());
-        let s = 2.0 * self.shear_viscosity * e_dot + Matrix::<D>::identity() * (self.volume_viscosity * e_dot.trace());
+        let s = 2.0 * self.shear_viscosity * e_dot
+            + Matrix::<D>::identity() * (self.volume_viscosity * e_dot.trace());
         f * s
     }
 }
@@ -63,7 +68,12 @@ pub struct DeformableDesc<const D: usize> {
 }
 
 impl<const D: usize> DeformableDesc<D> {
-    pub fn new(name: impl Into<String>, mesh: SimplexMesh<D>, material: MaterialModel, density: f64) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        mesh: SimplexMesh<D>,
+        material: MaterialModel,
+        density: f64,
+    ) -> Self {
         Self {
             name: name.into(),
             mesh,
@@ -117,9 +127,21 @@ where
     Dim<D>: Spatial<D>,
 {
     pub fn new(desc: DeformableDesc<D>) -> Result<Self> {
-        let DeformableDesc { name, mesh, material, density, damping, fibers, constraints, loads, activation } = desc;
+        let DeformableDesc {
+            name,
+            mesh,
+            material,
+            density,
+            damping,
+            fibers,
+            constraints,
+            loads,
+            activation,
+        } = desc;
         if !(density.is_finite() && density > 0.0) {
-            return Err(PiolaError::InvalidInput(format!("body '{name}': density {density} must be positive")));
+            return Err(PiolaError::InvalidInput(format!(
+                "body '{name}': density {density} must be positive"
+            )));
         }
         for (label, v) in [
             ("shear_viscosity", damping.shear_viscosity),
@@ -127,7 +149,9 @@ where
             ("mass damping", damping.mass),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(PiolaError::InvalidInput(format!("body '{name}': {label} {v} must be non-negative")));
+                return Err(PiolaError::InvalidInput(format!(
+                    "body '{name}': {label} {v} must be non-negative"
+                )));
             }
         }
         let element_count = mesh.element_count();
@@ -143,7 +167,9 @@ where
             let measure = Dim::<D>::determinant(&dm) * Dim::<D>::SIMPLEX_FACTOR;
             let longest = (0..=D)
                 .flat_map(|a| (a + 1..=D).map(move |c| (a, c)))
-                .map(|(a, c)| (mesh.positions[nodes[a] as usize] - mesh.positions[nodes[c] as usize]).norm())
+                .map(|(a, c)| {
+                    (mesh.positions[nodes[a] as usize] - mesh.positions[nodes[c] as usize]).norm()
+                })
                 .fold(0.0, f64::max);
             let scale = longest.powi(D as i32) * Dim::<D>::SIMPLEX_FACTOR;
             if measure.is_nan() || measure <= 0.0 || measure < DEGENERATE_RATIO * scale {
@@ -152,7 +178,12 @@ where
                 } else {
                     "zero or too small (degenerate element)"
                 };
-                return Err(PiolaError::DegenerateElement { index: e, measure_name, measure, reason });
+                return Err(PiolaError::DegenerateElement {
+                    index: e,
+                    measure_name,
+                    measure,
+                    reason,
+                });
             }
             let inv = inverse::<D>(&dm).ok_or(PiolaError::DegenerateElement {
                 index: e,
@@ -201,7 +232,9 @@ where
             constraint.motion.validate()?;
             for &n in &constraint.nodes {
                 let slot = constrained_axes.get_mut(n as usize).ok_or_else(|| {
-                    PiolaError::InvalidInput(format!("body '{name}': constraint {c}: node {n} out of range"))
+                    PiolaError::InvalidInput(format!(
+                        "body '{name}': constraint {c}: node {n} out of range"
+                    ))
                 })?;
                 for (k, &on) in constraint.axes.iter().enumerate() {
                     if on {
@@ -276,8 +309,14 @@ where
     pub fn elastic_energy(&self, x: &[Vector<D>], activations: &[f64]) -> f64 {
         (0..self.element_count())
             .map(|e| {
-                let point = MaterialPoint { fiber: self.fibers[e], activation: activations[e] };
-                self.rest_measure[e] * self.material.energy_density(&self.deformation_gradient(e, x), &point)
+                let point = MaterialPoint {
+                    fiber: self.fibers[e],
+                    activation: activations[e],
+                };
+                self.rest_measure[e]
+                    * self
+                        .material
+                        .energy_density(&self.deformation_gradient(e, x), &point)
             })
             .sum()
     }

@@ -37,7 +37,9 @@ impl<const D: usize> Region<D> {
     where
         Dim<D>: Spatial<D>,
     {
-        (0..mesh.node_count() as u32).filter(|&n| self.contains(&mesh.positions[n as usize])).collect()
+        (0..mesh.node_count() as u32)
+            .filter(|&n| self.contains(&mesh.positions[n as usize]))
+            .collect()
     }
 
     /// Boundary facets whose nodes all lie in the region.
@@ -47,7 +49,11 @@ impl<const D: usize> Region<D> {
     {
         mesh.boundary_facets()
             .into_iter()
-            .filter(|f| f.nodes.iter().all(|&n| self.contains(&mesh.positions[n as usize])))
+            .filter(|f| {
+                f.nodes
+                    .iter()
+                    .all(|&n| self.contains(&mesh.positions[n as usize]))
+            })
             .collect()
     }
 }
@@ -60,7 +66,10 @@ pub enum Motion<const D: usize> {
     /// Move with constant velocity from t = 0.
     Linear { velocity: Vector<D> },
     /// Oscillate: `amplitude * sin(2 pi frequency t)`.
-    Sinusoid { amplitude: Vector<D>, frequency: f64 },
+    Sinusoid {
+        amplitude: Vector<D>,
+        frequency: f64,
+    },
     /// Piecewise-linear offsets through `(time, offset)` keys (held constant
     /// outside the keyed interval); times strictly increasing.
     Keyframes { keys: Vec<(f64, Vector<D>)> },
@@ -71,7 +80,9 @@ impl<const D: usize> Motion<D> {
         match self {
             Motion::Keyframes { keys } => {
                 if keys.is_empty() {
-                    return Err(PiolaError::InvalidInput("keyframe motion needs at least one key".into()));
+                    return Err(PiolaError::InvalidInput(
+                        "keyframe motion needs at least one key".into(),
+                    ));
                 }
                 for w in keys.windows(2) {
                     if !(w[1].0 > w[0].0) {
@@ -83,9 +94,9 @@ impl<const D: usize> Motion<D> {
                 }
                 Ok(())
             }
-            Motion::Sinusoid { frequency, .. } if !frequency.is_finite() => {
-                Err(PiolaError::InvalidInput(format!("sinusoid frequency {frequency} is not finite")))
-            }
+            Motion::Sinusoid { frequency, .. } if !frequency.is_finite() => Err(
+                PiolaError::InvalidInput(format!("sinusoid frequency {frequency} is not finite")),
+            ),
             _ => Ok(()),
         }
     }
@@ -95,9 +106,10 @@ impl<const D: usize> Motion<D> {
         match self {
             Motion::Fixed => Vector::<D>::zeros(),
             Motion::Linear { velocity } => velocity * t,
-            Motion::Sinusoid { amplitude, frequency } => {
-                amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin()
-            }
+            Motion::Sinusoid {
+                amplitude,
+                frequency,
+            } => amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin(),
             Motion::Keyframes { keys } => {
                 let first = keys[0];
                 let last = keys[keys.len() - 1];
@@ -127,6 +139,10 @@ pub struct Constraint<const D: usize> {
 impl<const D: usize> Constraint<D> {
     /// All axes of the nodes fixed in place.
     pub fn pin(nodes: Vec<u32>) -> Self {
-        Self { nodes, axes: [true; D], motion: Motion::Fixed }
+        Self {
+            nodes,
+            axes: [true; D],
+            motion: Motion::Fixed,
+        }
     }
 }

@@ -30,7 +30,13 @@ pub fn element_forces<const D: usize>(
 ) where
     Dim<D>: Spatial<D>,
 {
-    model.material.visit(ElementForcePass { model, x, v, activations, slots });
+    model.material.visit(ElementForcePass {
+        model,
+        x,
+        v,
+        activations,
+        slots,
+    });
 }
 
 struct ElementForcePass<'a, const D: usize> {
@@ -48,24 +54,36 @@ where
     type Output = ();
 
     fn visit<M: Material<D>>(self, material: &M) {
-        let Self { model, x, v, activations, slots } = self;
+        let Self {
+            model,
+            x,
+            v,
+            activations,
+            slots,
+        } = self;
         let k = D + 1;
         let viscous = model.damping.is_viscous();
-        slots.par_chunks_mut(ELEMENT_CHUNK * k).enumerate().for_each(|(chunk, out)| {
-            let first = chunk * ELEMENT_CHUNK;
-            for (i, g) in out.chunks_exact_mut(k).enumerate() {
-                let e = first + i;
-                let nodes = model.mesh.element(e);
-                let f = edge_matrix::<D>(nodes, x) * model.dm_inv[e];
-                let point = MaterialPoint { fiber: model.fibers[e], activation: activations[e] };
-                let mut p = material.first_piola(&f, &point);
-                if viscous {
-                    let f_dot = edge_matrix::<D>(nodes, v) * model.dm_inv[e];
-                    p += model.damping.first_piola(&f, &f_dot);
+        slots
+            .par_chunks_mut(ELEMENT_CHUNK * k)
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                let first = chunk * ELEMENT_CHUNK;
+                for (i, g) in out.chunks_exact_mut(k).enumerate() {
+                    let e = first + i;
+                    let nodes = model.mesh.element(e);
+                    let f = edge_matrix::<D>(nodes, x) * model.dm_inv[e];
+                    let point = MaterialPoint {
+                        fiber: model.fibers[e],
+                        activation: activations[e],
+                    };
+                    let mut p = material.first_piola(&f, &point);
+                    if viscous {
+                        let f_dot = edge_matrix::<D>(nodes, v) * model.dm_inv[e];
+                        p += model.damping.first_piola(&f, &f_dot);
+                    }
+                    write_node_forces(&(p * model.b[e]), g);
                 }
-                write_node_forces(&(p * model.b[e]), g);
-            }
-        });
+            });
     }
 }
 
@@ -83,7 +101,11 @@ pub fn write_node_forces<const D: usize>(g: &Matrix<D>, out: &mut [Vector<D>]) {
 
 /// Sum of node n's element slots, in incidence order.
 #[inline(always)]
-pub fn gather_node<const D: usize>(model: &DeformableModel<D>, slots: &[Vector<D>], n: usize) -> Vector<D> {
+pub fn gather_node<const D: usize>(
+    model: &DeformableModel<D>,
+    slots: &[Vector<D>],
+    n: usize,
+) -> Vector<D> {
     let range = model.incidence_start[n] as usize..model.incidence_start[n + 1] as usize;
     let mut f = Vector::<D>::zeros();
     for &s in &model.incidence[range] {
@@ -104,11 +126,14 @@ pub fn internal_forces<const D: usize>(
     Dim<D>: Spatial<D>,
 {
     element_forces(model, x, v, activations, slots);
-    forces.par_chunks_mut(NODE_CHUNK).enumerate().for_each(|(chunk, out)| {
-        for (i, f) in out.iter_mut().enumerate() {
-            *f = gather_node(model, slots, chunk * NODE_CHUNK + i);
-        }
-    });
+    forces
+        .par_chunks_mut(NODE_CHUNK)
+        .enumerate()
+        .for_each(|(chunk, out)| {
+            for (i, f) in out.iter_mut().enumerate() {
+                *f = gather_node(model, slots, chunk * NODE_CHUNK + i);
+            }
+        });
 }
 
 /// The force differential `df = -K dx` of the elastic forces at x
@@ -128,9 +153,14 @@ where
         let nodes = model.mesh.element(e);
         let f = model.deformation_gradient(e, x);
         let df = edge_matrix::<D>(nodes, dx) * model.dm_inv[e];
-        let point = MaterialPoint { fiber: model.fibers[e], activation: activations[e] };
+        let point = MaterialPoint {
+            fiber: model.fibers[e],
+            activation: activations[e],
+        };
         let dp = model.material.first_piola_differential(&f, &df, &point);
         write_node_forces(&(dp * model.b[e]), &mut slots[e * k..(e + 1) * k]);
     }
-    (0..model.node_count()).map(|n| gather_node(model, &slots, n)).collect()
+    (0..model.node_count())
+        .map(|n| gather_node(model, &slots, n))
+        .collect()
 }

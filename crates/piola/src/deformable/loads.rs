@@ -10,10 +10,16 @@ pub enum Load<const D: usize> {
     /// Nominal (first Piola) traction: force per unit rest area, fixed in
     /// direction (a dead load). Each facet's force `t A_rest` is shared
     /// equally by its D nodes.
-    Traction { facets: Vec<BoundaryFacet>, traction: Vector<D> },
+    Traction {
+        facets: Vec<BoundaryFacet>,
+        traction: Vector<D>,
+    },
     /// Pressure on the deformed surface, acting against the outward normal
     /// (a follower load): force `-p a n` on each facet, shared equally.
-    Pressure { facets: Vec<BoundaryFacet>, pressure: f64 },
+    Pressure {
+        facets: Vec<BoundaryFacet>,
+        pressure: f64,
+    },
     /// Acceleration applied to every node (force `m a`), besides gravity.
     BodyAcceleration { acceleration: Vector<D> },
 }
@@ -23,7 +29,13 @@ where
     Dim<D>: Spatial<D>,
 {
     /// Adds this load's nodal forces (for the given current and rest positions) to `forces`.
-    pub fn accumulate(&self, rest: &[Vector<D>], current: &[Vector<D>], masses: &[f64], forces: &mut [Vector<D>]) {
+    pub fn accumulate(
+        &self,
+        rest: &[Vector<D>],
+        current: &[Vector<D>],
+        masses: &[f64],
+        forces: &mut [Vector<D>],
+    ) {
         let share = 1.0 / D as f64;
         match self {
             Load::Traction { facets, traction } => {

@@ -43,8 +43,15 @@ where
                 elements.len()
             )));
         }
-        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite())) {
-            return Err(PiolaError::InvalidInput(format!("node {i}: position {:?} is not finite", p.as_slice())));
+        if let Some((i, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+        {
+            return Err(PiolaError::InvalidInput(format!(
+                "node {i}: position {:?} is not finite",
+                p.as_slice()
+            )));
         }
         for (e, nodes) in elements.chunks_exact(k).enumerate() {
             for (a, &n) in nodes.iter().enumerate() {
@@ -55,11 +62,16 @@ where
                     )));
                 }
                 if nodes[..a].contains(&n) {
-                    return Err(PiolaError::InvalidInput(format!("element {e}: node {n} appears twice")));
+                    return Err(PiolaError::InvalidInput(format!(
+                        "element {e}: node {n} appears twice"
+                    )));
                 }
             }
         }
-        Ok(Self { positions, elements })
+        Ok(Self {
+            positions,
+            elements,
+        })
     }
 
     pub fn node_count(&self) -> usize {
@@ -81,7 +93,9 @@ where
         let mut count: HashMap<Vec<u32>, u32> = HashMap::new();
         for e in 0..self.element_count() {
             for opposite in 0..=D {
-                *count.entry(sorted_facet(self.element(e), opposite)).or_insert(0) += 1;
+                *count
+                    .entry(sorted_facet(self.element(e), opposite))
+                    .or_insert(0) += 1;
             }
         }
         let mut facets = Vec::new();
@@ -91,13 +105,20 @@ where
                 if count[&sorted_facet(nodes, opposite)] != 1 {
                     continue;
                 }
-                let mut facet: Vec<u32> = (0..=D).filter(|&a| a != opposite).map(|a| nodes[a]).collect();
+                let mut facet: Vec<u32> = (0..=D)
+                    .filter(|&a| a != opposite)
+                    .map(|a| nodes[a])
+                    .collect();
                 let normal = self.facet_area_normal(&facet);
-                let to_opposite = self.positions[nodes[opposite] as usize] - self.positions[facet[0] as usize];
+                let to_opposite =
+                    self.positions[nodes[opposite] as usize] - self.positions[facet[0] as usize];
                 if normal.dot(&to_opposite) > 0.0 {
                     facet.swap(0, 1);
                 }
-                facets.push(BoundaryFacet { nodes: facet, element: e as u32 });
+                facets.push(BoundaryFacet {
+                    nodes: facet,
+                    element: e as u32,
+                });
             }
         }
         facets
@@ -115,12 +136,20 @@ where
     Dim<D>: Spatial<D>,
 {
     let x0 = positions[facet[0] as usize];
-    let edges: Vec<Vector<D>> = facet[1..].iter().map(|&n| positions[n as usize] - x0).collect();
+    let edges: Vec<Vector<D>> = facet[1..]
+        .iter()
+        .map(|&n| positions[n as usize] - x0)
+        .collect();
     Dim::<D>::facet_area_normal(&edges)
 }
 
 fn sorted_facet(nodes: &[u32], opposite: usize) -> Vec<u32> {
-    let mut f: Vec<u32> = nodes.iter().enumerate().filter(|&(a, _)| a != opposite).map(|(_, &n)| n).collect();
+    let mut f: Vec<u32> = nodes
+        .iter()
+        .enumerate()
+        .filter(|&(a, _)| a != opposite)
+        .map(|(_, &n)| n)
+        .collect();
     f.sort_unstable();
     f
 }

@@ -41,11 +41,23 @@ where
     (0..model.element_count())
         .map(|e| {
             let f = model.deformation_gradient(e, x);
-            let point = MaterialPoint { fiber: model.fibers[e], activation: activations[e] };
+            let point = MaterialPoint {
+                fiber: model.fibers[e],
+                activation: activations[e],
+            };
             let p = model.material.first_piola(&f, &point);
             let j = Dim::<D>::determinant(&f);
-            let cauchy = if j.abs() > f64::MIN_POSITIVE { p * f.transpose() / j } else { Matrix::<D>::zeros() };
-            ElementOutput { deformation_gradient: f, volume_ratio: j, cauchy_stress: cauchy, von_mises: von_mises(&cauchy) }
+            let cauchy = if j.abs() > f64::MIN_POSITIVE {
+                p * f.transpose() / j
+            } else {
+                Matrix::<D>::zeros()
+            };
+            ElementOutput {
+                deformation_gradient: f,
+                volume_ratio: j,
+                cauchy_stress: cauchy,
+                von_mises: von_mises(&cauchy),
+            }
         })
         .collect()
 }

@@ -42,23 +42,49 @@ where
     pub fn new(model: &Model<D>) -> Self {
         Self {
             cfl: 0.5,
-            slots: model.deformables.iter().map(|b| vec![Vector::<D>::zeros(); b.element_count() * (D + 1)]).collect(),
-            external: model.deformables.iter().map(|b| vec![Vector::<D>::zeros(); b.node_count()]).collect(),
+            slots: model
+                .deformables
+                .iter()
+                .map(|b| vec![Vector::<D>::zeros(); b.element_count() * (D + 1)])
+                .collect(),
+            external: model
+                .deformables
+                .iter()
+                .map(|b| vec![Vector::<D>::zeros(); b.node_count()])
+                .collect(),
         }
     }
 
     /// One step of size dt.
     pub fn step(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
         let t0 = state.time;
-        for (i, (body, s)) in model.deformables.iter().zip(state.deformables.iter_mut()).enumerate() {
-            step_body(body, s, model.gravity, t0, dt, &mut self.slots[i], &mut self.external[i]);
+        for (i, (body, s)) in model
+            .deformables
+            .iter()
+            .zip(state.deformables.iter_mut())
+            .enumerate()
+        {
+            step_body(
+                body,
+                s,
+                model.gravity,
+                t0,
+                dt,
+                &mut self.slots[i],
+                &mut self.external[i],
+            );
         }
         state.time = t0 + dt;
     }
 
     /// Advances by `duration` in equal sub-steps no larger than the stable
     /// step; returns the number of sub-steps. Fails if the state becomes non-finite.
-    pub fn advance(&mut self, model: &Model<D>, state: &mut State<D>, duration: f64) -> Result<usize> {
+    pub fn advance(
+        &mut self,
+        model: &Model<D>,
+        state: &mut State<D>,
+        duration: f64,
+    ) -> Result<usize> {
         let dt_max = stable_time_step(model, self.cfl);
         let steps = (duration / dt_max).ceil().max(1.0) as usize;
         let dt = duration / steps as f64;
@@ -95,8 +121,11 @@ fn step_body<const D: usize>(
     let mass_damping = body.damping.mass;
     let slots = &*slots;
     let external = &*external;
-    s.positions.par_chunks_mut(NODE_CHUNK).zip(s.velocities.par_chunks_mut(NODE_CHUNK)).enumerate().for_each(
-        |(chunk, (xs, vs))| {
+    s.positions
+        .par_chunks_mut(NODE_CHUNK)
+        .zip(s.velocities.par_chunks_mut(NODE_CHUNK))
+        .enumerate()
+        .for_each(|(chunk, (xs, vs))| {
             for (i, (x, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
                 let n = chunk * NODE_CHUNK + i;
                 let m = body.mass[n];
@@ -107,23 +136,29 @@ fn step_body<const D: usize>(
                 *v += (f / m + gravity) * dt;
                 *x += *v * dt;
             }
-        },
-    );
+        });
     apply_constraints(body, s, t0, dt);
 }
 
 /// Prescribed axes take their scripted position at `t0 + dt` and the
 /// matching average velocity over the step.
-pub(crate) fn apply_constraints<const D: usize>(body: &DeformableModel<D>, s: &mut DeformableState<D>, t0: f64, dt: f64)
-where
+pub(crate) fn apply_constraints<const D: usize>(
+    body: &DeformableModel<D>,
+    s: &mut DeformableState<D>,
+    t0: f64,
+    dt: f64,
+) where
     Dim<D>: Spatial<D>,
 {
     prescribe(body, s, t0 + dt, Some((t0, dt)));
 }
 
 /// Prescribed axes take their scripted position at time t (velocities untouched).
-pub(crate) fn prescribe_positions<const D: usize>(body: &DeformableModel<D>, s: &mut DeformableState<D>, t: f64)
-where
+pub(crate) fn prescribe_positions<const D: usize>(
+    body: &DeformableModel<D>,
+    s: &mut DeformableState<D>,
+    t: f64,
+) where
     Dim<D>: Spatial<D>,
 {
     prescribe(body, s, t, None);
@@ -131,8 +166,12 @@ where
 
 /// Positions at `t` (offsets from the rest position); with `step = (t0, dt)`
 /// also the average velocity over `[t0, t0 + dt]`.
-fn prescribe<const D: usize>(body: &DeformableModel<D>, s: &mut DeformableState<D>, t: f64, step: Option<(f64, f64)>)
-where
+fn prescribe<const D: usize>(
+    body: &DeformableModel<D>,
+    s: &mut DeformableState<D>,
+    t: f64,
+    step: Option<(f64, f64)>,
+) where
     Dim<D>: Spatial<D>,
 {
     for c in &body.constraints {

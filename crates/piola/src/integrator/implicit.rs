@@ -33,7 +33,11 @@ where
     pub fn new(model: &Model<D>, settings: NewtonSettings) -> Result<Self> {
         Ok(Self {
             settings,
-            solvers: model.deformables.iter().map(NewtonSolver::new).collect::<Result<_>>()?,
+            solvers: model
+                .deformables
+                .iter()
+                .map(NewtonSolver::new)
+                .collect::<Result<_>>()?,
             scratch: model
                 .deformables
                 .iter()
@@ -41,7 +45,11 @@ where
                     x_n: vec![Vector::<D>::zeros(); b.node_count()],
                     x_hat: vec![Vector::<D>::zeros(); b.node_count()],
                     external: vec![Vector::<D>::zeros(); b.node_count()],
-                    f_n: if b.damping.is_viscous() { vec![Matrix::<D>::zeros(); b.element_count()] } else { Vec::new() },
+                    f_n: if b.damping.is_viscous() {
+                        vec![Matrix::<D>::zeros(); b.element_count()]
+                    } else {
+                        Vec::new()
+                    },
                 })
                 .collect(),
         })
@@ -49,11 +57,30 @@ where
 
     /// One backward Euler step; returns the Newton report of each body.
     /// A step whose Newton iteration does not reach the tolerance is an error.
-    pub fn step(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) -> Result<Vec<NewtonReport>> {
+    pub fn step(
+        &mut self,
+        model: &Model<D>,
+        state: &mut State<D>,
+        dt: f64,
+    ) -> Result<Vec<NewtonReport>> {
         let t0 = state.time;
         let mut reports = Vec::with_capacity(model.deformables.len());
-        for (i, (body, s)) in model.deformables.iter().zip(state.deformables.iter_mut()).enumerate() {
-            let report = step_body(body, s, model.gravity, t0, dt, &mut self.solvers[i], &mut self.scratch[i], &self.settings)?;
+        for (i, (body, s)) in model
+            .deformables
+            .iter()
+            .zip(state.deformables.iter_mut())
+            .enumerate()
+        {
+            let report = step_body(
+                body,
+                s,
+                model.gravity,
+                t0,
+                dt,
+                &mut self.solvers[i],
+                &mut self.scratch[i],
+                &self.settings,
+            )?;
             if !report.converged {
                 return Err(PiolaError::NotConverged {
                     solver: "backward Euler Newton",
@@ -97,7 +124,12 @@ where
         *f = gravity * body.mass[n];
     }
     for load in &body.loads {
-        load.accumulate(&body.mesh.positions, &s.positions, &body.mass, &mut scratch.external);
+        load.accumulate(
+            &body.mesh.positions,
+            &s.positions,
+            &body.mass,
+            &mut scratch.external,
+        );
     }
     if body.damping.is_viscous() {
         for (e, f) in scratch.f_n.iter_mut().enumerate() {
@@ -111,8 +143,12 @@ where
         body,
         activations: &s.activations,
         inertia: Some((&scratch.x_hat, 1.0 / (dt * dt))),
-        mass_damping: (body.damping.mass > 0.0).then_some((scratch.x_n.as_slice(), body.damping.mass / dt)),
-        viscous: body.damping.is_viscous().then_some((scratch.f_n.as_slice(), 1.0 / dt)),
+        mass_damping: (body.damping.mass > 0.0)
+            .then_some((scratch.x_n.as_slice(), body.damping.mass / dt)),
+        viscous: body
+            .damping
+            .is_viscous()
+            .then_some((scratch.f_n.as_slice(), 1.0 / dt)),
         external: &scratch.external,
     };
     let mut x = std::mem::take(&mut s.positions);

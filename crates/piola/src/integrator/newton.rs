@@ -28,7 +28,10 @@ pub struct NewtonSettings {
 
 impl Default for NewtonSettings {
     fn default() -> Self {
-        Self { tolerance: 1e-6, max_iterations: 50 }
+        Self {
+            tolerance: 1e-6,
+            max_iterations: 50,
+        }
     }
 }
 
@@ -62,7 +65,10 @@ where
     Dim<D>: Spatial<D>,
 {
     fn point(&self, e: usize) -> MaterialPoint<D> {
-        MaterialPoint { fiber: self.body.fibers[e], activation: self.activations[e] }
+        MaterialPoint {
+            fiber: self.body.fibers[e],
+            activation: self.activations[e],
+        }
     }
 
     fn viscous_stress(&self, e: usize, f: &Matrix<D>) -> Option<Matrix<D>> {
@@ -71,7 +77,9 @@ where
             let a = fe.transpose() * (f - fe);
             let a = 0.5 * (a + a.transpose());
             let d = self.body.damping;
-            fe * (2.0 * d.shear_viscosity * a + Matrix::<D>::identity() * (d.volume_viscosity * a.trace())) * inv_dt
+            fe * (2.0 * d.shear_viscosity * a
+                + Matrix::<D>::identity() * (d.volume_viscosity * a.trace()))
+                * inv_dt
         })
     }
 
@@ -84,7 +92,9 @@ where
             let a = fe.transpose() * (f - fe);
             let a = 0.5 * (a + a.transpose());
             let d = body.damping;
-            psi += (d.shear_viscosity * a.norm_squared() + 0.5 * d.volume_viscosity * a.trace().powi(2)) * inv_dt;
+            psi += (d.shear_viscosity * a.norm_squared()
+                + 0.5 * d.volume_viscosity * a.trace().powi(2))
+                * inv_dt;
         }
         body.rest_measure[e] * psi
     }
@@ -113,17 +123,20 @@ where
     pub fn gradient(&self, x: &[Vector<D>], slots: &mut [Vector<D>], grad: &mut [Vector<D>]) {
         let body = self.body;
         let k = D + 1;
-        slots.par_chunks_mut(ELEMENT_CHUNK * k).enumerate().for_each(|(chunk, out)| {
-            for (i, g) in out.chunks_exact_mut(k).enumerate() {
-                let e = chunk * ELEMENT_CHUNK + i;
-                let f = body.deformation_gradient(e, x);
-                let mut p = body.material.first_piola(&f, &self.point(e));
-                if let Some(pd) = self.viscous_stress(e, &f) {
-                    p += pd;
+        slots
+            .par_chunks_mut(ELEMENT_CHUNK * k)
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                for (i, g) in out.chunks_exact_mut(k).enumerate() {
+                    let e = chunk * ELEMENT_CHUNK + i;
+                    let f = body.deformation_gradient(e, x);
+                    let mut p = body.material.first_piola(&f, &self.point(e));
+                    if let Some(pd) = self.viscous_stress(e, &f) {
+                        p += pd;
+                    }
+                    write_node_forces(&(p * body.b[e]), g);
                 }
-                write_node_forces(&(p * body.b[e]), g);
-            }
-        });
+            });
         let slots = &*slots;
         grad.par_iter_mut().enumerate().for_each(|(n, g)| {
             // The slots hold forces, minus the gradient of the elastic energy.
@@ -177,14 +190,22 @@ where
     }
 }
 
-fn add_viscous_tangent<const D: usize>(t: &mut Tangent<D>, f_n: &Matrix<D>, d: &crate::deformable::Damping, inv_dt: f64) {
+fn add_viscous_tangent<const D: usize>(
+    t: &mut Tangent<D>,
+    f_n: &Matrix<D>,
+    d: &crate::deformable::Damping,
+    inv_dt: f64,
+) {
     for (k, row) in t.iter_mut().enumerate() {
         for (l, entry) in row.iter_mut().enumerate() {
             let mut unit = Matrix::<D>::zeros();
             unit[(k, l)] = 1.0;
             let a = f_n.transpose() * unit;
             let a = 0.5 * (a + a.transpose());
-            *entry += f_n * (2.0 * d.shear_viscosity * a + Matrix::<D>::identity() * (d.volume_viscosity * a.trace())) * inv_dt;
+            *entry += f_n
+                * (2.0 * d.shear_viscosity * a
+                    + Matrix::<D>::identity() * (d.volume_viscosity * a.trace()))
+                * inv_dt;
         }
     }
 }
@@ -195,7 +216,11 @@ fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     let chunks = n.div_ceil(ELEMENT_CHUNK);
     let partial: Vec<f64> = (0..chunks)
         .into_par_iter()
-        .map(|c| (c * ELEMENT_CHUNK..((c + 1) * ELEMENT_CHUNK).min(n)).map(&f).sum())
+        .map(|c| {
+            (c * ELEMENT_CHUNK..((c + 1) * ELEMENT_CHUNK).min(n))
+                .map(&f)
+                .sum()
+        })
         .collect();
     partial.iter().sum()
 }
@@ -290,11 +315,14 @@ where
     fn assemble(&mut self, potential: &Potential<'_, D>, x: &[Vector<D>]) {
         let body = potential.body;
         let local2 = ((D + 1) * D).pow(2);
-        self.element_hessians.par_chunks_mut(local2 * ELEMENT_CHUNK).enumerate().for_each(|(chunk, out)| {
-            for (i, h) in out.chunks_exact_mut(local2).enumerate() {
-                potential.element_hessian(chunk * ELEMENT_CHUNK + i, x, h);
-            }
-        });
+        self.element_hessians
+            .par_chunks_mut(local2 * ELEMENT_CHUNK)
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                for (i, h) in out.chunks_exact_mut(local2).enumerate() {
+                    potential.element_hessian(chunk * ELEMENT_CHUNK + i, x, h);
+                }
+            });
         let values = &mut self.matrix.values;
         values.fill(0.0);
         for (&slot, &h) in self.entries.iter().zip(&self.element_hessians) {
@@ -311,7 +339,8 @@ where
                 }
             }
         };
-        let inertia = potential.inertia.map_or(0.0, |(_, c)| c) + potential.mass_damping.map_or(0.0, |(_, c)| c);
+        let inertia = potential.inertia.map_or(0.0, |(_, c)| c)
+            + potential.mass_damping.map_or(0.0, |(_, c)| c);
         if inertia != 0.0 {
             for n in 0..body.node_count() {
                 diagonal_mass(n, inertia);
@@ -321,7 +350,12 @@ where
 
     /// Minimises the potential over the free DOFs starting from `x`
     /// (prescribed DOFs of `x` must already hold their values).
-    pub fn minimise(&mut self, potential: &Potential<'_, D>, x: &mut [Vector<D>], settings: &NewtonSettings) -> Result<NewtonReport> {
+    pub fn minimise(
+        &mut self,
+        potential: &Potential<'_, D>,
+        x: &mut [Vector<D>],
+        settings: &NewtonSettings,
+    ) -> Result<NewtonReport> {
         let mut grad = std::mem::take(&mut self.grad);
         let mut slots = std::mem::take(&mut self.slots);
         let mut trial = std::mem::take(&mut self.trial);
@@ -344,9 +378,17 @@ where
         potential.gradient(x, slots, grad);
         let g0 = self.free_norm(grad);
         if !g0.is_finite() {
-            return Err(PiolaError::NonFinite { quantity: "energy gradient", location: format!("body '{}'", potential.body.name), time: f64::NAN });
+            return Err(PiolaError::NonFinite {
+                quantity: "energy gradient",
+                location: format!("body '{}'", potential.body.name),
+                time: f64::NAN,
+            });
         }
-        let mut report = NewtonReport { iterations: 0, relative_residual: 0.0, converged: g0 == 0.0 };
+        let mut report = NewtonReport {
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: g0 == 0.0,
+        };
         if report.converged || self.matrix.dimension() == 0 {
             report.converged = true;
             return Ok(report);
@@ -422,13 +464,24 @@ mod tests {
     #[test]
     fn element_hessian_matches_finite_difference_of_gradient() {
         let mesh = SimplexMesh::<3>::new(
-            vec![Vector::<3>::zeros(), Vector::<3>::x(), Vector::<3>::y(), Vector::<3>::z()],
+            vec![
+                Vector::<3>::zeros(),
+                Vector::<3>::x(),
+                Vector::<3>::y(),
+                Vector::<3>::z(),
+            ],
             vec![0, 1, 2, 3],
         )
         .unwrap();
-        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(Lame::from_young_poisson(1e3, 0.3).unwrap()));
+        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(
+            Lame::from_young_poisson(1e3, 0.3).unwrap(),
+        ));
         let mut desc = DeformableDesc::new("tet", mesh, material, 10.0);
-        desc.damping = crate::deformable::Damping { shear_viscosity: 2.0, volume_viscosity: 1.0, mass: 0.5 };
+        desc.damping = crate::deformable::Damping {
+            shear_viscosity: 2.0,
+            volume_viscosity: 1.0,
+            mass: 0.5,
+        };
         let body = DeformableModel::new(desc).unwrap();
         let x: Vec<Vector<3>> = vec![
             Vector::<3>::new(0.01, -0.02, 0.0),
@@ -463,10 +516,18 @@ mod tests {
             for row in 0..12 {
                 let fd = (gp[row / 3][row % 3] - gm[row / 3][row % 3]) / (2.0 * eps);
                 // Node-mass diagonal terms are added at assembly, not in the element Hessian.
-                let m = if row == col { body.mass[row / 3] * (100.0 + 5.0) } else { 0.0 };
+                let m = if row == col {
+                    body.mass[row / 3] * (100.0 + 5.0)
+                } else {
+                    0.0
+                };
                 // The gradient is linear in x here (linear material, frozen viscous F):
                 // central differences are exact up to rounding, ~1e-8 of the entries.
-                assert!((fd - h[row * 12 + col] - m).abs() < 1e-6 * (1.0 + fd.abs()), "({row},{col}) fd {fd} h {}", h[row * 12 + col] + m);
+                assert!(
+                    (fd - h[row * 12 + col] - m).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "({row},{col}) fd {fd} h {}",
+                    h[row * 12 + col] + m
+                );
             }
         }
         // The energy gradient is consistent with the energy (central difference).

@@ -43,8 +43,14 @@ where
         for step in 1..=steps {
             let scale = step as f64 / steps as f64;
             let external: Vec<Vector<D>> = full.iter().map(|f| f * scale).collect();
-            let potential =
-                Potential { body, activations: &s.activations, inertia: None, mass_damping: None, viscous: None, external: &external };
+            let potential = Potential {
+                body,
+                activations: &s.activations,
+                inertia: None,
+                mass_damping: None,
+                viscous: None,
+                external: &external,
+            };
             let r = solver.minimise(&potential, &mut s.positions, settings)?;
             if !r.converged {
                 return Err(PiolaError::NotConverged {

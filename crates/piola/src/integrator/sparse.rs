@@ -43,8 +43,15 @@ impl SparseSpd {
             col_ptr.push(row_idx.len());
         }
         let pattern = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(pattern, Side::Lower, Default::default(), Default::default())
-            .map_err(|e| PiolaError::InvalidInput(format!("sparse symbolic factorisation failed: {e:?}")))?;
+        let symbolic = factorize_symbolic_cholesky(
+            pattern,
+            Side::Lower,
+            Default::default(),
+            Default::default(),
+        )
+        .map_err(|e| {
+            PiolaError::InvalidInput(format!("sparse symbolic factorisation failed: {e:?}"))
+        })?;
         let scratch = MemBuffer::new(
             symbolic
                 .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
@@ -71,7 +78,10 @@ impl SparseSpd {
     /// Index into `values` of entry (row, col) with row >= col.
     pub fn entry(&self, row: usize, col: usize) -> usize {
         let rows = &self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]];
-        self.col_ptr[col] + rows.binary_search(&row).expect("entry is in the sparsity pattern")
+        self.col_ptr[col]
+            + rows
+                .binary_search(&row)
+                .expect("entry is in the sparsity pattern")
     }
 
     /// Solves `A x = rhs` in place. If the numeric factorisation meets a
@@ -88,7 +98,13 @@ impl SparseSpd {
                     self.shifted[d] *= 1.0 + shift;
                 }
             }
-            let pattern = SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx);
+            let pattern = SymbolicSparseColMatRef::new_checked(
+                self.n,
+                self.n,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            );
             let matrix = SparseColMatRef::new(pattern, &self.shifted);
             let stack = MemStack::new(&mut self.scratch);
             match self.symbolic.factorize_numeric_llt::<f64>(
@@ -102,7 +118,12 @@ impl SparseSpd {
             ) {
                 Ok(llt) => {
                     let stack = MemStack::new(&mut self.scratch);
-                    llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, self.n, 1), Par::Seq, stack);
+                    llt.solve_in_place_with_conj(
+                        Conj::No,
+                        MatMut::from_column_major_slice_mut(rhs, self.n, 1),
+                        Par::Seq,
+                        stack,
+                    );
                     return Ok(shift);
                 }
                 Err(_) => shift = if shift == 0.0 { 1e-10 } else { shift * 100.0 },
@@ -114,4 +135,3 @@ impl SparseSpd {
         })
     }
 }
-

@@ -126,7 +126,12 @@ where
         }
     }
 
-    fn first_piola_differential(&self, f: &Matrix<D>, df: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+    fn first_piola_differential(
+        &self,
+        f: &Matrix<D>,
+        df: &Matrix<D>,
+        point: &MaterialPoint<D>,
+    ) -> Matrix<D> {
         match self {
             MaterialModel::LinearIsotropic(m) => m.first_piola_differential(f, df, point),
         }

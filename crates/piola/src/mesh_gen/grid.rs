@@ -140,19 +140,30 @@ mod tests {
 
     #[test]
     fn rectangle_boundary_is_its_perimeter() {
-        let spec = GridSpec::<2> { origin: Vector::<2>::zeros(), size: Vector::<2>::new(2.0, 1.0), cells: [4, 2] };
+        let spec = GridSpec::<2> {
+            origin: Vector::<2>::zeros(),
+            size: Vector::<2>::new(2.0, 1.0),
+            cells: [4, 2],
+        };
         let mesh = structured_grid(&spec).unwrap();
         assert_eq!(mesh.element_count(), 16);
         let facets = mesh.boundary_facets();
         assert_eq!(facets.len(), 12);
-        let perimeter: f64 = facets.iter().map(|f| mesh.facet_area_normal(&f.nodes).norm()).sum();
+        let perimeter: f64 = facets
+            .iter()
+            .map(|f| mesh.facet_area_normal(&f.nodes).norm())
+            .sum();
         assert!((perimeter - 6.0).abs() < 1e-14);
         // Outward: the normals of a closed boundary sum to zero.
-        let sum: Vector<2> = facets.iter().map(|f| mesh.facet_area_normal(&f.nodes)).sum();
+        let sum: Vector<2> = facets
+            .iter()
+            .map(|f| mesh.facet_area_normal(&f.nodes))
+            .sum();
         assert!(sum.norm() < 1e-14);
         let centre = Vector::<2>::new(1.0, 0.5);
         for f in &facets {
-            let mid = (mesh.positions[f.nodes[0] as usize] + mesh.positions[f.nodes[1] as usize]) / 2.0;
+            let mid =
+                (mesh.positions[f.nodes[0] as usize] + mesh.positions[f.nodes[1] as usize]) / 2.0;
             assert!(mesh.facet_area_normal(&f.nodes).dot(&(mid - centre)) > 0.0);
         }
     }
