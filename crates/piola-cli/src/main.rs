@@ -1,5 +1,8 @@
 //! The `piola` command-line tool.
 
+mod bench;
+mod materials;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
@@ -15,13 +18,20 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Print the engine version.
-    Info,
+    /// Run a benchmark and print its numbers.
+    Bench(bench::BenchArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
-    match cli.command {
-        Command::Info => println!("piola {}", env!("CARGO_PKG_VERSION")),
+    let result = match cli.command {
+        Command::Bench(args) => bench::run(&args),
+    };
+    match result {
+        Ok(text) => println!("{text}"),
+        Err(message) => {
+            eprintln!("error: {message}");
+            std::process::exit(2);
+        }
     }
 }

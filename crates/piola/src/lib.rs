@@ -9,9 +9,11 @@ pub mod deformable;
 pub mod dim;
 pub mod error;
 pub mod integrator;
+pub mod io;
 pub mod linalg;
 pub mod material;
 pub mod mesh_gen;
+pub mod scenarios;
 pub mod world;
 
 pub use dim::{Dim, Matrix, Spatial, Vector};

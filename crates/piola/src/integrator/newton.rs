@@ -21,7 +21,11 @@ use crate::material::{Material, MaterialPoint};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
     /// Stop when the gradient norm over free degrees of freedom falls to this
-    /// fraction of its value at the initial guess.
+    /// fraction of the reference force: the larger of the gradient norm at
+    /// the initial guess and the norm of the external load (gravity,
+    /// tractions). The second term matters when the initial guess is
+    /// already almost in balance: then the first is tiny and would ask for
+    /// a residual below the rounding of the internal forces.
     pub tolerance: f64,
     pub max_iterations: usize,
 }
@@ -39,7 +43,7 @@ impl Default for NewtonSettings {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonReport {
     pub iterations: usize,
-    /// `|grad E(x_final)| / |grad E(x_initial)|` over free degrees of freedom.
+    /// `|grad E(x_final)|` over the reference force (see [`NewtonSettings::tolerance`]).
     pub relative_residual: f64,
     pub converged: bool,
 }
@@ -376,7 +380,7 @@ where
         trial: &mut [Vector<D>],
     ) -> Result<NewtonReport> {
         potential.gradient(x, slots, grad);
-        let g0 = self.free_norm(grad);
+        let g0 = self.free_norm(grad).max(self.free_norm(potential.external));
         if !g0.is_finite() {
             return Err(PiolaError::NonFinite {
                 quantity: "energy gradient",

@@ -1,0 +1,93 @@
+//! The standard beam of issue 2 (see `piola::scenarios::standard_beam`).
+
+use std::time::Instant;
+
+use piola::integrator::{stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
+use piola::scenarios::{beam_tip_nodes, mean_y_displacement, standard_beam};
+
+use super::{BenchArgs, JsonLine};
+use crate::materials::material_by_name;
+
+/// Fraction of the CFL estimate used by `--dt auto` for explicit runs.
+const EXPLICIT_CFL: f64 = 0.5;
+
+pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
+    let material = material_by_name(&args.material, args.youngs, 0.3).map_err(|e| e.to_string())?;
+    let model = standard_beam(material).map_err(|e| e.to_string())?;
+    let body = &model.deformables[0];
+    let (tets, nodes) = (body.element_count(), body.node_count());
+    let implicit = match args.integrator.as_str() {
+        "explicit" => false,
+        "implicit" => true,
+        other => {
+            return Err(format!(
+                "--integrator {other}: expected explicit or implicit"
+            ))
+        }
+    };
+    let dt = match args.dt.as_deref() {
+        None if implicit => 1.0 / 60.0,
+        None => 1e-5,
+        Some("auto") if implicit => 1.0 / 60.0,
+        Some("auto") => stable_time_step(&model, EXPLICIT_CFL),
+        Some(s) => s
+            .parse::<f64>()
+            .map_err(|_| format!("--dt {s}: expected a number of seconds or auto"))?,
+    };
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(format!("--dt {dt}: must be positive"));
+    }
+    let steps = match (args.duration, args.steps) {
+        (Some(t), _) => (t / dt).round().max(1.0) as usize,
+        (None, Some(n)) => n,
+        (None, None) if implicit => 6,
+        (None, None) => 1000,
+    };
+    let mut state = model.initial_state();
+    let mut newton_iterations = 0usize;
+    let mut newton_max = 0usize;
+    let start = Instant::now();
+    if implicit {
+        let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default())
+            .map_err(|e| e.to_string())?;
+        for _ in 0..steps {
+            let reports = integrator
+                .step(&model, &mut state, dt)
+                .map_err(|e| e.to_string())?;
+            newton_iterations += reports[0].iterations;
+            newton_max = newton_max.max(reports[0].iterations);
+        }
+    } else {
+        let mut integrator = ExplicitIntegrator::new(&model);
+        for _ in 0..steps {
+            integrator.step(&model, &mut state, dt);
+        }
+        model.check_finite(&state).map_err(|e| e.to_string())?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let tip = mean_y_displacement(
+        &model,
+        &state.deformables[0].positions,
+        &beam_tip_nodes(&model),
+    );
+    let mut line = JsonLine::default()
+        .text("bench", "fem-beam")
+        .text("material", &args.material)
+        .text("integrator", &args.integrator)
+        .number("youngs", args.youngs)
+        .integer("tets", tets as i64)
+        .integer("nodes", nodes as i64)
+        .integer("steps", steps as i64)
+        .integer("threads", threads as i64)
+        .number("dt", dt)
+        .number("seconds", seconds)
+        .number("tet_evals_per_s", (tets * steps) as f64 / seconds)
+        .number("sim_time", state.time)
+        .number("tip_mean_y", tip);
+    if implicit {
+        line = line
+            .integer("newton_iterations", newton_iterations as i64)
+            .integer("newton_iterations_max", newton_max as i64);
+    }
+    Ok(line)
+}

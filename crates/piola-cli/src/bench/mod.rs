@@ -1,0 +1,56 @@
+//! `piola bench NAME`: reproducible benchmarks that print one
+//! machine-readable JSON line with `--json`.
+
+mod fem_beam;
+mod json;
+
+use clap::Args;
+
+pub use json::JsonLine;
+
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Benchmark: fem-beam
+    pub name: String,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Number of time steps (default 1000 explicit / 6 implicit; --duration overrides).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Constitutive model of deformable bodies.
+    #[arg(long, default_value = "neo-hookean")]
+    pub material: String,
+    /// explicit | implicit
+    #[arg(long, default_value = "explicit")]
+    pub integrator: String,
+    /// Young's modulus (Pa).
+    #[arg(long, default_value_t = 1e5)]
+    pub youngs: f64,
+    /// Time step in seconds, or `auto` for the largest stable one.
+    #[arg(long)]
+    pub dt: Option<String>,
+    /// Simulated duration in seconds (sets the number of steps).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Print one JSON line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &BenchArgs) -> Result<String, String> {
+    let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let line = pool.install(|| match args.name.as_str() {
+        "fem-beam" => fem_beam::run(args, threads),
+        other => Err(format!("unknown benchmark '{other}' (available: fem-beam)")),
+    })?;
+    Ok(if args.json {
+        line.to_json()
+    } else {
+        line.to_text()
+    })
+}

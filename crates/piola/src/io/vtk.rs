@@ -1,0 +1,153 @@
+//! VTK XML unstructured grids (`.vtu`) and ParaView collections (`.pvd`).
+
+use std::io::{self, Write};
+
+use crate::dim::Vector;
+
+/// A named per-point or per-cell array with 1 or 3 components.
+pub enum Field<'a> {
+    Scalar(&'a str, &'a [f64]),
+    /// D-component vectors, written as 3 components (zero-padded in 2D).
+    Vector2(&'a str, &'a [Vector<2>]),
+    Vector3(&'a str, &'a [Vector<3>]),
+}
+
+impl Field<'_> {
+    fn write(&self, w: &mut impl Write) -> io::Result<()> {
+        match self {
+            Field::Scalar(name, values) => {
+                writeln!(
+                    w,
+                    r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
+                )?;
+                for v in *values {
+                    write!(w, "{v:e} ")?;
+                }
+            }
+            Field::Vector2(name, values) => {
+                writeln!(
+                    w,
+                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#
+                )?;
+                for v in *values {
+                    write!(w, "{:e} {:e} 0 ", v.x, v.y)?;
+                }
+            }
+            Field::Vector3(name, values) => {
+                writeln!(
+                    w,
+                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#
+                )?;
+                for v in *values {
+                    write!(w, "{:e} {:e} {:e} ", v.x, v.y, v.z)?;
+                }
+            }
+        }
+        writeln!(w, "\n</DataArray>")
+    }
+}
+
+/// Writes one simplicial mesh (triangles if D = 2, tetrahedra if D = 3).
+pub fn write_vtu<const D: usize>(
+    w: &mut impl Write,
+    positions: &[Vector<D>],
+    elements: &[u32],
+    point_data: &[Field],
+    cell_data: &[Field],
+) -> io::Result<()> {
+    let k = D + 1;
+    let cells = elements.len() / k;
+    let cell_type = if D == 2 { 5 } else { 10 };
+    writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    writeln!(
+        w,
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#
+    )?;
+    writeln!(w, "<UnstructuredGrid>")?;
+    writeln!(
+        w,
+        r#"<Piece NumberOfPoints="{}" NumberOfCells="{cells}">"#,
+        positions.len()
+    )?;
+    writeln!(w, "<Points>")?;
+    writeln!(
+        w,
+        r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
+    )?;
+    for p in positions {
+        let z = if D == 3 { p[2] } else { 0.0 };
+        write!(w, "{:e} {:e} {z:e} ", p[0], p[1])?;
+    }
+    writeln!(w, "\n</DataArray>\n</Points>")?;
+    writeln!(w, "<Cells>")?;
+    writeln!(
+        w,
+        r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#
+    )?;
+    for n in elements {
+        write!(w, "{n} ")?;
+    }
+    writeln!(w, "\n</DataArray>")?;
+    writeln!(
+        w,
+        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#
+    )?;
+    for c in 1..=cells {
+        write!(w, "{} ", c * k)?;
+    }
+    writeln!(w, "\n</DataArray>")?;
+    writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
+    for _ in 0..cells {
+        write!(w, "{cell_type} ")?;
+    }
+    writeln!(w, "\n</DataArray>\n</Cells>")?;
+    writeln!(w, "<PointData>")?;
+    for f in point_data {
+        f.write(w)?;
+    }
+    writeln!(w, "</PointData>\n<CellData>")?;
+    for f in cell_data {
+        f.write(w)?;
+    }
+    writeln!(w, "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>")
+}
+
+/// Writes a ParaView collection pointing at `(time, relative file)` frames.
+pub fn write_pvd(w: &mut impl Write, frames: &[(f64, String)]) -> io::Result<()> {
+    writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    writeln!(
+        w,
+        r#"<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">"#
+    )?;
+    writeln!(w, "<Collection>")?;
+    for (t, file) in frames {
+        writeln!(
+            w,
+            r#"<DataSet timestep="{t}" group="" part="0" file="{file}"/>"#
+        )?;
+    }
+    writeln!(w, "</Collection>\n</VTKFile>")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vtu_lists_every_point_and_cell() {
+        let x = [Vector::<2>::zeros(), Vector::<2>::x(), Vector::<2>::y()];
+        let mut out = Vec::new();
+        write_vtu(
+            &mut out,
+            &x,
+            &[0, 1, 2],
+            &[Field::Vector2("velocity", &x)],
+            &[Field::Scalar("J", &[1.0])],
+        )
+        .unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert!(text.contains(r#"NumberOfPoints="3" NumberOfCells="1""#));
+        assert!(text.contains("\n5 \n"));
+        assert!(text.contains(r#"Name="J""#) && text.contains("1e0"));
+    }
+}
