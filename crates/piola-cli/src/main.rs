@@ -1,6 +1,7 @@
 //! The `piola` command-line tool.
 
 mod bench;
+mod demo;
 mod materials;
 
 use clap::{Parser, Subcommand};
@@ -18,6 +19,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the built-in demo scene and write its outputs.
+    Demo {
+        /// Output directory.
+        #[arg(long, default_value = "out/demo")]
+        out: std::path::PathBuf,
+    },
     /// Run a benchmark and print its numbers.
     Bench(bench::BenchArgs),
 }
@@ -25,6 +32,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo { out } => demo::run(&out),
         Command::Bench(args) => bench::run(&args),
     };
     match result {

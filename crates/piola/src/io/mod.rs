@@ -1,3 +1,4 @@
 //! Output writers.
 
 pub mod vtk;
+pub mod series;

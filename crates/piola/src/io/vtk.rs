@@ -7,9 +7,13 @@ use crate::dim::Vector;
 /// A named per-point or per-cell array with 1 or 3 components.
 pub enum Field<'a> {
     Scalar(&'a str, &'a [f64]),
-    /// D-component vectors, written as 3 components (zero-padded in 2D).
-    Vector2(&'a str, &'a [Vector<2>]),
-    Vector3(&'a str, &'a [Vector<3>]),
+    /// Vectors as 3 components (2D vectors padded with a zero, see [`pad3`]).
+    Vector(&'a str, &'a [[f64; 3]]),
+}
+
+/// A D-vector as 3 components, zero-padded in 2D.
+pub fn pad3<const D: usize>(v: &Vector<D>) -> [f64; 3] {
+    [v[0], v[1], if D == 3 { v[D - 1] } else { 0.0 }]
 }
 
 impl Field<'_> {
@@ -24,22 +28,13 @@ impl Field<'_> {
                     write!(w, "{v:e} ")?;
                 }
             }
-            Field::Vector2(name, values) => {
+            Field::Vector(name, values) => {
                 writeln!(
                     w,
                     r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#
                 )?;
                 for v in *values {
-                    write!(w, "{:e} {:e} 0 ", v.x, v.y)?;
-                }
-            }
-            Field::Vector3(name, values) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#
-                )?;
-                for v in *values {
-                    write!(w, "{:e} {:e} {:e} ", v.x, v.y, v.z)?;
+                    write!(w, "{:e} {:e} {:e} ", v[0], v[1], v[2])?;
                 }
             }
         }
@@ -75,8 +70,8 @@ pub fn write_vtu<const D: usize>(
         r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
     )?;
     for p in positions {
-        let z = if D == 3 { p[2] } else { 0.0 };
-        write!(w, "{:e} {:e} {z:e} ", p[0], p[1])?;
+        let [x, y, z] = pad3(p);
+        write!(w, "{x:e} {y:e} {z:e} ")?;
     }
     writeln!(w, "\n</DataArray>\n</Points>")?;
     writeln!(w, "<Cells>")?;
@@ -141,7 +136,7 @@ mod tests {
             &mut out,
             &x,
             &[0, 1, 2],
-            &[Field::Vector2("velocity", &x)],
+            &[Field::Vector("velocity", &x.iter().map(pad3).collect::<Vec<_>>())],
             &[Field::Scalar("J", &[1.0])],
         )
         .unwrap();
