@@ -27,23 +27,37 @@ pub fn run(out: &Path) -> Result<String, String> {
     let (model, mut state) = scene().map_err(|e| e.to_string())?;
     let mut series = FrameSeries::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let inverted_at_start = inverted_elements(&model, &state);
-    let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).map_err(|e| e.to_string())?;
+    let mut integrator =
+        ImplicitIntegrator::new(&model, NewtonSettings::default()).map_err(|e| e.to_string())?;
     let steps_per_frame = ((DURATION / FRAMES as f64) / DT).round() as usize;
     let start = Instant::now();
     let mut steps = 0;
     let mut newton = 0;
-    series.write_frame(&model, &state, steps).map_err(|e| e.to_string())?;
+    series
+        .write_frame(&model, &state, steps)
+        .map_err(|e| e.to_string())?;
     for _ in 0..FRAMES {
         for _ in 0..steps_per_frame {
-            let reports = integrator.step(&model, &mut state, DT).map_err(|e| e.to_string())?;
+            let reports = integrator
+                .step(&model, &mut state, DT)
+                .map_err(|e| e.to_string())?;
             newton += reports.iter().map(|r| r.iterations).sum::<usize>();
             steps += 1;
         }
-        series.write_frame(&model, &state, steps).map_err(|e| e.to_string())?;
+        series
+            .write_frame(&model, &state, steps)
+            .map_err(|e| e.to_string())?;
     }
     let beam = &model.deformables[0];
-    let tip = Region::HalfSpace { point: Vector::<3>::new(0.4, 0.0, 0.0), normal: Vector::<3>::x() }.select_nodes(&beam.mesh);
-    let sag: f64 = tip.iter().map(|&n| state.deformables[0].positions[n as usize].y - beam.mesh.positions[n as usize].y).sum::<f64>()
+    let tip = Region::HalfSpace {
+        point: Vector::<3>::new(0.4, 0.0, 0.0),
+        normal: Vector::<3>::x(),
+    }
+    .select_nodes(&beam.mesh);
+    let sag: f64 = tip
+        .iter()
+        .map(|&n| state.deformables[0].positions[n as usize].y - beam.mesh.positions[n as usize].y)
+        .sum::<f64>()
         / tip.len() as f64;
     let block = &model.deformables[1];
     let shape_error = state.deformables[1]
@@ -71,11 +85,30 @@ pub fn run(out: &Path) -> Result<String, String> {
 
 fn scene() -> piola::Result<(Model<3>, piola::world::State<3>)> {
     let mut model = Model::new(Vector::<3>::new(0.0, -9.81, 0.0));
-    let grid = |origin: Vector<3>, size: Vector<3>, cells: [usize; 3]| structured_grid(&GridSpec { origin, size, cells });
+    let grid = |origin: Vector<3>, size: Vector<3>, cells: [usize; 3]| {
+        structured_grid(&GridSpec {
+            origin,
+            size,
+            cells,
+        })
+    };
 
     let beam_material = material_by_name("neo-hookean", 2.0e5, 0.35)?;
-    let mut beam = DeformableDesc::new("cantilever", grid(Vector::<3>::zeros(), Vector::<3>::new(0.4, 0.1, 0.1), [16, 4, 4])?, beam_material, 1000.0);
-    let clamp = Region::HalfSpace { point: Vector::<3>::zeros(), normal: -Vector::<3>::x() }.select_nodes(&beam.mesh);
+    let mut beam = DeformableDesc::new(
+        "cantilever",
+        grid(
+            Vector::<3>::zeros(),
+            Vector::<3>::new(0.4, 0.1, 0.1),
+            [16, 4, 4],
+        )?,
+        beam_material,
+        1000.0,
+    );
+    let clamp = Region::HalfSpace {
+        point: Vector::<3>::zeros(),
+        normal: -Vector::<3>::x(),
+    }
+    .select_nodes(&beam.mesh);
     beam.constraints.push(Constraint::pin(clamp));
     beam.damping = Damping::stiffness_proportional(0.01, Lame::from_young_poisson(2.0e5, 0.35)?);
     model.add_deformable(beam)?;
@@ -83,8 +116,17 @@ fn scene() -> piola::Result<(Model<3>, piola::world::State<3>)> {
     let (e, nu) = (5.0e4, 0.3);
     let origin = Vector::<3>::new(0.6, -0.15, 0.0);
     let size = Vector::<3>::new(0.15, 0.15, 0.15);
-    let mut block = DeformableDesc::new("scrambled block", grid(origin, size, [6, 6, 6])?, material_by_name("neo-hookean", e, nu)?, 1000.0);
-    let top = Region::HalfSpace { point: origin + size, normal: Vector::<3>::y() }.select_nodes(&block.mesh);
+    let mut block = DeformableDesc::new(
+        "scrambled block",
+        grid(origin, size, [6, 6, 6])?,
+        material_by_name("neo-hookean", e, nu)?,
+        1000.0,
+    );
+    let top = Region::HalfSpace {
+        point: origin + size,
+        normal: Vector::<3>::y(),
+    }
+    .select_nodes(&block.mesh);
     block.constraints.push(Constraint::pin(top.clone()));
     block.damping = Damping::stiffness_proportional(0.02, Lame::from_young_poisson(e, nu)?);
     model.add_deformable(block)?;
@@ -111,6 +153,11 @@ fn inverted_elements(model: &Model<3>, state: &piola::world::State<3>) -> Vec<us
         .deformables
         .iter()
         .zip(&state.deformables)
-        .map(|(b, s)| element_outputs(b, &s.positions, &s.activations).iter().filter(|o| o.volume_ratio <= 0.0).count())
+        .map(|(b, s)| {
+            element_outputs(b, &s.positions, &s.activations)
+                .iter()
+                .filter(|o| o.volume_ratio <= 0.0)
+                .count()
+        })
         .collect()
 }

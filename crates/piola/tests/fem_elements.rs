@@ -3,7 +3,9 @@
 mod common;
 
 use common::Rng;
-use piola::deformable::{forces::element_forces, DeformableDesc, DeformableModel, SimplexMesh};
+use piola::deformable::{
+    forces::element_node_forces, DeformableDesc, DeformableModel, SimplexMesh,
+};
 use piola::material::{Lame, LinearIsotropic, MaterialModel};
 use piola::{Matrix, PiolaError, Vector};
 
@@ -28,7 +30,7 @@ fn b_form_equals_the_face_normal_form_in_3d() {
         let mesh = SimplexMesh::new(x.clone(), vec![0, 1, 2, 3]).unwrap();
         let body = DeformableModel::new(DeformableDesc::new("tet", mesh, linear(), 1.0)).unwrap();
         let p = rng.matrix::<3>();
-        let g = p * body.b[0];
+        let g = p * body.b(0);
         let forces_b: Vec<Vector<3>> = (0..4)
             .map(|i| {
                 if i == 0 {
@@ -76,7 +78,7 @@ fn b_form_equals_the_edge_normal_form_in_2d() {
         let mesh = SimplexMesh::new(x.clone(), vec![0, 1, 2]).unwrap();
         let body = DeformableModel::new(DeformableDesc::new("tri", mesh, linear(), 1.0)).unwrap();
         let p = rng.matrix::<2>();
-        let g = p * body.b[0];
+        let g = p * body.b(0);
         let centroid = (x[0] + x[1] + x[2]) / 3.0;
         for i in 0..3 {
             let f_b = if i == 0 {
@@ -171,12 +173,11 @@ fn element_forces_sum_to_zero() {
         .iter()
         .map(|p| p + 0.1 * rng.vector::<3>())
         .collect();
-    let v = vec![Vector::<3>::zeros(); x.len()];
-    let mut slots = vec![Vector::<3>::zeros(); body.element_count() * 4];
-    element_forces(&body, &x, &v, &vec![0.0; body.element_count()], &mut slots);
-    for g in slots.chunks_exact(4) {
+    for e in 0..body.element_count() {
+        let g = element_node_forces(&body, e, &x, 0.0);
         let sum: Vector<3> = g.iter().sum();
         let scale: f64 = g.iter().map(|f| f.norm()).sum();
+        // Node 0 takes minus the others' sum: zero up to one rounding per term.
         assert!(sum.norm() <= 1e-14 * scale.max(1.0));
     }
 }

@@ -5,7 +5,8 @@ mod common;
 
 use common::Rng;
 use piola::deformable::{
-    forces::internal_forces, Constraint, DeformableDesc, Load, Motion, Region,
+    forces::{internal_forces, ForceScratch},
+    Constraint, DeformableDesc, Load, Motion, Region,
 };
 use piola::integrator::{solve_static, NewtonSettings};
 use piola::material::{Lame, LinearIsotropic, MaterialModel, PlaneMode};
@@ -47,14 +48,14 @@ where
     let c = rng.vector::<D>();
     let x: Vec<Vector<D>> = body.mesh.positions.iter().map(|p| a * p + c).collect();
     let v = vec![Vector::<D>::zeros(); x.len()];
-    let mut slots = vec![Vector::<D>::zeros(); body.element_count() * (D + 1)];
+    let mut scratch = ForceScratch::new(&body);
     let mut f = vec![Vector::<D>::zeros(); x.len()];
     internal_forces(
         &body,
         &x,
         &v,
         &vec![0.0; body.element_count()],
-        &mut slots,
+        &mut scratch,
         &mut f,
     );
     // Force scale: |P| times a facet measure, ~ E * 0.05 * h^(D-1).

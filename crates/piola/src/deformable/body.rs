@@ -98,18 +98,13 @@ pub struct DeformableModel<const D: usize> {
     pub damping: Damping,
     /// `Dm^-1` per element.
     pub dm_inv: Vec<Matrix<D>>,
-    /// `B = -V Dm^-T` per element: its columns are the `b_i` of the notes for
-    /// nodes 1..D, so the node forces are the columns of `G = P B`.
-    pub b: Vec<Matrix<D>>,
     /// Rest measure (volume in 3D, area in 2D) per element.
     pub rest_measure: Vec<f64>,
     /// Lumped node masses: every element gives `rho V / (D + 1)` to each node.
     pub mass: Vec<f64>,
-    /// Per-node incidence (CSR): node n's element-force slots are
-    /// `incidence[incidence_start[n]..incidence_start[n + 1]]`, where slot
-    /// `e * (D + 1) + a` is local node a of element e. Ascending order.
-    pub incidence_start: Vec<u32>,
-    pub incidence: Vec<u32>,
+    /// Fixed partition of the elements for the force accumulation
+    /// (see [`super::forces`]); depends on the mesh only, never on the thread count.
+    pub blocks: Vec<ElementBlock>,
     pub fibers: Vec<Vector<D>>,
     pub constraints: Vec<Constraint<D>>,
     /// Bit k set: axis k of the node is prescribed by a constraint.
@@ -157,7 +152,6 @@ where
         let element_count = mesh.element_count();
         let measure_name = if D == 2 { "area" } else { "volume" };
         let mut dm_inv = Vec::with_capacity(element_count);
-        let mut b = Vec::with_capacity(element_count);
         let mut rest_measure = Vec::with_capacity(element_count);
         let mut mass = vec![0.0; mesh.node_count()];
         for e in 0..element_count {
@@ -192,7 +186,6 @@ where
                 reason: "singular",
             })?;
             dm_inv.push(inv);
-            b.push(-measure * inv.transpose());
             rest_measure.push(measure);
             let node_mass = density * measure / (D + 1) as f64;
             for &n in nodes {
@@ -204,7 +197,7 @@ where
                 "body '{name}': node {n} belongs to no element (it would have zero mass)"
             )));
         }
-        let (incidence_start, incidence) = node_incidence::<D>(&mesh);
+        let blocks = element_blocks::<D>(&mesh);
         let fibers = match fibers {
             Some(f) if f.len() != element_count => {
                 return Err(PiolaError::InvalidInput(format!(
@@ -262,11 +255,9 @@ where
             density,
             damping,
             dm_inv,
-            b,
             rest_measure,
             mass,
-            incidence_start,
-            incidence,
+            blocks,
             fibers,
             constraints,
             constrained_axes,
@@ -297,6 +288,13 @@ where
                 a0 + (a1 - a0) * (t - t0) / (t1 - t0)
             }
         }
+    }
+
+    /// `B = -V Dm^-T` of element e: its columns are the precomputed `b_i` of
+    /// the notes for nodes 1..D (node 0's is minus their sum), so the node
+    /// forces are the columns of `G = P B`.
+    pub fn b(&self, e: usize) -> Matrix<D> {
+        -self.rest_measure[e] * self.dm_inv[e].transpose()
     }
 
     /// Deformation gradient `F = Ds Dm^-1` of element e.
@@ -351,24 +349,36 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
     ds
 }
 
-fn node_incidence<const D: usize>(mesh: &SimplexMesh<D>) -> (Vec<u32>, Vec<u32>)
+/// A contiguous range of elements and the range of node indices they touch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ElementBlock {
+    pub elements: (u32, u32),
+    /// Smallest and one past the largest node index of the block's elements.
+    pub nodes: (u32, u32),
+}
+
+/// Elements per accumulation block: enough work per parallel item, and a
+/// private force buffer that stays in L1/L2 cache on meshes numbered with
+/// locality (structured grids, or any mesh after a bandwidth-reducing ordering).
+pub const BLOCK_ELEMENTS: usize = 2048;
+
+fn element_blocks<const D: usize>(mesh: &SimplexMesh<D>) -> Vec<ElementBlock>
 where
     Dim<D>: Spatial<D>,
 {
-    let mut start = vec![0u32; mesh.node_count() + 1];
-    for &n in &mesh.elements {
-        start[n as usize + 1] += 1;
-    }
-    for i in 0..mesh.node_count() {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut slots = vec![0u32; mesh.elements.len()];
-    for (slot, &n) in mesh.elements.iter().enumerate() {
-        slots[fill[n as usize] as usize] = slot as u32;
-        fill[n as usize] += 1;
-    }
-    (start, slots)
+    let count = mesh.element_count();
+    (0..count.div_ceil(BLOCK_ELEMENTS))
+        .map(|b| {
+            let (first, last) = (b * BLOCK_ELEMENTS, ((b + 1) * BLOCK_ELEMENTS).min(count));
+            let nodes = &mesh.elements[first * (D + 1)..last * (D + 1)];
+            let lo = *nodes.iter().min().expect("a block has elements");
+            let hi = *nodes.iter().max().expect("a block has elements") + 1;
+            ElementBlock {
+                elements: (first as u32, last as u32),
+                nodes: (lo, hi),
+            }
+        })
+        .collect()
 }
 
 /// The evolving part of a deformable body.

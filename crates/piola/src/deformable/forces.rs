@@ -1,53 +1,144 @@
-//! Elastic and viscous node forces, `G = P B` (Teran et al. 2003), and their
-//! differentials.
+//! Elastic and viscous node forces `G = P B`, `B = -V Dm^-T` (Teran et al.
+//! 2003), accumulated deterministically.
 //!
-//! The element pass writes the D + 1 node forces of element e to slots
-//! `e * (D + 1) ..`; the node pass sums each node's slots in the fixed order
-//! of its incidence list. No float sum depends on the thread schedule, so the
-//! result is bitwise identical for any number of threads.
+//! The elements are cut into fixed blocks of consecutive elements (see
+//! [`ElementBlock`]); each block scatters its node forces, in element
+//! order, into a private buffer covering the node range it touches; then
+//! every node sums the buffers that cover it in block order. Blocks depend
+//! on the mesh alone, so every float sum happens in the same order whatever
+//! the number of threads, and the result is bitwise reproducible.
 
 use rayon::prelude::*;
 
-use super::body::{edge_matrix, DeformableModel};
+use super::body::{edge_matrix, DeformableModel, ElementBlock};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::material::{Material, MaterialPoint, MaterialVisitor};
 
-/// Elements per parallel work item: large enough to amortise scheduling,
-/// small enough to balance two to eight threads on the standard beam.
-pub const ELEMENT_CHUNK: usize = 512;
 /// Nodes per parallel work item of the node pass.
 pub const NODE_CHUNK: usize = 1024;
 
-/// Writes the node forces `G = (P(F) + P_d(F, F_dot)) B` of every element to
-/// `slots` (length `elements * (D + 1)`); slot `e * (D + 1) + a` holds the
-/// force on local node a.
-pub fn element_forces<const D: usize>(
+/// Per-block force buffers, allocated once per body.
+#[derive(Debug, Clone)]
+pub struct ForceScratch<const D: usize> {
+    buffers: Vec<Vec<Vector<D>>>,
+}
+
+impl<const D: usize> ForceScratch<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    pub fn new(model: &DeformableModel<D>) -> Self {
+        Self {
+            buffers: model
+                .blocks
+                .iter()
+                .map(|b| vec![Vector::<D>::zeros(); (b.nodes.1 - b.nodes.0) as usize])
+                .collect(),
+        }
+    }
+}
+
+/// Sums `G_e = P_e B_e` over all elements into `out` (overwritten), where
+/// `stress(e, F_e)` gives the first Piola stress of element e at its
+/// deformation gradient.
+pub fn accumulate_forces<const D: usize, S>(
+    model: &DeformableModel<D>,
+    x: &[Vector<D>],
+    scratch: &mut ForceScratch<D>,
+    out: &mut [Vector<D>],
+    stress: S,
+) where
+    Dim<D>: Spatial<D>,
+    S: Fn(usize, &Matrix<D>) -> Matrix<D> + Sync,
+{
+    let blocks = &model.blocks;
+    scratch
+        .buffers
+        .par_iter_mut()
+        .zip(blocks.par_iter())
+        .for_each(|(buffer, block)| {
+            buffer.fill(Vector::<D>::zeros());
+            let lo = block.nodes.0;
+            for e in block.elements.0 as usize..block.elements.1 as usize {
+                let nodes = model.mesh.element(e);
+                let dm_inv = model.dm_inv[e];
+                let f = edge_matrix::<D>(nodes, x) * dm_inv;
+                let p = stress(e, &f);
+                // G = P B = -V P Dm^-T; its columns are the forces on nodes 1..D.
+                let g = (p * dm_inv.transpose()) * (-model.rest_measure[e]);
+                let mut sum = Vector::<D>::zeros();
+                for a in 0..D {
+                    let col = g.column(a).into_owned();
+                    sum += col;
+                    buffer[(nodes[a + 1] - lo) as usize] += col;
+                }
+                buffer[(nodes[0] - lo) as usize] -= sum;
+            }
+        });
+    let buffers = &scratch.buffers;
+    out.par_chunks_mut(NODE_CHUNK)
+        .enumerate()
+        .for_each(|(chunk, forces)| {
+            let first = (chunk * NODE_CHUNK) as u32;
+            let last = first + forces.len() as u32;
+            forces.fill(Vector::<D>::zeros());
+            for (block, buffer) in blocks.iter().zip(buffers) {
+                add_overlap(block, buffer, first, last, forces);
+            }
+        });
+}
+
+/// Adds the part of a block buffer that falls in nodes `[first, last)`.
+#[inline]
+fn add_overlap<const D: usize>(
+    block: &ElementBlock,
+    buffer: &[Vector<D>],
+    first: u32,
+    last: u32,
+    forces: &mut [Vector<D>],
+) {
+    let (lo, hi) = (block.nodes.0.max(first), block.nodes.1.min(last));
+    if lo < hi {
+        let src = &buffer[(lo - block.nodes.0) as usize..(hi - block.nodes.0) as usize];
+        let dst = &mut forces[(lo - first) as usize..(hi - first) as usize];
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d += *s;
+        }
+    }
+}
+
+/// Internal node forces (elastic plus viscous damping) into `out`.
+pub fn internal_forces<const D: usize>(
     model: &DeformableModel<D>,
     x: &[Vector<D>],
     v: &[Vector<D>],
     activations: &[f64],
-    slots: &mut [Vector<D>],
+    scratch: &mut ForceScratch<D>,
+    out: &mut [Vector<D>],
 ) where
     Dim<D>: Spatial<D>,
 {
-    model.material.visit(ElementForcePass {
+    model.material.visit(InternalForces {
         model,
         x,
         v,
         activations,
-        slots,
+        scratch,
+        out,
     });
 }
 
-struct ElementForcePass<'a, const D: usize> {
+/// The explicit force pass, monomorphised per material model.
+struct InternalForces<'a, const D: usize> {
     model: &'a DeformableModel<D>,
     x: &'a [Vector<D>],
     v: &'a [Vector<D>],
     activations: &'a [f64],
-    slots: &'a mut [Vector<D>],
+    scratch: &'a mut ForceScratch<D>,
+    out: &'a mut [Vector<D>],
 }
 
-impl<const D: usize> MaterialVisitor<D> for ElementForcePass<'_, D>
+impl<const D: usize> MaterialVisitor<D> for InternalForces<'_, D>
 where
     Dim<D>: Spatial<D>,
 {
@@ -59,85 +150,61 @@ where
             x,
             v,
             activations,
-            slots,
+            scratch,
+            out,
         } = self;
-        let k = D + 1;
-        let viscous = model.damping.is_viscous();
-        slots
-            .par_chunks_mut(ELEMENT_CHUNK * k)
-            .enumerate()
-            .for_each(|(chunk, out)| {
-                let first = chunk * ELEMENT_CHUNK;
-                for (i, g) in out.chunks_exact_mut(k).enumerate() {
-                    let e = first + i;
-                    let nodes = model.mesh.element(e);
-                    let f = edge_matrix::<D>(nodes, x) * model.dm_inv[e];
-                    let point = MaterialPoint {
-                        fiber: model.fibers[e],
-                        activation: activations[e],
-                    };
-                    let mut p = material.first_piola(&f, &point);
-                    if viscous {
-                        let f_dot = edge_matrix::<D>(nodes, v) * model.dm_inv[e];
-                        p += model.damping.first_piola(&f, &f_dot);
-                    }
-                    write_node_forces(&(p * model.b[e]), g);
-                }
+        let damping = model.damping;
+        if damping.is_viscous() {
+            accumulate_forces(model, x, scratch, out, |e, f| {
+                let point = MaterialPoint {
+                    fiber: model.fibers[e],
+                    activation: activations[e],
+                };
+                let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
+                material.first_piola(f, &point) + damping.first_piola(f, &f_dot)
             });
+        } else {
+            accumulate_forces(model, x, scratch, out, |e, f| {
+                let point = MaterialPoint {
+                    fiber: model.fibers[e],
+                    activation: activations[e],
+                };
+                material.first_piola(f, &point)
+            });
+        }
     }
 }
 
-/// Columns of `G` are the forces on nodes 1..D; node 0 gets minus their sum.
-#[inline(always)]
-pub fn write_node_forces<const D: usize>(g: &Matrix<D>, out: &mut [Vector<D>]) {
-    let mut sum = Vector::<D>::zeros();
-    for a in 0..D {
-        let col = g.column(a).into_owned();
-        sum += col;
-        out[a + 1] = col;
-    }
-    out[0] = -sum;
-}
-
-/// Sum of node n's element slots, in incidence order.
-#[inline(always)]
-pub fn gather_node<const D: usize>(
+/// The D + 1 node forces of one element (elastic only), node order as in the mesh.
+pub fn element_node_forces<const D: usize>(
     model: &DeformableModel<D>,
-    slots: &[Vector<D>],
-    n: usize,
-) -> Vector<D> {
-    let range = model.incidence_start[n] as usize..model.incidence_start[n + 1] as usize;
-    let mut f = Vector::<D>::zeros();
-    for &s in &model.incidence[range] {
-        f += slots[s as usize];
-    }
-    f
-}
-
-/// Internal (elastic + viscous) node forces into `forces` (overwritten).
-pub fn internal_forces<const D: usize>(
-    model: &DeformableModel<D>,
+    e: usize,
     x: &[Vector<D>],
-    v: &[Vector<D>],
-    activations: &[f64],
-    slots: &mut [Vector<D>],
-    forces: &mut [Vector<D>],
-) where
+    activation: f64,
+) -> Vec<Vector<D>>
+where
     Dim<D>: Spatial<D>,
 {
-    element_forces(model, x, v, activations, slots);
-    forces
-        .par_chunks_mut(NODE_CHUNK)
-        .enumerate()
-        .for_each(|(chunk, out)| {
-            for (i, f) in out.iter_mut().enumerate() {
-                *f = gather_node(model, slots, chunk * NODE_CHUNK + i);
-            }
-        });
+    let f = model.deformation_gradient(e, x);
+    let p = model.material.first_piola(
+        &f,
+        &MaterialPoint {
+            fiber: model.fibers[e],
+            activation,
+        },
+    );
+    let g = p * model.b(e);
+    let mut out = vec![Vector::<D>::zeros(); D + 1];
+    for a in 0..D {
+        let col = g.column(a).into_owned();
+        out[a + 1] = col;
+        out[0] -= col;
+    }
+    out
 }
 
-/// The force differential `df = -K dx` of the elastic forces at x
-/// (no damping), evaluated matrix-free: `dF = dDs Dm^-1`, `dG = dP(F; dF) B`.
+/// The force differential `df = -K dx` of the elastic forces at x (no
+/// damping), matrix-free: `dF = dDs Dm^-1`, `dG = dP(F; dF) B`.
 pub fn elastic_force_differential<const D: usize>(
     model: &DeformableModel<D>,
     x: &[Vector<D>],
@@ -147,20 +214,15 @@ pub fn elastic_force_differential<const D: usize>(
 where
     Dim<D>: Spatial<D>,
 {
-    let k = D + 1;
-    let mut slots = vec![Vector::<D>::zeros(); model.element_count() * k];
-    for e in 0..model.element_count() {
-        let nodes = model.mesh.element(e);
-        let f = model.deformation_gradient(e, x);
-        let df = edge_matrix::<D>(nodes, dx) * model.dm_inv[e];
+    let mut scratch = ForceScratch::new(model);
+    let mut out = vec![Vector::<D>::zeros(); model.node_count()];
+    accumulate_forces(model, x, &mut scratch, &mut out, |e, f| {
+        let df = edge_matrix::<D>(model.mesh.element(e), dx) * model.dm_inv[e];
         let point = MaterialPoint {
             fiber: model.fibers[e],
             activation: activations[e],
         };
-        let dp = model.material.first_piola_differential(&f, &df, &point);
-        write_node_forces(&(dp * model.b[e]), &mut slots[e * k..(e + 1) * k]);
-    }
-    (0..model.node_count())
-        .map(|n| gather_node(model, &slots, n))
-        .collect()
+        model.material.first_piola_differential(f, &df, &point)
+    });
+    out
 }

@@ -7,7 +7,10 @@ mod loads;
 mod mesh;
 mod outputs;
 
-pub use body::{edge_matrix, Damping, DeformableDesc, DeformableModel, DeformableState};
+pub use body::{
+    edge_matrix, Damping, DeformableDesc, DeformableModel, DeformableState, ElementBlock,
+    BLOCK_ELEMENTS,
+};
 pub use boundary::{Constraint, Motion, Region};
 pub use loads::Load;
 pub use mesh::{facet_area_normal_at, BoundaryFacet, SimplexMesh};

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use crate::deformable::forces::{element_forces, gather_node, NODE_CHUNK};
+use crate::deformable::forces::{internal_forces, ForceScratch, NODE_CHUNK};
 use crate::deformable::{DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::Result;
@@ -31,7 +31,8 @@ where
 pub struct ExplicitIntegrator<const D: usize> {
     /// Fraction of the CFL limit used by [`ExplicitIntegrator::advance`].
     pub cfl: f64,
-    slots: Vec<Vec<Vector<D>>>,
+    scratch: Vec<ForceScratch<D>>,
+    internal: Vec<Vec<Vector<D>>>,
     external: Vec<Vec<Vector<D>>>,
 }
 
@@ -42,10 +43,11 @@ where
     pub fn new(model: &Model<D>) -> Self {
         Self {
             cfl: 0.5,
-            slots: model
+            scratch: model.deformables.iter().map(ForceScratch::new).collect(),
+            internal: model
                 .deformables
                 .iter()
-                .map(|b| vec![Vector::<D>::zeros(); b.element_count() * (D + 1)])
+                .map(|b| vec![Vector::<D>::zeros(); b.node_count()])
                 .collect(),
             external: model
                 .deformables
@@ -64,15 +66,12 @@ where
             .zip(state.deformables.iter_mut())
             .enumerate()
         {
-            step_body(
-                body,
-                s,
-                model.gravity,
-                t0,
-                dt,
-                &mut self.slots[i],
-                &mut self.external[i],
-            );
+            let buffers = Buffers {
+                scratch: &mut self.scratch[i],
+                internal: &mut self.internal[i],
+                external: &mut self.external[i],
+            };
+            step_body(body, s, model.gravity, t0, dt, buffers);
         }
         state.time = t0 + dt;
     }
@@ -96,21 +95,38 @@ where
     }
 }
 
+struct Buffers<'a, const D: usize> {
+    scratch: &'a mut ForceScratch<D>,
+    internal: &'a mut [Vector<D>],
+    external: &'a mut [Vector<D>],
+}
+
 fn step_body<const D: usize>(
     body: &DeformableModel<D>,
     s: &mut DeformableState<D>,
     gravity: Vector<D>,
     t0: f64,
     dt: f64,
-    slots: &mut [Vector<D>],
-    external: &mut [Vector<D>],
+    buffers: Buffers<'_, D>,
 ) where
     Dim<D>: Spatial<D>,
 {
+    let Buffers {
+        scratch,
+        internal,
+        external,
+    } = buffers;
     if !body.activation.is_empty() {
         s.activations.fill(body.activation_at(t0));
     }
-    element_forces(body, &s.positions, &s.velocities, &s.activations, slots);
+    internal_forces(
+        body,
+        &s.positions,
+        &s.velocities,
+        &s.activations,
+        scratch,
+        internal,
+    );
     let has_loads = !body.loads.is_empty();
     if has_loads {
         external.fill(Vector::<D>::zeros());
@@ -119,7 +135,7 @@ fn step_body<const D: usize>(
         }
     }
     let mass_damping = body.damping.mass;
-    let slots = &*slots;
+    let internal = &*internal;
     let external = &*external;
     s.positions
         .par_chunks_mut(NODE_CHUNK)
@@ -129,7 +145,7 @@ fn step_body<const D: usize>(
             for (i, (x, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
                 let n = chunk * NODE_CHUNK + i;
                 let m = body.mass[n];
-                let mut f = gather_node(body, slots, n) - *v * (mass_damping * m);
+                let mut f = internal[n] - *v * (mass_damping * m);
                 if has_loads {
                     f += external[n];
                 }

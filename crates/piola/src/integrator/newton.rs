@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 
 use super::sparse::SparseSpd;
-use crate::deformable::forces::{gather_node, write_node_forces, ELEMENT_CHUNK};
+use crate::deformable::forces::{accumulate_forces, ForceScratch};
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
@@ -123,29 +123,27 @@ where
         elements + nodes
     }
 
-    /// grad E(x) into `grad` (per node), using `slots` as element scratch.
-    pub fn gradient(&self, x: &[Vector<D>], slots: &mut [Vector<D>], grad: &mut [Vector<D>]) {
+    /// grad E(x) into `grad` (per node); `forces` receives the internal forces.
+    pub fn gradient(
+        &self,
+        x: &[Vector<D>],
+        scratch: &mut ForceScratch<D>,
+        forces: &mut [Vector<D>],
+        grad: &mut [Vector<D>],
+    ) {
         let body = self.body;
-        let k = D + 1;
-        slots
-            .par_chunks_mut(ELEMENT_CHUNK * k)
-            .enumerate()
-            .for_each(|(chunk, out)| {
-                for (i, g) in out.chunks_exact_mut(k).enumerate() {
-                    let e = chunk * ELEMENT_CHUNK + i;
-                    let f = body.deformation_gradient(e, x);
-                    let mut p = body.material.first_piola(&f, &self.point(e));
-                    if let Some(pd) = self.viscous_stress(e, &f) {
-                        p += pd;
-                    }
-                    write_node_forces(&(p * body.b[e]), g);
-                }
-            });
-        let slots = &*slots;
+        accumulate_forces(body, x, scratch, forces, |e, f| {
+            let p = body.material.first_piola(f, &self.point(e));
+            match self.viscous_stress(e, f) {
+                Some(pd) => p + pd,
+                None => p,
+            }
+        });
+        let forces = &*forces;
         grad.par_iter_mut().enumerate().for_each(|(n, g)| {
-            // The slots hold forces, minus the gradient of the elastic energy.
+            // Internal forces are minus the gradient of the internal energy.
             let m = body.mass[n];
-            let mut v = -gather_node(body, slots, n) - self.external[n];
+            let mut v = -forces[n] - self.external[n];
             if let Some((x_hat, inv_dt2)) = self.inertia {
                 v += (x[n] - x_hat[n]) * (m * inv_dt2);
             }
@@ -214,24 +212,29 @@ fn add_viscous_tangent<const D: usize>(
     }
 }
 
-/// Sum of `f(i)` for i in 0..n in fixed chunks of `ELEMENT_CHUNK`, partial
+/// Items per parallel work item of the sums and element loops here.
+const CHUNK: usize = 1024;
+
+/// Sum of `f(i)` for i in 0..n in fixed chunks of `CHUNK`, partial
 /// sums added in chunk order: deterministic for any thread count.
 fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
-    let chunks = n.div_ceil(ELEMENT_CHUNK);
+    let chunks = n.div_ceil(CHUNK);
     let partial: Vec<f64> = (0..chunks)
         .into_par_iter()
-        .map(|c| {
-            (c * ELEMENT_CHUNK..((c + 1) * ELEMENT_CHUNK).min(n))
-                .map(&f)
-                .sum()
-        })
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
         .collect();
     partial.iter().sum()
 }
 
-/// Newton solver state for one body: the free-DOF numbering, the sparse
-/// pattern with its symbolic factorisation, and scratch buffers.
+/// Newton solver state for one body: the linearised system (free-DOF
+/// numbering, sparse pattern with its symbolic factorisation) and scratch.
 pub(crate) struct NewtonSolver<const D: usize> {
+    system: LinearSystem,
+    buffers: Buffers<D>,
+}
+
+/// DOF numbering, matrix, and the map from element Hessians to it.
+struct LinearSystem {
     /// Free index of DOF `node * D + axis`, or `u32::MAX` if prescribed.
     dof: Vec<u32>,
     matrix: SparseSpd,
@@ -239,9 +242,14 @@ pub(crate) struct NewtonSolver<const D: usize> {
     /// (`u32::MAX` when it is prescribed or in the upper triangle).
     entries: Vec<u32>,
     element_hessians: Vec<f64>,
-    slots: Vec<Vector<D>>,
-    grad: Vec<Vector<D>>,
     rhs: Vec<f64>,
+}
+
+/// Per-node scratch of the minimisation.
+struct Buffers<const D: usize> {
+    scratch: ForceScratch<D>,
+    forces: Vec<Vector<D>>,
+    grad: Vec<Vector<D>>,
     trial: Vec<Vector<D>>,
 }
 
@@ -293,18 +301,37 @@ where
             }
         }
         Ok(Self {
-            dof,
-            element_hessians: vec![0.0; entries.len()],
-            entries,
-            matrix,
-            slots: vec![Vector::<D>::zeros(); body.element_count() * (D + 1)],
-            grad: vec![Vector::<D>::zeros(); body.node_count()],
-            rhs: vec![0.0; free],
-            trial: vec![Vector::<D>::zeros(); body.node_count()],
+            system: LinearSystem {
+                dof,
+                element_hessians: vec![0.0; entries.len()],
+                entries,
+                matrix,
+                rhs: vec![0.0; free],
+            },
+            buffers: Buffers {
+                scratch: ForceScratch::new(body),
+                forces: vec![Vector::<D>::zeros(); body.node_count()],
+                grad: vec![Vector::<D>::zeros(); body.node_count()],
+                trial: vec![Vector::<D>::zeros(); body.node_count()],
+            },
         })
     }
 
-    fn free_norm(&self, g: &[Vector<D>]) -> f64 {
+    /// Minimises the potential over the free DOFs starting from `x`
+    /// (prescribed DOFs of `x` must already hold their values).
+    pub fn minimise(
+        &mut self,
+        potential: &Potential<'_, D>,
+        x: &mut [Vector<D>],
+        settings: &NewtonSettings,
+    ) -> Result<NewtonReport> {
+        self.system
+            .minimise(potential, x, settings, &mut self.buffers)
+    }
+}
+
+impl LinearSystem {
+    fn free_norm<const D: usize>(&self, g: &[Vector<D>]) -> f64 {
         let mut s = 0.0;
         for (n, gn) in g.iter().enumerate() {
             for k in 0..D {
@@ -316,15 +343,18 @@ where
         s.sqrt()
     }
 
-    fn assemble(&mut self, potential: &Potential<'_, D>, x: &[Vector<D>]) {
+    fn assemble<const D: usize>(&mut self, potential: &Potential<'_, D>, x: &[Vector<D>])
+    where
+        Dim<D>: Spatial<D>,
+    {
         let body = potential.body;
         let local2 = ((D + 1) * D).pow(2);
         self.element_hessians
-            .par_chunks_mut(local2 * ELEMENT_CHUNK)
+            .par_chunks_mut(local2 * CHUNK)
             .enumerate()
             .for_each(|(chunk, out)| {
                 for (i, h) in out.chunks_exact_mut(local2).enumerate() {
-                    potential.element_hessian(chunk * ELEMENT_CHUNK + i, x, h);
+                    potential.element_hessian(chunk * CHUNK + i, x, h);
                 }
             });
         let values = &mut self.matrix.values;
@@ -352,34 +382,23 @@ where
         }
     }
 
-    /// Minimises the potential over the free DOFs starting from `x`
-    /// (prescribed DOFs of `x` must already hold their values).
-    pub fn minimise(
+    fn minimise<const D: usize>(
         &mut self,
         potential: &Potential<'_, D>,
         x: &mut [Vector<D>],
         settings: &NewtonSettings,
-    ) -> Result<NewtonReport> {
-        let mut grad = std::mem::take(&mut self.grad);
-        let mut slots = std::mem::take(&mut self.slots);
-        let mut trial = std::mem::take(&mut self.trial);
-        let result = self.minimise_with(potential, x, settings, &mut grad, &mut slots, &mut trial);
-        self.grad = grad;
-        self.slots = slots;
-        self.trial = trial;
-        result
-    }
-
-    fn minimise_with(
-        &mut self,
-        potential: &Potential<'_, D>,
-        x: &mut [Vector<D>],
-        settings: &NewtonSettings,
-        grad: &mut [Vector<D>],
-        slots: &mut [Vector<D>],
-        trial: &mut [Vector<D>],
-    ) -> Result<NewtonReport> {
-        potential.gradient(x, slots, grad);
+        buffers: &mut Buffers<D>,
+    ) -> Result<NewtonReport>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let Buffers {
+            scratch,
+            forces,
+            grad,
+            trial,
+        } = buffers;
+        potential.gradient(x, scratch, forces, grad);
         let g0 = self.free_norm(grad).max(self.free_norm(potential.external));
         if !g0.is_finite() {
             return Err(PiolaError::NonFinite {
@@ -448,7 +467,7 @@ where
                 return Ok(report);
             }
             x.copy_from_slice(trial);
-            potential.gradient(x, slots, grad);
+            potential.gradient(x, scratch, forces, grad);
             report.relative_residual = self.free_norm(grad) / g0;
             if report.relative_residual <= settings.tolerance {
                 report.converged = true;
@@ -507,7 +526,8 @@ mod tests {
         };
         let mut h = vec![0.0; 144];
         pot.element_hessian(0, &x, &mut h);
-        let mut slots = vec![Vector::<3>::zeros(); 4];
+        let mut scratch = ForceScratch::new(&body);
+        let mut forces = vec![Vector::<3>::zeros(); 4];
         let (mut gp, mut gm) = (vec![Vector::<3>::zeros(); 4], vec![Vector::<3>::zeros(); 4]);
         let eps = 1e-6;
         for col in 0..12 {
@@ -515,8 +535,8 @@ mod tests {
             let mut xm = x.clone();
             xp[col / 3][col % 3] += eps;
             xm[col / 3][col % 3] -= eps;
-            pot.gradient(&xp, &mut slots, &mut gp);
-            pot.gradient(&xm, &mut slots, &mut gm);
+            pot.gradient(&xp, &mut scratch, &mut forces, &mut gp);
+            pot.gradient(&xm, &mut scratch, &mut forces, &mut gm);
             for row in 0..12 {
                 let fd = (gp[row / 3][row % 3] - gm[row / 3][row % 3]) / (2.0 * eps);
                 // Node-mass diagonal terms are added at assembly, not in the element Hessian.
@@ -535,7 +555,7 @@ mod tests {
             }
         }
         // The energy gradient is consistent with the energy (central difference).
-        pot.gradient(&x, &mut slots, &mut gp);
+        pot.gradient(&x, &mut scratch, &mut forces, &mut gp);
         for col in 0..12 {
             let mut xp = x.clone();
             let mut xm = x.clone();

@@ -1,4 +1,4 @@
 //! Output writers.
 
-pub mod vtk;
 pub mod series;
+pub mod vtk;

@@ -27,7 +27,11 @@ impl FrameSeries {
             stats,
             "time,kinetic_energy,elastic_energy,gravitational_energy,momentum_x,momentum_y,momentum_z,angular_momentum_x,angular_momentum_y,angular_momentum_z,steps"
         )?;
-        Ok(Self { dir: dir.to_path_buf(), frames: Vec::new(), stats })
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            frames: Vec::new(),
+            stats,
+        })
     }
 
     pub fn dir(&self) -> &Path {
@@ -39,7 +43,12 @@ impl FrameSeries {
     }
 
     /// Appends a frame; `steps` is the number of time steps taken so far.
-    pub fn write_frame<const D: usize>(&mut self, model: &Model<D>, state: &State<D>, steps: usize) -> io::Result<()>
+    pub fn write_frame<const D: usize>(
+        &mut self,
+        model: &Model<D>,
+        state: &State<D>,
+        steps: usize,
+    ) -> io::Result<()>
     where
         Dim<D>: Spatial<D>,
     {
@@ -53,7 +62,12 @@ impl FrameSeries {
             let offset = positions.len() as u32;
             elements.extend(body.mesh.elements.iter().map(|n| n + offset));
             positions.extend_from_slice(&s.positions);
-            displacement.extend(s.positions.iter().zip(&body.mesh.positions).map(|(x, r)| pad3(&(x - r))));
+            displacement.extend(
+                s.positions
+                    .iter()
+                    .zip(&body.mesh.positions)
+                    .map(|(x, r)| pad3(&(x - r))),
+            );
             velocity.extend(s.velocities.iter().map(pad3));
             for out in element_outputs(body, &s.positions, &s.activations) {
                 j.push(out.volume_ratio);
@@ -62,15 +76,26 @@ impl FrameSeries {
             activation.extend_from_slice(&s.activations);
         }
         let mut w = BufWriter::new(File::create(self.dir.join(&name))?);
-        let points = [Field::Vector("displacement", &displacement), Field::Vector("velocity", &velocity)];
-        let cells = [Field::Scalar("J", &j), Field::Scalar("von_mises", &von_mises), Field::Scalar("activation", &activation)];
+        let points = [
+            Field::Vector("displacement", &displacement),
+            Field::Vector("velocity", &velocity),
+        ];
+        let cells = [
+            Field::Scalar("J", &j),
+            Field::Scalar("von_mises", &von_mises),
+            Field::Scalar("activation", &activation),
+        ];
         write_vtu(&mut w, &positions, &elements, &points, &cells)?;
         w.flush()?;
         self.frames.push((state.time, name));
         let p = model.linear_momentum(state);
         let l = model.angular_momentum(state);
         let p3 = pad3(&p);
-        let l3 = if D == 3 { [l[0], l[1], l[2]] } else { [0.0, 0.0, l[0]] };
+        let l3 = if D == 3 {
+            [l[0], l[1], l[2]]
+        } else {
+            [0.0, 0.0, l[0]]
+        };
         writeln!(
             self.stats,
             "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{steps}",

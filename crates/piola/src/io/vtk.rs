@@ -136,7 +136,10 @@ mod tests {
             &mut out,
             &x,
             &[0, 1, 2],
-            &[Field::Vector("velocity", &x.iter().map(pad3).collect::<Vec<_>>())],
+            &[Field::Vector(
+                "velocity",
+                &x.iter().map(pad3).collect::<Vec<_>>(),
+            )],
             &[Field::Scalar("J", &[1.0])],
         )
         .unwrap();
