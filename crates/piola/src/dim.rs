@@ -5,7 +5,7 @@
 //! dimension (determinant, cofactor, rotation-variant SVD, the measure of a
 //! simplex) live in the [`Spatial`] implementations for `Dim<2>` and `Dim<3>`.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
 /// A point or vector in D-dimensional space.
 pub type Vector<const D: usize> = SVector<f64, D>;
@@ -48,6 +48,43 @@ pub trait Spatial<const D: usize>: Send + Sync + 'static {
     /// returns the facet's area-weighted normal (measure times unit normal,
     /// orientation given by the right-hand rule of the edges).
     fn facet_area_normal(edges: &[Vector<D>]) -> Vector<D>;
+
+    /// Voigt order of the independent components of a symmetric D x D tensor:
+    /// `xx, yy, zz, yz, xz, xy` in 3D and `xx, yy, xy` in 2D (normal
+    /// components first, then shears).
+    const VOIGT: &'static [(usize, usize)];
+
+    /// The symmetric part of `m` projected onto the cone of positive
+    /// semi-definite matrices: eigenvalues clamped at zero, eigenvectors kept
+    /// (the nearest PSD matrix in the Frobenius norm).
+    fn project_psd(m: &Matrix<D>) -> Matrix<D>;
+
+    /// A tangent flattened to a D² x D² matrix (row `k D + l` holds `dP_kl`,
+    /// column `i D + j` is `dF_ij`), symmetrised and projected onto the PSD
+    /// cone like [`Spatial::project_psd`].
+    fn project_tangent_psd(t: &Tangent<D>) -> Tangent<D>;
+}
+
+/// Rebuild `Q diag(max(l, 0)) Q^T` from a symmetric eigendecomposition.
+fn clamped_recompose<const N: usize>(
+    eigen: SymmetricEigen<f64, nalgebra::Const<N>>,
+) -> SMatrix<f64, N, N> {
+    let q = eigen.eigenvectors;
+    let l = eigen.eigenvalues.map(|x| x.max(0.0));
+    q * SMatrix::<f64, N, N>::from_diagonal(&l) * q.transpose()
+}
+
+/// Flatten a tangent to the N x N matrix (N = D²) of the map `dF -> dP`.
+fn flatten_tangent<const D: usize, const N: usize>(t: &Tangent<D>) -> SMatrix<f64, N, N> {
+    debug_assert_eq!(N, D * D);
+    SMatrix::<f64, N, N>::from_fn(|row, col| t[col / D][col % D][(row / D, row % D)])
+}
+
+fn unflatten_tangent<const D: usize, const N: usize>(m: &SMatrix<f64, N, N>) -> Tangent<D> {
+    debug_assert_eq!(N, D * D);
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| Matrix::<D>::from_fn(|k, l| m[(k * D + l, i * D + j)]))
+    })
 }
 
 impl Spatial<2> for Dim<2> {
@@ -76,6 +113,19 @@ impl Spatial<2> for Dim<2> {
         // A 2D facet is one edge e; its normal (e_y, -e_x) has length |e|.
         let e = edges[0];
         Vector::<2>::new(e.y, -e.x)
+    }
+
+    const VOIGT: &'static [(usize, usize)] = &[(0, 0), (1, 1), (0, 1)];
+
+    fn project_psd(m: &Matrix<2>) -> Matrix<2> {
+        clamped_recompose(SymmetricEigen::new(0.5 * (m + m.transpose())))
+    }
+
+    fn project_tangent_psd(t: &Tangent<2>) -> Tangent<2> {
+        let m = flatten_tangent::<2, 4>(t);
+        unflatten_tangent::<2, 4>(&clamped_recompose(SymmetricEigen::new(
+            0.5 * (m + m.transpose()),
+        )))
     }
 }
 
@@ -114,6 +164,19 @@ impl Spatial<3> for Dim<3> {
     fn facet_area_normal(edges: &[Vector<3>]) -> Vector<3> {
         // Area-weighted normal of a triangle: half the cross product of two edges.
         0.5 * edges[0].cross(&edges[1])
+    }
+
+    const VOIGT: &'static [(usize, usize)] = &[(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
+
+    fn project_psd(m: &Matrix<3>) -> Matrix<3> {
+        clamped_recompose(SymmetricEigen::new(0.5 * (m + m.transpose())))
+    }
+
+    fn project_tangent_psd(t: &Tangent<3>) -> Tangent<3> {
+        let m = flatten_tangent::<3, 9>(t);
+        unflatten_tangent::<3, 9>(&clamped_recompose(SymmetricEigen::new(
+            0.5 * (m + m.transpose()),
+        )))
     }
 }
 
@@ -171,9 +234,32 @@ mod tests {
         let m = sample3();
         let dm = Matrix::<3>::new(0.3, 0.1, -0.2, 0.5, -0.4, 0.2, 0.1, 0.6, -0.3);
         let h = 1e-6;
-        let fd = (Dim::<3>::cofactor(&(m + h * dm)) - Dim::<3>::cofactor(&(m - h * dm))) / (2.0 * h);
+        let fd =
+            (Dim::<3>::cofactor(&(m + h * dm)) - Dim::<3>::cofactor(&(m - h * dm))) / (2.0 * h);
         let an = Dim::<3>::cofactor_differential(&m, &dm);
         // Central differences of a quadratic are exact up to rounding (~1e-10 here).
         assert!((fd - an).norm() < 1e-8 * an.norm());
+    }
+
+    #[test]
+    fn psd_projection_clamps_negative_eigenvalues_only() {
+        let m = Matrix::<3>::new(2.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.5);
+        let p = Dim::<3>::project_psd(&m);
+        // Eigen-solver rounding only.
+        assert!((p - Matrix::<3>::from_diagonal(&Vector::<3>::new(2.0, 0.0, 0.5))).norm() < 1e-14);
+        // A PSD tangent (dP = sym(dF)) is left unchanged.
+        let t: Tangent<2> = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let mut e = Matrix::<2>::zeros();
+                e[(i, j)] = 1.0;
+                0.5 * (e + e.transpose())
+            })
+        });
+        let p = Dim::<2>::project_tangent_psd(&t);
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((p[i][j] - t[i][j]).norm() < 1e-14);
+            }
+        }
     }
 }

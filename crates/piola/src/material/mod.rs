@@ -2,11 +2,24 @@
 //! stress `P(F)`, its differential `dP(F; dF)`, and a definiteness-fixed
 //! stress derivative for implicit solves.
 
+mod corotated;
+pub mod invertible;
 mod lame;
+mod linear_anisotropic;
 mod linear_isotropic;
+mod muscle;
+mod neo_hookean;
+mod st_venant_kirchhoff;
+mod stable_neo_hookean;
 
+pub use corotated::Corotated;
 pub use lame::{Lame, PlaneMode};
+pub use linear_anisotropic::{LinearAnisotropic, Voigt};
 pub use linear_isotropic::LinearIsotropic;
+pub use muscle::Muscle;
+pub use neo_hookean::NeoHookean;
+pub use st_venant_kirchhoff::StVenantKirchhoff;
+pub use stable_neo_hookean::StableNeoHookean;
 
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
 
@@ -81,3 +94,118 @@ where
         })
     })
 }
+
+/// Any of the constitutive models, for bodies that choose one at run time.
+///
+/// It implements [`Material`] itself by dispatching (one `match` per call);
+/// hot loops should instead call [`MaterialModel::visit`] once, outside the
+/// loop, so the loop body is monomorphised for the concrete model.
+// The anisotropic variant carries its 6x6 and reduced 3x3 stiffness inline
+// (~380 bytes). A body stores one model, not one per element, so the size is
+// immaterial, and keeping it inline keeps the enum `Copy` and free of a
+// pointer chase in the force loop.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MaterialModel {
+    LinearIsotropic(LinearIsotropic),
+    LinearAnisotropic(LinearAnisotropic),
+    StVenantKirchhoff(StVenantKirchhoff),
+    Corotated(Corotated),
+    NeoHookean(NeoHookean),
+    StableNeoHookean(StableNeoHookean),
+    Muscle(Muscle),
+}
+
+/// A computation generic over the model, run by [`MaterialModel::visit`].
+pub trait MaterialVisitor<const D: usize>
+where
+    Dim<D>: Spatial<D>,
+{
+    type Output;
+    fn visit<M: Material<D>>(self, material: &M) -> Self::Output;
+}
+
+impl MaterialModel {
+    /// Run `visitor` with the concrete model (static dispatch inside).
+    pub fn visit<const D: usize, V: MaterialVisitor<D>>(&self, visitor: V) -> V::Output
+    where
+        Dim<D>: Spatial<D>,
+    {
+        match self {
+            Self::LinearIsotropic(m) => visitor.visit(m),
+            Self::LinearAnisotropic(m) => visitor.visit(m),
+            Self::StVenantKirchhoff(m) => visitor.visit(m),
+            Self::Corotated(m) => visitor.visit(m),
+            Self::NeoHookean(m) => visitor.visit(m),
+            Self::StableNeoHookean(m) => visitor.visit(m),
+            Self::Muscle(m) => visitor.visit(m),
+        }
+    }
+
+    /// The model as a trait object (for code that is not performance critical).
+    pub fn as_material<const D: usize>(&self) -> &dyn Material<D>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        match self {
+            Self::LinearIsotropic(m) => m,
+            Self::LinearAnisotropic(m) => m,
+            Self::StVenantKirchhoff(m) => m,
+            Self::Corotated(m) => m,
+            Self::NeoHookean(m) => m,
+            Self::StableNeoHookean(m) => m,
+            Self::Muscle(m) => m,
+        }
+    }
+}
+
+impl<const D: usize> Material<D> for MaterialModel
+where
+    Dim<D>: Spatial<D>,
+{
+    fn energy_density(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> f64 {
+        self.as_material::<D>().energy_density(f, point)
+    }
+
+    fn first_piola(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        self.as_material::<D>().first_piola(f, point)
+    }
+
+    fn first_piola_differential(
+        &self,
+        f: &Matrix<D>,
+        df: &Matrix<D>,
+        point: &MaterialPoint<D>,
+    ) -> Matrix<D> {
+        self.as_material::<D>()
+            .first_piola_differential(f, df, point)
+    }
+
+    fn stress_derivative_definite(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Tangent<D> {
+        self.as_material::<D>().stress_derivative_definite(f, point)
+    }
+
+    fn wave_modulus(&self) -> f64 {
+        self.as_material::<D>().wave_modulus()
+    }
+}
+
+macro_rules! impl_from_model {
+    ($($model:ident),*) => {
+        $(impl From<$model> for MaterialModel {
+            fn from(m: $model) -> Self {
+                Self::$model(m)
+            }
+        })*
+    };
+}
+
+impl_from_model!(
+    LinearIsotropic,
+    LinearAnisotropic,
+    StVenantKirchhoff,
+    Corotated,
+    NeoHookean,
+    StableNeoHookean,
+    Muscle
+);

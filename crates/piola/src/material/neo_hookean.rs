@@ -1,0 +1,121 @@
+//! Compressible Neo-Hookean elasticity (Bonet & Wood, "Nonlinear continuum
+//! mechanics for finite element analysis", eq. 6.27):
+//! `psi = mu/2 (I1 - D) - mu ln J + lambda/2 (ln J)²`,
+//! `P = mu (F - F^-T) + lambda ln J F^-T`, with `I1 = |F|²`, `J = det F`.
+//!
+//! Written as `psi = mu/2 (I1 - D) + h(J)`, `P = mu F + h'(J) cof(F)` (using
+//! `F^-T = cof(F)/J`), the only term that is undefined for collapsed or
+//! inverted elements is `h`. Below the inversion threshold `J < J0` the
+//! model uses the C² extension of `h` by its second-order Taylor polynomial
+//! at `J0` (see [`super::invertible`]; Irving, Teran & Fedkiw 2004, section
+//! 5): energy, stress and stress derivative are then defined and finite for
+//! every F, continuous across `J0`, `P = dpsi/dF` holds on both sides, and
+//! since `h'(J) < 0` and `h'' > 0` for `J < 1` the extension pushes any
+//! compressed, collapsed or inverted element back towards `J > 0`. Both
+//! branches are closed form: no SVD on the force path.
+
+use super::invertible::{
+    definite_tangent, determinant_derivatives, extend_below, Jet, PrincipalEnergy,
+};
+use super::{Lame, Material, MaterialPoint};
+use crate::dim::{ddot, Dim, Matrix, Spatial, Tangent, Vector};
+use crate::error::{PiolaError, Result};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeoHookean {
+    pub lame: Lame,
+    /// `J0`: below this volume ratio the volumetric energy is extrapolated.
+    pub inversion_threshold: f64,
+}
+
+impl NeoHookean {
+    /// Default `J0`. Elements of physical solids rarely lose more than 80% of
+    /// their volume, so the exact model is kept where it matters, while the
+    /// extension's restoring stiffness `h''(J0)` stays moderate.
+    pub const DEFAULT_INVERSION_THRESHOLD: f64 = 0.2;
+
+    /// `lame` as given (for a 2D model pass `lame.for_plane(mode)`), with the
+    /// default inversion threshold.
+    pub fn new(lame: Lame) -> Self {
+        Self {
+            lame,
+            inversion_threshold: Self::DEFAULT_INVERSION_THRESHOLD,
+        }
+    }
+
+    /// The same with threshold `J0`, which must lie in (0, 1).
+    pub fn with_inversion_threshold(lame: Lame, inversion_threshold: f64) -> Result<Self> {
+        if !(inversion_threshold > 0.0 && inversion_threshold < 1.0) {
+            return Err(PiolaError::InvalidMaterial(format!(
+                "neo-Hookean inversion_threshold {inversion_threshold} must lie in the open interval (0, 1)"
+            )));
+        }
+        Ok(Self {
+            lame,
+            inversion_threshold,
+        })
+    }
+
+    /// `h(J) = -mu ln J + lambda/2 (ln J)²` and its derivatives, extended below `J0`.
+    fn volumetric(&self, j: f64) -> Jet {
+        let (mu, lambda) = (self.lame.mu, self.lame.lambda);
+        extend_below(j, self.inversion_threshold, |j| {
+            let l = j.ln();
+            Jet {
+                value: -mu * l + 0.5 * lambda * l * l,
+                d1: (lambda * l - mu) / j,
+                d2: (mu + lambda - lambda * l) / (j * j),
+            }
+        })
+    }
+}
+
+impl<const D: usize> Material<D> for NeoHookean
+where
+    Dim<D>: Spatial<D>,
+{
+    fn energy_density(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> f64 {
+        let h = self.volumetric(Dim::<D>::determinant(f));
+        0.5 * self.lame.mu * (f.norm_squared() - D as f64) + h.value
+    }
+
+    fn first_piola(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Matrix<D> {
+        let h = self.volumetric(Dim::<D>::determinant(f));
+        self.lame.mu * f + Dim::<D>::cofactor(f) * h.d1
+    }
+
+    fn first_piola_differential(
+        &self,
+        f: &Matrix<D>,
+        df: &Matrix<D>,
+        _: &MaterialPoint<D>,
+    ) -> Matrix<D> {
+        // dJ = cof(F) : dF.
+        let h = self.volumetric(Dim::<D>::determinant(f));
+        let cof = Dim::<D>::cofactor(f);
+        self.lame.mu * df
+            + cof * (h.d2 * ddot(&cof, df))
+            + Dim::<D>::cofactor_differential(f, df) * h.d1
+    }
+
+    fn stress_derivative_definite(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Tangent<D> {
+        definite_tangent(self, f)
+    }
+
+    fn wave_modulus(&self) -> f64 {
+        self.lame.lambda + 2.0 * self.lame.mu
+    }
+}
+
+impl<const D: usize> PrincipalEnergy<D> for NeoHookean {
+    fn principal_stress(&self, s: &Vector<D>) -> Vector<D> {
+        let (j, dj, _) = determinant_derivatives(s);
+        self.lame.mu * s + dj * self.volumetric(j).d1
+    }
+
+    fn principal_hessian(&self, s: &Vector<D>) -> Matrix<D> {
+        let (j, dj, ddj) = determinant_derivatives(s);
+        let h = self.volumetric(j);
+        Matrix::<D>::identity() * self.lame.mu + dj * dj.transpose() * h.d2 + ddj * h.d1
+    }
+}
