@@ -652,3 +652,85 @@ fn wave_moduli_are_the_rest_stiffness() {
     // Eigen-solver rounding.
     assert!((m - (3.0 * l.lambda + 2.0 * l.mu)).abs() < 1e-12 * m);
 }
+
+fn check_restoring<const D: usize>(seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut rng = Rng::new(seed);
+    let p = MaterialPoint::<D>::default();
+    let invertible: Vec<(&str, MaterialModel)> = vec![
+        ("corotated", Corotated::new(lame()).into()),
+        ("neo-Hookean", NeoHookean::new(lame()).into()),
+        (
+            "stable neo-Hookean",
+            StableNeoHookean::new(lame()).unwrap().into(),
+        ),
+    ];
+    for (name, model) in invertible {
+        for last in [0.0, -0.05, -0.3, -1.0, -3.0] {
+            let mut s = Vector::<D>::from_element(1.0);
+            s[0] = 1.2;
+            s[D - 1] = last;
+            let (q1, q2) = (rng.rotation::<D>(), rng.rotation::<D>());
+            let f = q1 * Matrix::<D>::from_diagonal(&s) * q2.transpose();
+            let stress = model.first_piola(&f, &p);
+            assert!(
+                stress.iter().all(|x| x.is_finite()),
+                "{D}D {name}: non-finite P at s_min = {last}"
+            );
+            assert!(model.energy_density(&f, &p).is_finite());
+            // Growing the inverted/collapsed direction back must lower the energy.
+            let mut e = Matrix::<D>::zeros();
+            e[(D - 1, D - 1)] = 1.0;
+            let towards_uninverted = q1 * e * q2.transpose();
+            let slope = piola::dim::ddot(&stress, &towards_uninverted);
+            assert!(
+                slope < 0.0,
+                "{D}D {name}: not restoring at s_min = {last} (dpsi = {slope})"
+            );
+        }
+    }
+}
+
+#[test]
+fn invertible_models_are_finite_and_restoring_when_collapsed_or_inverted_2d() {
+    check_restoring::<2>(20);
+}
+
+#[test]
+fn invertible_models_are_finite_and_restoring_when_collapsed_or_inverted_3d() {
+    check_restoring::<3>(21);
+}
+
+#[test]
+fn neo_hookean_is_continuous_across_the_inversion_threshold() {
+    let model = NeoHookean::new(lame());
+    let p = MaterialPoint::<3>::default();
+    let j0 = model.inversion_threshold;
+    let mut rng = Rng::new(22);
+    let (q1, q2) = (rng.rotation::<3>(), rng.rotation::<3>());
+    // F with J = j0 (1 + t): stretches (1.3, 0.8, j0 (1 + t) / 1.04).
+    let at = |t: f64| {
+        q1 * Matrix::<3>::from_diagonal(&Vector::<3>::new(1.3, 0.8, j0 * (1.0 + t) / 1.04))
+            * q2.transpose()
+    };
+    let (below, above) = (at(-1e-9), at(1e-9));
+    let df = rng.matrix::<3>();
+    // A C² energy changes by O(|dF|) = 1e-9 relative over a step of 2e-9 in J.
+    let psi = (
+        model.energy_density(&below, &p),
+        model.energy_density(&above, &p),
+    );
+    assert!((psi.0 - psi.1).abs() < 1e-7 * psi.1.abs(), "energy {psi:?}");
+    let err = relative_error(
+        &model.first_piola(&below, &p),
+        &model.first_piola(&above, &p),
+    );
+    assert!(err < 1e-7, "stress jump {err:.3e}");
+    let err = relative_error(
+        &model.first_piola_differential(&below, &df, &p),
+        &model.first_piola_differential(&above, &df, &p),
+    );
+    assert!(err < 1e-7, "stress derivative jump {err:.3e}");
+}
