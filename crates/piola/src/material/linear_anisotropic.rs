@@ -205,3 +205,49 @@ where
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::SVector;
+
+    /// A fully coupled SPD stiffness (fixed numbers, diagonally dominant).
+    fn coupled() -> Voigt {
+        Voigt::from_fn(|a, b| {
+            if a == b {
+                10.0 + a as f64
+            } else {
+                1.0 / (1.0 + (a + b) as f64)
+            }
+        })
+    }
+
+    #[test]
+    fn plane_stress_condensation_zeroes_the_out_of_plane_stress() {
+        let m = LinearAnisotropic::new(coupled(), PlaneMode::PlaneStress).unwrap();
+        let c = m.voigt();
+        let e_a = SVector::<f64, 3>::new(0.3, -0.2, 0.5);
+        // Out-of-plane strains that make sigma_b = 0: e_b = -C_bb^-1 C_ba e_a.
+        let bb = SMatrix::<f64, 3, 3>::from_fn(|i, j| c[(OUT_OF_PLANE[i], OUT_OF_PLANE[j])]);
+        let ba = SMatrix::<f64, 3, 3>::from_fn(|i, j| c[(OUT_OF_PLANE[i], IN_PLANE[j])]);
+        let e_b = -bb.lu().solve(&(ba * e_a)).unwrap();
+        let mut e = SVector::<f64, 6>::zeros();
+        for k in 0..3 {
+            e[IN_PLANE[k]] = e_a[k];
+            e[OUT_OF_PLANE[k]] = e_b[k];
+        }
+        let s = c * e;
+        for k in 0..3 {
+            // Two 3x3 solves of a well-conditioned matrix: rounding only.
+            assert!(s[OUT_OF_PLANE[k]].abs() < 1e-14 * s.norm());
+            assert!((s[IN_PLANE[k]] - (m.plane_stiffness() * e_a)[k]).abs() < 1e-14 * s.norm());
+        }
+    }
+
+    #[test]
+    fn plane_strain_uses_the_in_plane_block() {
+        let m = LinearAnisotropic::new(coupled(), PlaneMode::PlaneStrain).unwrap();
+        assert_eq!(m.plane_stiffness()[(2, 0)], coupled()[(5, 0)]);
+        assert_eq!(m.plane_stiffness()[(1, 1)], coupled()[(1, 1)]);
+    }
+}

@@ -129,3 +129,22 @@ impl<const D: usize> PrincipalEnergy<D> for StableNeoHookean {
             + ddj * (c.lambda * (j - c.alpha))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reparametrisation_matches_smith_et_al_in_3d() {
+        let (mu, lambda) = (2.0, 5.0);
+        let c = StableNeoHookean::new(Lame::new(mu, lambda).unwrap())
+            .unwrap()
+            .constants::<3>();
+        // Section 3.4: mu' = 4/3 mu, lambda' = lambda + 5/6 mu, and eq. 14's
+        // alpha = 1 + mu'/lambda' - mu'/(4 lambda') in the primed constants.
+        // Exact arithmetic up to one rounding each.
+        assert!((c.mu - 4.0 / 3.0 * mu).abs() < 1e-14);
+        assert!((c.lambda - (lambda + 5.0 / 6.0 * mu)).abs() < 1e-14);
+        assert!((c.alpha - (1.0 + c.mu / c.lambda - c.mu / (4.0 * c.lambda))).abs() < 1e-14);
+    }
+}
