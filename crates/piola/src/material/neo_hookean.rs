@@ -79,9 +79,18 @@ where
         0.5 * self.lame.mu * (f.norm_squared() - D as f64) + h.value
     }
 
+    #[inline]
     fn first_piola(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Matrix<D> {
-        let h = self.volumetric(Dim::<D>::determinant(f));
-        self.lame.mu * f + Dim::<D>::cofactor(f) * h.d1
+        // The explicit hot path: one cofactor, J by Laplace expansion along
+        // its first column, one log and one division above the threshold.
+        let cof = Dim::<D>::cofactor(f);
+        let j = f.column(0).dot(&cof.column(0));
+        let d1 = if j >= self.inversion_threshold {
+            (self.lame.lambda * j.ln() - self.lame.mu) / j
+        } else {
+            self.volumetric(j).d1
+        };
+        self.lame.mu * f + cof * d1
     }
 
     fn first_piola_differential(
