@@ -91,6 +91,27 @@ fn muscle() -> Muscle {
     Muscle::new(lame(), 0.3, 5.0).unwrap()
 }
 
+/// The nonlinear models once more, nearly incompressible (nu = 0.45, so
+/// lambda = 9 mu), where the volumetric terms dominate.
+fn nearly_incompressible_models() -> Vec<(&'static str, MaterialModel)> {
+    let l = Lame::from_young_poisson(YOUNG, 0.45).unwrap();
+    vec![
+        ("nearly incompressible corotated", Corotated::new(l).into()),
+        (
+            "nearly incompressible neo-Hookean",
+            NeoHookean::new(l).into(),
+        ),
+        (
+            "nearly incompressible stable neo-Hookean",
+            StableNeoHookean::new(l).unwrap().into(),
+        ),
+        (
+            "nearly incompressible muscle",
+            Muscle::new(l, 0.3, 5.0).unwrap().into(),
+        ),
+    ]
+}
+
 /// Every model, named, with D-dimensional parameters.
 fn models<const D: usize>(mode: PlaneMode) -> Vec<(&'static str, MaterialModel)> {
     let l = lame_for::<D>(mode);
@@ -169,7 +190,8 @@ where
     Dim<D>: Spatial<D>,
 {
     let mut rng = Rng::new(seed);
-    for (name, model) in models::<D>(PlaneMode::PlaneStrain) {
+    let all = models::<D>(PlaneMode::PlaneStrain).into_iter();
+    for (name, model) in all.chain(nearly_incompressible_models()) {
         let p = point::<D>(&mut rng);
         for (kind, f) in samples::<D>(&mut rng) {
             let h = 1e-6;
@@ -195,7 +217,8 @@ where
     Dim<D>: Spatial<D>,
 {
     let mut rng = Rng::new(seed);
-    for (name, model) in models::<D>(PlaneMode::PlaneStrain) {
+    let all = models::<D>(PlaneMode::PlaneStrain).into_iter();
+    for (name, model) in all.chain(nearly_incompressible_models()) {
         let p = point::<D>(&mut rng);
         for (kind, f) in samples::<D>(&mut rng) {
             let df = rng.matrix::<D>();
@@ -666,6 +689,8 @@ where
             "stable neo-Hookean",
             StableNeoHookean::new(lame()).unwrap().into(),
         ),
+        // The muscle matrix uses the same volumetric extension as neo-Hookean.
+        ("muscle", muscle().into()),
     ];
     for (name, model) in invertible {
         for last in [0.0, -0.05, -0.3, -1.0, -3.0] {
@@ -694,12 +719,12 @@ where
 }
 
 #[test]
-fn invertible_models_are_finite_and_restoring_when_collapsed_or_inverted_2d() {
+fn inversion_safe_models_are_finite_and_restoring_when_collapsed_or_inverted_2d() {
     check_restoring::<2>(20);
 }
 
 #[test]
-fn invertible_models_are_finite_and_restoring_when_collapsed_or_inverted_3d() {
+fn inversion_safe_models_are_finite_and_restoring_when_collapsed_or_inverted_3d() {
     check_restoring::<3>(21);
 }
 
