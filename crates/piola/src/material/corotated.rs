@@ -1,5 +1,5 @@
 //! Fixed corotated elasticity (Stomakhin, Howes, Schroeder & Teran 2012,
-//! "Energetically consistent invertible elasticity", eq. 3):
+//! "Energetically consistent invertible elasticity", SCA 2012):
 //! `psi = mu |F - R|² + lambda/2 (J - 1)²`, with `R = U V^T` the rotation of
 //! the rotation-variant polar decomposition (Irving et al. 2004), so
 //! `P = 2 mu (F - R) + lambda (J - 1) cof(F)`.

@@ -8,13 +8,13 @@
 //!   matrix) use it so that energy, stress and stress derivative are defined,
 //!   finite and restoring for collapsed (`J = 0`) and inverted (`J < 0`) F.
 //!   This is the "extrapolate below a threshold" idea of Irving, Teran &
-//!   Fedkiw 2004 (section 5), applied to the volumetric invariant: because J
+//!   Fedkiw 2004, applied to the volumetric invariant: because J
 //!   is a polynomial in F, no SVD is needed on the force path, and because J
 //!   is invariant under flipping the sign of two singular values, the
 //!   extended energy stays smooth where the diagonalisation is ambiguous.
 //! * [`definite_tangent`]: the definiteness fix of Teran, Sifakis, Irving &
 //!   Fedkiw 2005 ("Robust quasistatic finite elements and flesh
-//!   simulation", section 5). With the rotation-variant SVD `F = U F^ V^T` of
+//!   simulation"). With the rotation-variant SVD `F = U F^ V^T` of
 //!   Irving et al. 2004, the stress derivative of an isotropic model in the
 //!   diagonal space decouples into one D x D block acting on the diagonal of
 //!   `dF^` (the Hessian of the energy in the signed singular values) and one

@@ -1,6 +1,6 @@
 //! Transversely isotropic muscle (Teran, Blemker, Ng Thow Hing & Fedkiw
 //! 2003, "Finite volume methods for the simulation of skeletal muscle",
-//! section 5; fiber curves of Blemker, Pinsky & Delp 2005, "A 3D model of
+//! SCA 2003; fiber curves of Blemker, Pinsky & Delp 2005, "A 3D model of
 //! muscle reveals the causes of nonuniform strains in the biceps brachii").
 //!
 //! `psi = psi_matrix(F) + psi_fiber(lambda_f)`:

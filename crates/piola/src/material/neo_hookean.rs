@@ -1,5 +1,5 @@
 //! Compressible Neo-Hookean elasticity (Bonet & Wood, "Nonlinear continuum
-//! mechanics for finite element analysis", eq. 6.27):
+//! mechanics for finite element analysis", hyperelastic chapter):
 //! `psi = mu/2 (I1 - D) - mu ln J + lambda/2 (ln J)²`,
 //! `P = mu (F - F^-T) + lambda ln J F^-T`, with `I1 = |F|²`, `J = det F`.
 //!

@@ -1,5 +1,5 @@
 //! Stable Neo-Hookean elasticity (Smith, de Goes & Kim 2018, "Stable
-//! Neo-Hookean flesh simulation", eq. 14 and section 3.4):
+//! Neo-Hookean flesh simulation", ACM TOG 37(2)):
 //! `psi = mu'/2 (I_C - D) + lambda'/2 (J - alpha)² - mu'/2 ln((I_C + 1)/(D + 1)) - c`,
 //! `P = mu' (1 - 1/(I_C + 1)) F + lambda' (J - alpha) cof(F)`,
 //! with `I_C = |F|²` and `J = det F`.
@@ -140,7 +140,7 @@ mod tests {
         let c = StableNeoHookean::new(Lame::new(mu, lambda).unwrap())
             .unwrap()
             .constants::<3>();
-        // Section 3.4: mu' = 4/3 mu, lambda' = lambda + 5/6 mu, and eq. 14's
+        // Smith et al.: mu' = 4/3 mu, lambda' = lambda + 5/6 mu, and the paper's
         // alpha = 1 + mu'/lambda' - mu'/(4 lambda') in the primed constants.
         // Exact arithmetic up to one rounding each.
         assert!((c.mu - 4.0 / 3.0 * mu).abs() < 1e-14);
