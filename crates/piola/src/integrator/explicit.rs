@@ -8,10 +8,17 @@ use crate::dim::{Dim, Spatial, Vector};
 use crate::error::Result;
 use crate::world::{Model, State};
 
-/// Largest stable step of the explicit integrator: the CFL condition
-/// `dt = cfl * h_min / c` with `h_min` the smallest element altitude and
-/// `c = sqrt(M / rho)` the dilatational wave speed (M the P-wave modulus).
-/// `cfl` around 0.5 is safe for symplectic Euler on linear simplices.
+/// Largest stable step of the explicit integrator, from the rest state:
+/// the CFL condition `dt = cfl * h_min / c` with `h_min` the smallest
+/// element altitude and `c = sqrt(M / rho)` the dilatational wave speed (M
+/// the P-wave modulus), reduced for viscous damping to
+/// `dt = cfl * (h_min / c) (sqrt(1 + xi^2) - xi)` with
+/// `xi = k omega / 2`, `omega = 2 c / h_min` the highest frequency and
+/// `k = (2 eta + zeta) / M` the stiffness-proportional damping time (the
+/// stability limit of a damped oscillator under an explicit update).
+/// `cfl` around 0.5 is safe for symplectic Euler on linear simplices near
+/// rest; strongly compressed or inverted states are stiffer (Neo-Hookean's
+/// extension below `J0` by up to `h''(J0) / h''(1)`) and need a smaller one.
 pub fn stable_time_step<const D: usize>(model: &Model<D>, cfl: f64) -> f64
 where
     Dim<D>: Spatial<D>,
@@ -20,8 +27,12 @@ where
         .deformables
         .iter()
         .map(|b| {
-            let c = (crate::material::Material::<D>::wave_modulus(&b.material) / b.density).sqrt();
-            cfl * b.min_altitude() / c
+            let modulus = crate::material::Material::<D>::wave_modulus(&b.material);
+            let c = (modulus / b.density).sqrt();
+            let h = b.min_altitude();
+            let k = (2.0 * b.damping.shear_viscosity + b.damping.volume_viscosity) / modulus;
+            let xi = k * c / h;
+            cfl * (h / c) * ((1.0 + xi * xi).sqrt() - xi)
         })
         .fold(f64::INFINITY, f64::min)
 }

@@ -21,11 +21,12 @@ use crate::material::{Material, MaterialPoint};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
     /// Stop when the gradient norm over free degrees of freedom falls to this
-    /// fraction of the reference force: the larger of the gradient norm at
-    /// the initial guess and the norm of the external load (gravity,
-    /// tractions). The second term matters when the initial guess is
-    /// already almost in balance: then the first is tiny and would ask for
-    /// a residual below the rounding of the internal forces.
+    /// fraction of the reference force: the largest of the gradient norm,
+    /// the external load (gravity, tractions) and the internal elastic and
+    /// viscous forces, all at the initial guess. The last two matter when
+    /// the initial guess is already almost in balance: then the gradient is
+    /// a small difference of large forces, and a tolerance relative to it
+    /// alone would ask for a residual below the rounding of those forces.
     pub tolerance: f64,
     pub max_iterations: usize,
 }
@@ -212,6 +213,10 @@ fn add_viscous_tangent<const D: usize>(
     }
 }
 
+/// Relative size of an energy change below which the energy, a sum of
+/// terms each rounded to ~1e-16 of its magnitude, cannot tell two points apart.
+const ENERGY_RESOLUTION: f64 = 1e-10;
+
 /// Items per parallel work item of the sums and element loops here.
 const CHUNK: usize = 1024;
 
@@ -251,6 +256,7 @@ struct Buffers<const D: usize> {
     forces: Vec<Vector<D>>,
     grad: Vec<Vector<D>>,
     trial: Vec<Vector<D>>,
+    trial_grad: Vec<Vector<D>>,
 }
 
 impl<const D: usize> NewtonSolver<D>
@@ -313,6 +319,7 @@ where
                 forces: vec![Vector::<D>::zeros(); body.node_count()],
                 grad: vec![Vector::<D>::zeros(); body.node_count()],
                 trial: vec![Vector::<D>::zeros(); body.node_count()],
+                trial_grad: vec![Vector::<D>::zeros(); body.node_count()],
             },
         })
     }
@@ -397,9 +404,13 @@ impl LinearSystem {
             forces,
             grad,
             trial,
+            trial_grad,
         } = buffers;
         potential.gradient(x, scratch, forces, grad);
-        let g0 = self.free_norm(grad).max(self.free_norm(potential.external));
+        let g0 = self
+            .free_norm(grad)
+            .max(self.free_norm(potential.external))
+            .max(self.free_norm(forces));
         if !g0.is_finite() {
             return Err(PiolaError::NonFinite {
                 quantity: "energy gradient",
@@ -438,13 +449,16 @@ impl LinearSystem {
                     }
                 }
             }
-            // Backtracking line search (Armijo, c = 1e-4). The slack of a few
-            // ulps of |E| accepts steps whose energy change is below rounding,
-            // which happens once the residual is tiny.
-            let slack = 1e3 * f64::EPSILON * energy.abs();
+            // Backtracking line search (Armijo, c = 1e-4). When the predicted
+            // decrease is below what the energy can resolve (it is a sum of
+            // terms like mu/2 (|F|^2 - 3) that lose ~1e-16 of their size to
+            // cancellation), the energy cannot rank the points: then the full
+            // step is judged by the gradient norm instead.
+            let gradient_norm = self.free_norm(grad);
             let mut alpha = 1.0;
             let mut accepted = false;
-            for _ in 0..40 {
+            let mut gradient_updated = false;
+            for attempt in 0..40 {
                 for (n, t) in trial.iter_mut().enumerate() {
                     *t = x[n];
                     for k in 0..D {
@@ -455,19 +469,31 @@ impl LinearSystem {
                     }
                 }
                 let e = potential.energy(trial);
-                if e.is_finite() && e <= energy + 1e-4 * alpha * slope + slack {
+                if e.is_finite() && e <= energy + 1e-4 * alpha * slope {
                     energy = e;
                     accepted = true;
                     break;
                 }
+                if attempt == 0 && e.is_finite() && -slope <= ENERGY_RESOLUTION * energy.abs() {
+                    potential.gradient(trial, scratch, forces, trial_grad);
+                    if self.free_norm(trial_grad) < gradient_norm {
+                        energy = e;
+                        accepted = true;
+                        gradient_updated = true;
+                        std::mem::swap(grad, trial_grad);
+                        break;
+                    }
+                }
                 alpha *= 0.5;
             }
             if !accepted {
-                report.relative_residual = self.free_norm(grad) / g0;
+                report.relative_residual = gradient_norm / g0;
                 return Ok(report);
             }
             x.copy_from_slice(trial);
-            potential.gradient(x, scratch, forces, grad);
+            if !gradient_updated {
+                potential.gradient(x, scratch, forces, grad);
+            }
             report.relative_residual = self.free_norm(grad) / g0;
             if report.relative_residual <= settings.tolerance {
                 report.converged = true;

@@ -1,0 +1,204 @@
+//! Dynamics: conservation in free flight (explicit), inversion recovery
+//! (explicit and implicit), and the implicit integrator on a stiff beam.
+
+mod common;
+
+use common::Rng;
+use piola::deformable::{Damping, DeformableDesc, DeformableModel, SimplexMesh};
+use piola::integrator::{solve_static, stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
+use piola::material::{Corotated, Lame, MaterialModel, NeoHookean, StableNeoHookean};
+use piola::scenarios::{beam_tip_nodes, mean_y_displacement, standard_beam};
+use piola::world::{Model, State};
+use piola::{Dim, Matrix, Spatial, Vector};
+
+fn neo_hookean(e: f64, nu: f64) -> MaterialModel {
+    MaterialModel::NeoHookean(NeoHookean::new(Lame::from_young_poisson(e, nu).unwrap()))
+}
+
+/// A free body spinning, translating and vibrating.
+fn free_flight<const D: usize>(mesh: SimplexMesh<D>, seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut model = Model::new(Vector::<D>::zeros());
+    model.add_deformable(DeformableDesc::new("free", mesh, neo_hookean(1e5, 0.3), 1000.0)).unwrap();
+    let mut state = model.initial_state();
+    let mut rng = Rng::new(seed);
+    let mut spin = Matrix::<D>::zeros();
+    spin[(0, 1)] = -3.0;
+    spin[(1, 0)] = 3.0;
+    if D == 3 {
+        spin[(1, 2)] = -1.0;
+        spin[(2, 1)] = 1.0;
+    }
+    let drift = Vector::<D>::from_fn(|k, _| 0.1 * (k as f64 + 1.0));
+    let body = &mut state.deformables[0];
+    for (x, v) in body.positions.iter().zip(body.velocities.iter_mut()) {
+        *v = drift + spin * x + rng.vector::<D>() * 0.05;
+    }
+    let p0 = model.linear_momentum(&state);
+    let l0 = model.angular_momentum(&state);
+    let e0 = model.kinetic_energy(&state) + model.elastic_energy(&state);
+    let dt = stable_time_step(&model, 0.5);
+    let mut integrator = ExplicitIntegrator::new(&model);
+    let mut max_energy_error: f64 = 0.0;
+    for step in 0..10_000 {
+        integrator.step(&model, &mut state, dt);
+        if step % 100 == 0 {
+            let e = model.kinetic_energy(&state) + model.elastic_energy(&state);
+            max_energy_error = max_energy_error.max((e - e0).abs() / e0);
+        }
+    }
+    let p = model.linear_momentum(&state);
+    let l = model.angular_momentum(&state);
+    let l_norm: f64 = l0.iter().map(|c| c * c).sum::<f64>().sqrt();
+    let l_err: f64 = l.iter().zip(&l0).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() / l_norm;
+    let p_err = (p - p0).norm() / p0.norm();
+    println!("D={D}: momentum {p_err:e}, angular momentum {l_err:e}, energy {max_energy_error:e}");
+    // Internal forces sum to zero and exert no torque, and symplectic Euler
+    // carries both exactly: only rounding accumulates (1e-12 over 10^4 steps).
+    assert!(p_err < 1e-12, "linear momentum drift {p_err:e}");
+    assert!(l_err < 1e-12, "angular momentum drift {l_err:e}");
+    // Symplectic: bounded energy error, the bound is 1%.
+    assert!(max_energy_error < 0.01, "energy drift {max_energy_error:e}");
+}
+
+#[test]
+fn free_flight_conserves_momentum_angular_momentum_and_energy_3d() {
+    free_flight(common::grid3([0.1, 0.08, 0.06], [4, 3, 3]), 31);
+}
+
+#[test]
+fn free_flight_conserves_momentum_angular_momentum_and_energy_2d() {
+    free_flight(common::grid2([0.1, 0.08], [6, 5]), 32);
+}
+
+/// Largest |F^T F - I| over the elements: zero exactly when every element
+/// is at its rest shape up to a rotation.
+fn shape_error<const D: usize>(body: &DeformableModel<D>, x: &[Vector<D>]) -> (f64, f64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut worst: f64 = 0.0;
+    let mut min_j = f64::INFINITY;
+    for e in 0..body.element_count() {
+        let f = body.deformation_gradient(e, x);
+        worst = worst.max((f.transpose() * f - Matrix::<D>::identity()).norm());
+        min_j = min_j.min(Dim::<D>::determinant(&f));
+    }
+    (worst, min_j)
+}
+
+/// The rest-state CFL estimate is for mild strains; the degenerate starts
+/// are up to ~35x stiffer (Neo-Hookean's extension below J0 = 0.2), so the
+/// explicit runs take a step 6x below the usual 0.5.
+const CFL_FROM_DEGENERATE: f64 = 0.08;
+
+enum Start {
+    /// Every node projected onto the plane through the centre normal to the last axis.
+    Collapsed,
+    /// Every node at a random point of the bounding box.
+    Scrambled,
+}
+
+fn recovery<const D: usize>(mesh: SimplexMesh<D>, material: MaterialModel, start: Start, implicit: bool) -> (f64, f64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let lame = Lame::from_young_poisson(1e4, 0.3).unwrap();
+    let mut desc = DeformableDesc::new("recover", mesh, material, 1000.0);
+    // Stiffness-proportional damping removes the vibration so the body comes to rest.
+    desc.damping = Damping::stiffness_proportional(0.01, lame);
+    let mut model = Model::new(Vector::<D>::zeros());
+    model.add_deformable(desc).unwrap();
+    let mut state = model.initial_state();
+    let mut rng = Rng::new(41);
+    let rest = model.deformables[0].mesh.positions.clone();
+    let (lo, hi) = rest.iter().fold((rest[0], rest[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    for x in state.deformables[0].positions.iter_mut() {
+        match start {
+            Start::Collapsed => x[D - 1] = 0.5 * (lo[D - 1] + hi[D - 1]),
+            Start::Scrambled => {
+                *x = Vector::<D>::from_fn(|k, _| lo[k] + (hi[k] - lo[k]) * 0.5 * (1.0 + rng.uniform()))
+            }
+        }
+    }
+    let (_, j_start) = shape_error(&model.deformables[0], &state.deformables[0].positions);
+    assert!(j_start <= 0.0, "the start must be degenerate or inverted");
+    let duration = 1.0;
+    if implicit {
+        let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings { tolerance: 1e-6, max_iterations: 200 }).unwrap();
+        let dt = 1.0 / 200.0;
+        let mut its = Vec::new();
+        for _ in 0..(duration / dt) as usize {
+            its.push(integrator.step(&model, &mut state, dt).unwrap()[0].iterations);
+        }
+        println!("iterations {its:?}");
+    } else {
+        let mut integrator = ExplicitIntegrator::new(&model);
+        integrator.cfl = CFL_FROM_DEGENERATE;
+        integrator.advance(&model, &mut state, duration).unwrap();
+    }
+    model.check_finite(&state).unwrap();
+    shape_error(&model.deformables[0], &state.deformables[0].positions)
+}
+
+fn assert_recovered(label: &str, (error, min_j): (f64, f64)) {
+    println!("{label}: max |F^T F - I| = {error:.2e}, min J = {min_j:.4}");
+    // At rest up to rotation: strains of 1e-3 remain after 1 s of damped
+    // motion (100 damping times of the slowest mode would be exact).
+    assert!(error < 1e-3 && min_j > 0.99, "{label} did not recover: {error:e}, min J {min_j}");
+}
+
+#[test]
+fn collapsed_and_scrambled_meshes_recover_explicit_3d() {
+    let mesh = common::grid3([0.1, 0.1, 0.1], [3, 3, 3]);
+    assert_recovered("3D NH collapsed explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, false));
+    assert_recovered("3D NH scrambled explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Scrambled, false));
+    let lame = Lame::from_young_poisson(1e4, 0.3).unwrap();
+    let snh = MaterialModel::StableNeoHookean(StableNeoHookean::new(lame).unwrap());
+    assert_recovered("3D SNH scrambled explicit", recovery(mesh.clone(), snh, Start::Scrambled, false));
+    let corot = MaterialModel::Corotated(Corotated::new(lame));
+    assert_recovered("3D corotated scrambled explicit", recovery(mesh, corot, Start::Scrambled, false));
+}
+
+#[test]
+fn collapsed_and_scrambled_meshes_recover_implicit_3d() {
+    let mesh = common::grid3([0.1, 0.1, 0.1], [3, 3, 3]);
+    assert_recovered("3D NH collapsed implicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, true));
+    assert_recovered("3D NH scrambled implicit", recovery(mesh, neo_hookean(1e4, 0.3), Start::Scrambled, true));
+}
+
+#[test]
+fn collapsed_and_scrambled_meshes_recover_2d() {
+    let mesh = common::grid2([0.1, 0.1], [5, 5]);
+    assert_recovered("2D NH collapsed explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, false));
+    assert_recovered("2D NH scrambled explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Scrambled, false));
+    assert_recovered("2D NH scrambled implicit", recovery(mesh, neo_hookean(1e4, 0.3), Start::Scrambled, true));
+}
+
+#[test]
+fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
+    let model = standard_beam(neo_hookean(1e7, 0.3)).unwrap();
+    let tip = beam_tip_nodes(&model);
+    let mut state: State<3> = model.initial_state();
+    let settings = NewtonSettings { tolerance: 1e-6, max_iterations: 20 };
+    let mut integrator = ImplicitIntegrator::new(&model, settings).unwrap();
+    let mut worst_iterations = 0;
+    let mut worst_residual: f64 = 0.0;
+    for _ in 0..30 {
+        // A step that misses 1e-6 within 20 iterations is an error.
+        let reports = integrator.step(&model, &mut state, 1.0 / 60.0).unwrap();
+        worst_iterations = worst_iterations.max(reports[0].iterations);
+        worst_residual = worst_residual.max(reports[0].relative_residual);
+    }
+    let dynamic = mean_y_displacement(&model, &state.deformables[0].positions, &tip);
+    let mut static_state = model.initial_state();
+    solve_static(&model, &mut static_state, &NewtonSettings { tolerance: 1e-8, max_iterations: 30 }, 1).unwrap();
+    let static_tip = mean_y_displacement(&model, &static_state.deformables[0].positions, &tip);
+    println!("newton iterations <= {worst_iterations}, residual <= {worst_residual:.1e}; tip {dynamic:.6e} vs static {static_tip:.6e}");
+    assert!(worst_residual <= 1e-6 && worst_iterations <= 20);
+    // After 0.5 s (5 periods of the first bending mode, strongly damped by
+    // backward Euler at 6 steps per period) the tip is within 2% of static.
+    assert!((dynamic - static_tip).abs() < 0.02 * static_tip.abs(), "tip {dynamic} static {static_tip}");
+}
