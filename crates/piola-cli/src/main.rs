@@ -3,7 +3,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "piola", version, about = "Deformable solids and rigid bodies in one world")]
+#[command(
+    name = "piola",
+    version,
+    about = "Deformable solids and rigid bodies in one world"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -171,7 +171,8 @@ mod tests {
         let m = sample3();
         let dm = Matrix::<3>::new(0.3, 0.1, -0.2, 0.5, -0.4, 0.2, 0.1, 0.6, -0.3);
         let h = 1e-6;
-        let fd = (Dim::<3>::cofactor(&(m + h * dm)) - Dim::<3>::cofactor(&(m - h * dm))) / (2.0 * h);
+        let fd =
+            (Dim::<3>::cofactor(&(m + h * dm)) - Dim::<3>::cofactor(&(m - h * dm))) / (2.0 * h);
         let an = Dim::<3>::cofactor_differential(&m, &dm);
         // Central differences of a quadratic are exact up to rounding (~1e-10 here).
         assert!((fd - an).norm() < 1e-8 * an.norm());

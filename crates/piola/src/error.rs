@@ -27,7 +27,10 @@ pub enum PiolaError {
     },
     /// An iterative solver that did not reach its tolerance.
     #[error("{solver} did not converge: {detail}")]
-    NotConverged { solver: &'static str, detail: String },
+    NotConverged {
+        solver: &'static str,
+        detail: String,
+    },
 }
 
 pub type Result<T> = std::result::Result<T, PiolaError>;

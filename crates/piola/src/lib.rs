@@ -9,6 +9,7 @@ pub mod dim;
 pub mod error;
 pub mod linalg;
 pub mod material;
+pub mod rigid;
 
 pub use dim::{Dim, Matrix, Spatial, Vector};
 pub use error::{PiolaError, Result};

@@ -69,7 +69,9 @@ mod tests {
 
     #[test]
     fn proper_rotations_and_signed_smallest_value() {
-        check(Matrix::<3>::new(1.2, -0.3, 0.4, 0.1, 0.9, -0.2, 0.5, 0.7, 1.1));
+        check(Matrix::<3>::new(
+            1.2, -0.3, 0.4, 0.1, 0.9, -0.2, 0.5, 0.7, 1.1,
+        ));
         // Inverted: a reflection through the x-y plane.
         let inverted = Matrix::<3>::from_diagonal(&Vector::<3>::new(1.0, 2.0, -0.5));
         check(inverted);

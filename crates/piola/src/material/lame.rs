@@ -97,7 +97,9 @@ mod tests {
         // Plane stress: sigma_xx = E/(1-nu^2) (eps_xx + nu eps_yy), so
         // lambda* + 2 mu = E/(1-nu^2).
         let (e, nu) = (3.0, 0.25);
-        let l = Lame::from_young_poisson(e, nu).unwrap().for_plane(PlaneMode::PlaneStress);
+        let l = Lame::from_young_poisson(e, nu)
+            .unwrap()
+            .for_plane(PlaneMode::PlaneStress);
         assert!((l.lambda + 2.0 * l.mu - e / (1.0 - nu * nu)).abs() < 1e-14);
     }
 }

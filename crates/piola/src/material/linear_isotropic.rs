@@ -37,7 +37,12 @@ where
         self.stress(&small_strain(f))
     }
 
-    fn first_piola_differential(&self, _: &Matrix<D>, df: &Matrix<D>, _: &MaterialPoint<D>) -> Matrix<D> {
+    fn first_piola_differential(
+        &self,
+        _: &Matrix<D>,
+        df: &Matrix<D>,
+        _: &MaterialPoint<D>,
+    ) -> Matrix<D> {
         self.stress(&(0.5 * (df + df.transpose())))
     }
 

@@ -1,0 +1,441 @@
+//! The dimension-specific part of rigid-body mechanics.
+//!
+//! Everything else in `rigid/` is one generic code path over `const D: usize`
+//! bounded by `Dim<D>: RigidSpace<D>`. The lecture notes (section 2.1.3-2.1.5)
+//! treat 2D as the xy plane of 3D: angular velocity, angular momentum and
+//! torque are `(0, 0, w)`, so they become scalars, the inertia becomes the
+//! scalar `I_33 = sum m r.r`, and the cross product `r x f` of two in-plane
+//! vectors is the scalar `r_x f_y - r_y f_x`. With those conventions the 3D
+//! formulas hold verbatim in 2D; this trait supplies exactly the operations
+//! whose closed form differs.
+
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+use nalgebra::{Matrix3, Quaternion, SymmetricEigen, UnitQuaternion, Vector3};
+
+use crate::dim::{Dim, Matrix, Vector};
+use crate::error::{PiolaError, Result};
+
+/// Dimension-specific rigid-body operations (orientation, angular vectors,
+/// inertia). Implemented for `Dim<2>` and `Dim<3>`.
+pub trait RigidSpace<const D: usize>: Send + Sync + 'static {
+    /// Orientation: an angle in radians (2D) or a unit quaternion (3D).
+    type Orientation: Copy + Debug + PartialEq + Send + Sync;
+    /// Angular vectors (angular velocity, angular momentum, torque, angular
+    /// impulse, rotation vectors): a scalar in 2D, a 3-vector in 3D.
+    type Angular: Copy
+        + Debug
+        + PartialEq
+        + Send
+        + Sync
+        + Add<Output = Self::Angular>
+        + Sub<Output = Self::Angular>
+        + Neg<Output = Self::Angular>
+        + Mul<f64, Output = Self::Angular>
+        + AddAssign
+        + SubAssign;
+    /// Inertia: a scalar in 2D, a symmetric 3x3 matrix in 3D.
+    type Inertia: Copy
+        + Debug
+        + PartialEq
+        + Send
+        + Sync
+        + Add<Output = Self::Inertia>
+        + Sub<Output = Self::Inertia>
+        + Mul<f64, Output = Self::Inertia>
+        + Mul<Self::Angular, Output = Self::Angular>;
+
+    /// Number of angular degrees of freedom (1 in 2D, 3 in 3D); a twist
+    /// (linear, angular) has `D + ANGULAR_DIM` components.
+    const ANGULAR_DIM: usize;
+
+    fn identity_orientation() -> Self::Orientation;
+    /// Rotation matrix `R` of an orientation (object space -> world space).
+    fn rotation_matrix(q: &Self::Orientation) -> Matrix<D>;
+    /// Remove accumulated rounding from an orientation (3D: renormalise the
+    /// quaternion; 2D: nothing, the angle is kept unwrapped so it stays
+    /// continuous in time).
+    fn renormalize(q: &Self::Orientation) -> Self::Orientation;
+    /// Rotate an orientation by the world-space rotation vector `theta`:
+    /// `R <- exp(theta*) R` (exact exponential).
+    fn rotate_world(q: &Self::Orientation, theta: &Self::Angular) -> Self::Orientation;
+    /// Relative orientation `q_a^-1 q_b` (b expressed in a's frame).
+    fn relative_orientation(qa: &Self::Orientation, qb: &Self::Orientation) -> Self::Orientation;
+    /// World-space rotation vector `e` of `q_a rest q_b^-1`, the rotation
+    /// that would carry b onto the pose `q_a rest`. To first order
+    /// `de/dt = omega_a - omega_b`, so it is the position-level error whose
+    /// velocity-level counterpart is the relative angular velocity.
+    fn orientation_error(
+        qa: &Self::Orientation,
+        qb: &Self::Orientation,
+        rest: &Self::Orientation,
+    ) -> Self::Angular;
+
+    /// Cross product `r x f` of two D-vectors (a scalar in 2D).
+    fn cross(r: &Vector<D>, f: &Vector<D>) -> Self::Angular;
+    /// `omega x r` for an angular vector and a D-vector.
+    fn angular_cross(w: &Self::Angular, r: &Vector<D>) -> Vector<D>;
+    fn angular_zero() -> Self::Angular;
+    fn angular_dot(a: &Self::Angular, b: &Self::Angular) -> f64;
+    /// Components of an angular vector (`ANGULAR_DIM` of them).
+    fn angular_component(a: &Self::Angular, i: usize) -> f64;
+    fn angular_from_fn(f: impl FnMut(usize) -> f64) -> Self::Angular;
+    /// Object-space angular vector to world space (`R a`; identity in 2D).
+    fn angular_to_world(q: &Self::Orientation, a: &Self::Angular) -> Self::Angular;
+    /// World-space angular vector to object space (`R^T a`; identity in 2D).
+    fn angular_to_object(q: &Self::Orientation, a: &Self::Angular) -> Self::Angular;
+
+    fn inertia_zero() -> Self::Inertia;
+    /// World-space inertia `I = R I^ R^T` (notes 2.1.4; orientation-free in 2D).
+    fn inertia_to_world(q: &Self::Orientation, inertia_object: &Self::Inertia) -> Self::Inertia;
+    /// Inverse of a symmetric positive definite inertia; `None` otherwise.
+    fn inertia_inverse(inertia: &Self::Inertia) -> Option<Self::Inertia>;
+    /// `m r* r*^T`, the inertia of a point mass at offset r (notes 2.1.4);
+    /// also the parallel-axis term.
+    fn point_inertia(mass: f64, r: &Vector<D>) -> Self::Inertia;
+    /// Principal moments (ascending) and the rotation from the principal
+    /// frame to the frame the inertia is written in: `I = Q diag(moments) Q^T`.
+    fn principal_frame(inertia: &Self::Inertia) -> (Vector<D>, Self::Orientation)
+    where
+        Self: Sized;
+    fn inertia_is_finite(inertia: &Self::Inertia) -> bool;
+
+    /// Torque-free rotation over `dt` with world angular momentum `l` held
+    /// fixed (see `docs/rigid-bodies.md`, "Integrator"). 2D: `theta += dt L/I`,
+    /// exact. 3D: the implicit midpoint rule on Euler's equations in the body
+    /// frame composed with the Cayley rotation it implies, which conserves
+    /// both quadratic invariants (energy and |L|) exactly and keeps world L
+    /// unchanged by construction.
+    fn advance_free_rotation(
+        q: &Self::Orientation,
+        l: &Self::Angular,
+        inertia_object: &Self::Inertia,
+        inverse_inertia_object: &Self::Inertia,
+        dt: f64,
+    ) -> Result<Self::Orientation>;
+
+    /// Unit world-space angular directions that a hinge with world axis
+    /// `axis` locks (two vectors perpendicular to the axis in 3D; none in 2D,
+    /// where a hinge is a point joint). Returns the directions and how many
+    /// of the two slots are used.
+    fn hinge_locked_directions(axis: &Self::Angular) -> ([Self::Angular; 2], usize);
+    /// Hinge alignment error `a_b x a_a` of the two bodies' world axes: to
+    /// first order it is the part of the relative rotation of a with respect
+    /// to b perpendicular to the axis, so its rate is the perpendicular part
+    /// of `omega_a - omega_b`. Zero in 2D.
+    fn hinge_error(axis_a: &Self::Angular, axis_b: &Self::Angular) -> Self::Angular;
+}
+
+impl RigidSpace<2> for Dim<2> {
+    type Orientation = f64;
+    type Angular = f64;
+    type Inertia = f64;
+    const ANGULAR_DIM: usize = 1;
+
+    fn identity_orientation() -> f64 {
+        0.0
+    }
+
+    fn rotation_matrix(theta: &f64) -> Matrix<2> {
+        let (s, c) = theta.sin_cos();
+        Matrix::<2>::new(c, -s, s, c)
+    }
+
+    fn renormalize(theta: &f64) -> f64 {
+        *theta
+    }
+
+    fn rotate_world(theta: &f64, dtheta: &f64) -> f64 {
+        theta + dtheta
+    }
+
+    fn relative_orientation(qa: &f64, qb: &f64) -> f64 {
+        qb - qa
+    }
+
+    fn orientation_error(qa: &f64, qb: &f64, rest: &f64) -> f64 {
+        qa + rest - qb
+    }
+
+    fn cross(r: &Vector<2>, f: &Vector<2>) -> f64 {
+        r.x * f.y - r.y * f.x
+    }
+
+    fn angular_cross(w: &f64, r: &Vector<2>) -> Vector<2> {
+        // (0, 0, w) x (r_x, r_y, 0) = (-w r_y, w r_x, 0).
+        Vector::<2>::new(-w * r.y, w * r.x)
+    }
+
+    fn angular_zero() -> f64 {
+        0.0
+    }
+
+    fn angular_dot(a: &f64, b: &f64) -> f64 {
+        a * b
+    }
+
+    fn angular_component(a: &f64, _i: usize) -> f64 {
+        *a
+    }
+
+    fn angular_from_fn(mut f: impl FnMut(usize) -> f64) -> f64 {
+        f(0)
+    }
+
+    fn angular_to_world(_q: &f64, a: &f64) -> f64 {
+        *a
+    }
+
+    fn angular_to_object(_q: &f64, a: &f64) -> f64 {
+        *a
+    }
+
+    fn inertia_zero() -> f64 {
+        0.0
+    }
+
+    fn inertia_to_world(_q: &f64, inertia_object: &f64) -> f64 {
+        *inertia_object
+    }
+
+    fn inertia_inverse(inertia: &f64) -> Option<f64> {
+        (*inertia > 0.0 && inertia.is_finite()).then(|| 1.0 / inertia)
+    }
+
+    fn point_inertia(mass: f64, r: &Vector<2>) -> f64 {
+        mass * r.norm_squared()
+    }
+
+    fn principal_frame(inertia: &f64) -> (Vector<2>, f64) {
+        // The scalar 2D inertia has no axes; report it as the one moment
+        // about the out-of-plane axis in both slots.
+        (Vector::<2>::new(*inertia, *inertia), 0.0)
+    }
+
+    fn inertia_is_finite(inertia: &f64) -> bool {
+        inertia.is_finite()
+    }
+
+    fn advance_free_rotation(
+        theta: &f64,
+        l: &f64,
+        _inertia_object: &f64,
+        inverse_inertia_object: &f64,
+        dt: f64,
+    ) -> Result<f64> {
+        // In 2D I does not depend on the orientation, so omega = L / I is
+        // constant between kicks and the rotation is exact.
+        Ok(theta + dt * inverse_inertia_object * l)
+    }
+
+    fn hinge_locked_directions(_axis: &f64) -> ([f64; 2], usize) {
+        ([0.0, 0.0], 0)
+    }
+
+    fn hinge_error(_axis_a: &f64, _axis_b: &f64) -> f64 {
+        0.0
+    }
+}
+
+impl RigidSpace<3> for Dim<3> {
+    type Orientation = UnitQuaternion<f64>;
+    type Angular = Vector3<f64>;
+    type Inertia = Matrix3<f64>;
+    const ANGULAR_DIM: usize = 3;
+
+    fn identity_orientation() -> UnitQuaternion<f64> {
+        UnitQuaternion::identity()
+    }
+
+    fn rotation_matrix(q: &UnitQuaternion<f64>) -> Matrix<3> {
+        q.to_rotation_matrix().into_inner()
+    }
+
+    fn renormalize(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+        UnitQuaternion::new_normalize(q.into_inner())
+    }
+
+    fn rotate_world(q: &UnitQuaternion<f64>, theta: &Vector3<f64>) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_scaled_axis(*theta) * q
+    }
+
+    fn relative_orientation(
+        qa: &UnitQuaternion<f64>,
+        qb: &UnitQuaternion<f64>,
+    ) -> UnitQuaternion<f64> {
+        qa.inverse() * qb
+    }
+
+    fn orientation_error(
+        qa: &UnitQuaternion<f64>,
+        qb: &UnitQuaternion<f64>,
+        rest: &UnitQuaternion<f64>,
+    ) -> Vector3<f64> {
+        (qa * rest * qb.inverse()).scaled_axis()
+    }
+
+    fn cross(r: &Vector<3>, f: &Vector<3>) -> Vector3<f64> {
+        r.cross(f)
+    }
+
+    fn angular_cross(w: &Vector3<f64>, r: &Vector<3>) -> Vector<3> {
+        w.cross(r)
+    }
+
+    fn angular_zero() -> Vector3<f64> {
+        Vector3::zeros()
+    }
+
+    fn angular_dot(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        a.dot(b)
+    }
+
+    fn angular_component(a: &Vector3<f64>, i: usize) -> f64 {
+        a[i]
+    }
+
+    fn angular_from_fn(mut f: impl FnMut(usize) -> f64) -> Vector3<f64> {
+        Vector3::new(f(0), f(1), f(2))
+    }
+
+    fn angular_to_world(q: &UnitQuaternion<f64>, a: &Vector3<f64>) -> Vector3<f64> {
+        q * a
+    }
+
+    fn angular_to_object(q: &UnitQuaternion<f64>, a: &Vector3<f64>) -> Vector3<f64> {
+        q.inverse_transform_vector(a)
+    }
+
+    fn inertia_zero() -> Matrix3<f64> {
+        Matrix3::zeros()
+    }
+
+    fn inertia_to_world(q: &UnitQuaternion<f64>, inertia_object: &Matrix3<f64>) -> Matrix3<f64> {
+        let r = q.to_rotation_matrix().into_inner();
+        r * inertia_object * r.transpose()
+    }
+
+    fn inertia_inverse(inertia: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+        // Cholesky both inverts and certifies positive definiteness.
+        let inv = inertia.cholesky()?.inverse();
+        // Symmetrise: the inverse of a symmetric matrix is symmetric, and
+        // keeping it exactly so keeps K exactly symmetric.
+        Some(0.5 * (inv + inv.transpose()))
+    }
+
+    fn point_inertia(mass: f64, r: &Vector<3>) -> Matrix3<f64> {
+        // r* r*^T = (r.r) delta - r r^T (notes 2.1.4).
+        mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
+    }
+
+    fn principal_frame(inertia: &Matrix3<f64>) -> (Vector<3>, UnitQuaternion<f64>) {
+        let eig = SymmetricEigen::new(*inertia);
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let moments = Vector3::new(
+            eig.eigenvalues[order[0]],
+            eig.eigenvalues[order[1]],
+            eig.eigenvalues[order[2]],
+        );
+        let mut q = Matrix3::from_columns(&[
+            eig.eigenvectors.column(order[0]).into_owned(),
+            eig.eigenvectors.column(order[1]).into_owned(),
+            eig.eigenvectors.column(order[2]).into_owned(),
+        ]);
+        // Eigenvectors are defined up to sign; flip one to make Q a proper
+        // rotation so it can be stored as an orientation.
+        if q.determinant() < 0.0 {
+            q.set_column(2, &(-q.column(2)));
+        }
+        let rotation = nalgebra::Rotation3::from_matrix_unchecked(q);
+        (moments, UnitQuaternion::from_rotation_matrix(&rotation))
+    }
+
+    fn inertia_is_finite(inertia: &Matrix3<f64>) -> bool {
+        inertia.iter().all(|x| x.is_finite())
+    }
+
+    fn advance_free_rotation(
+        q: &UnitQuaternion<f64>,
+        l: &Vector3<f64>,
+        _inertia_object: &Matrix3<f64>,
+        inverse_inertia_object: &Matrix3<f64>,
+        dt: f64,
+    ) -> Result<UnitQuaternion<f64>> {
+        // Body-frame angular momentum Pi = R^T L obeys Euler's equations
+        // Pi' = Pi x omega, omega = I^-1 Pi. Implicit midpoint:
+        //   y = Pi_mid = Pi_n + (dt/2) y x (W y),  W = I^-1,
+        // solved by Newton's method. The midpoint rule conserves every
+        // quadratic invariant of this ODE: |Pi|^2 and 2E = Pi.W Pi.
+        // Its update Pi_{n+1} = 2y - Pi_n equals cay(dt omega_mid)^T Pi_n with
+        // omega_mid = W y and the Cayley rotation
+        //   cay(a) = (1 - a*/2)^-1 (1 + a*/2),
+        // so setting R_{n+1} = R_n cay(dt omega_mid) gives
+        // R_{n+1} Pi_{n+1} = R_n Pi_n: world L is untouched and
+        // E(R_{n+1}^T L) = E(Pi_{n+1}) = E(Pi_n). (Austin, Krishnaprasad & Wang
+        // 1993, "Almost Poisson integration of rigid body systems".)
+        let w = inverse_inertia_object;
+        let pi_n = q.inverse_transform_vector(l);
+        let scale = pi_n.norm();
+        if scale == 0.0 {
+            return Ok(*q);
+        }
+        let h = 0.5 * dt;
+        let mut y = pi_n;
+        let mut converged = false;
+        for _ in 0..50 {
+            let wy = w * y;
+            let residual = y - pi_n - h * y.cross(&wy);
+            // d(y x Wy)/dy = y* W - (Wy)*.
+            let jac = Matrix3::identity() - h * (y.cross_matrix() * w - wy.cross_matrix());
+            let delta = jac
+                .lu()
+                .solve(&residual)
+                .ok_or_else(|| PiolaError::NotConverged {
+                    solver: "rigid midpoint rotation",
+                    detail: format!("singular Newton matrix at dt {dt:.3e}"),
+                })?;
+            y -= delta;
+            // Newton converges quadratically; stop once the correction is at
+            // the rounding level of Pi.
+            if delta.norm() <= 4.0 * f64::EPSILON * scale {
+                converged = true;
+                break;
+            }
+        }
+        let final_residual = (y - pi_n - h * y.cross(&(w * y))).norm();
+        if !converged && final_residual > 1e-12 * scale {
+            return Err(PiolaError::NotConverged {
+                solver: "rigid midpoint rotation",
+                detail: format!(
+                    "residual {:.3e} relative after 50 Newton steps (dt {dt:.3e} too large for |omega|?)",
+                    final_residual / scale
+                ),
+            });
+        }
+        // Unit quaternion of cay(a), a = dt omega_mid: (1, a/2) normalised
+        // (rotation by 2 atan(|a|/2) about a).
+        let a = dt * (w * y);
+        let cayley =
+            UnitQuaternion::new_normalize(Quaternion::new(1.0, 0.5 * a.x, 0.5 * a.y, 0.5 * a.z));
+        Ok(UnitQuaternion::new_normalize((q * cayley).into_inner()))
+    }
+
+    fn hinge_locked_directions(axis: &Vector3<f64>) -> ([Vector3<f64>; 2], usize) {
+        let n = axis.normalize();
+        // Any unit vector not parallel to n seeds an orthonormal pair.
+        let seed = if n.x.abs() < 0.6 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let t1 = n.cross(&seed).normalize();
+        let t2 = n.cross(&t1);
+        ([t1, t2], 2)
+    }
+
+    fn hinge_error(axis_a: &Vector3<f64>, axis_b: &Vector3<f64>) -> Vector3<f64> {
+        axis_b.cross(axis_a)
+    }
+}
