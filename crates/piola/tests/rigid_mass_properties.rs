@@ -161,8 +161,8 @@ fn closed_box_mesh_matches_analytic_box() {
         exact.inertia[(2, 2)],
     ];
     moments.sort_by(f64::total_cmp);
-    for k in 0..3 {
-        assert!(rel(pf.moments[k], moments[k]) < 1e-10);
+    for (got, want) in pf.moments.iter().zip(moments) {
+        assert!(rel(*got, want) < 1e-10);
     }
     let q = pf.rotation.to_rotation_matrix().into_inner();
     assert!(
