@@ -183,6 +183,36 @@ where
         self.angular_momentum = self.inertia_world(model) * *omega;
     }
 
+    /// Advance the pose over `dt` with the current velocities (the "drift"
+    /// of a step): `x += dt v`; a dynamic body's orientation follows the
+    /// torque-free rotation with L fixed ([`RigidSpace::advance_free_rotation`]);
+    /// a kinematic body moves with its script, whose constant angular
+    /// velocity rotates it exactly by `exp(dt omega*)`; a static body stays.
+    pub fn drift(&mut self, model: &RigidBodyModel<D>, dt: f64) -> Result<()> {
+        match model.kind {
+            BodyKind::Dynamic => {
+                self.position += self.velocity * dt;
+                self.orientation = Dim::<D>::advance_free_rotation(
+                    &self.orientation,
+                    &self.angular_momentum,
+                    &model.inertia_object_space,
+                    &model.inverse_inertia_object_space,
+                    dt,
+                )?;
+            }
+            BodyKind::Static => {}
+            BodyKind::Kinematic {
+                velocity,
+                angular_velocity,
+            } => {
+                self.position += velocity * dt;
+                self.orientation =
+                    Dim::<D>::rotate_world(&self.orientation, &(angular_velocity * dt));
+            }
+        }
+        Ok(())
+    }
+
     /// World position of the object-space point `r^`: `x + R r^`.
     pub fn world_point(&self, object_point: &Vector<D>) -> Vector<D> {
         self.position + self.rotation_matrix() * object_point

@@ -73,20 +73,25 @@ pub fn apply_impulse<const D: usize>(
     state.angular_momentum += Dim::<D>::cross(&r, j) + *j_tau;
 }
 
-/// Change of (point velocity, angular velocity) at `world_point` caused by
-/// the impulse pair `(j, j_tau)` applied there: `K (j, j_tau)`.
+/// Change of (velocity of the point at offset `r_response`, angular
+/// velocity) caused by the impulse pair `(j, j_tau)` applied at offset
+/// `r_impulse` (offsets from the centre of mass, world axes).
 fn velocity_response<const D: usize>(
     model: &RigidBodyModel<D>,
     state: &RigidBodyState<D>,
-    r: &Vector<D>,
+    r_response: &Vector<D>,
+    r_impulse: &Vector<D>,
     j: &Vector<D>,
     j_tau: &Angular<D>,
 ) -> (Vector<D>, Angular<D>)
 where
     Dim<D>: RigidSpace<D>,
 {
-    let dw = state.inverse_inertia_world(model) * (Dim::<D>::cross(r, j) + *j_tau);
-    (j * model.inverse_mass + Dim::<D>::angular_cross(&dw, r), dw)
+    let dw = state.inverse_inertia_world(model) * (Dim::<D>::cross(r_impulse, j) + *j_tau);
+    (
+        j * model.inverse_mass + Dim::<D>::angular_cross(&dw, r_response),
+        dw,
+    )
 }
 
 /// The K matrix of the notes at `world_point`,
@@ -102,19 +107,38 @@ pub fn k_matrix<const D: usize>(
 where
     Dim<D>: RigidSpace<D>,
 {
+    let k = k_matrix_between(model, state, world_point, world_point);
+    // Mathematically symmetric; remove the rounding asymmetry so Cholesky
+    // sees exactly the matrix it factors.
+    (&k + k.transpose()) * 0.5
+}
+
+/// The generalisation of K to two points: the change of twist at
+/// `response_point` per unit impulse pair at `impulse_point`,
+/// `[[m^-1 delta + r_1*^T I^-1 r_2*, r_1*^T I^-1], [I^-1 r_2*, I^-1]]`.
+/// `K(x_1, x_2)^T = K(x_2, x_1)`, and `K(x, x)` is [`k_matrix`]. Couples
+/// joints that share a body.
+pub fn k_matrix_between<const D: usize>(
+    model: &RigidBodyModel<D>,
+    state: &RigidBodyState<D>,
+    response_point: &Vector<D>,
+    impulse_point: &Vector<D>,
+) -> DMatrix<f64>
+where
+    Dim<D>: RigidSpace<D>,
+{
     let n = twist_len::<D>();
-    let r = world_point - state.position;
+    let r1 = response_point - state.position;
+    let r2 = impulse_point - state.position;
     let mut k = DMatrix::zeros(n, n);
     for col in 0..n {
         let mut unit = DVector::zeros(n);
         unit[col] = 1.0;
         let (j, j_tau) = unpack_twist::<D>(&unit);
-        let (dv, dw) = velocity_response(model, state, &r, &j, &j_tau);
+        let (dv, dw) = velocity_response(model, state, &r1, &r2, &j, &j_tau);
         k.set_column(col, &pack_twist::<D>(&dv, &dw));
     }
-    // Mathematically symmetric; remove the rounding asymmetry so Cholesky
-    // sees exactly the matrix it factors.
-    (&k + k.transpose()) * 0.5
+    k
 }
 
 /// `K~ = m^-1 delta + r*^T I^-1 r*`, the linear block of K (notes 2.2.2).
@@ -131,7 +155,7 @@ where
     for col in 0..D {
         let mut j = Vector::<D>::zeros();
         j[col] = 1.0;
-        let (dv, _) = velocity_response(model, state, &r, &j, &Dim::<D>::angular_zero());
+        let (dv, _) = velocity_response(model, state, &r, &r, &j, &Dim::<D>::angular_zero());
         k.set_column(col, &dv);
     }
     (k + k.transpose()) * 0.5

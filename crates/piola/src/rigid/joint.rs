@@ -12,13 +12,17 @@
 //! block for a ball. Joints are solved one after the other, a few
 //! Gauss-Seidel sweeps in a fixed order.
 //!
-//! Drift correction is post-stabilisation (Cline & Pai 2003): after the
-//! positions are advanced, the position-level errors `C` of the same rows
-//! are removed by the same K matrices, treating `-(P K P^T)^-1 C` as an
-//! impulse whose velocity response, applied for unit time, is a
-//! displacement. Iterated (nonlinear Gauss-Seidel with K re-evaluated at the
-//! current poses), this drives the gaps to rounding level without adding the
-//! energy that a Baumgarte velocity bias injects.
+//! Drift correction targets the position-level errors `C` of the same rows
+//! at the END of the step, in the manner of SHAKE (Ryckaert, Ciccotti &
+//! Berendsen 1977): before the positions are advanced, further impulses are
+//! added until drifting the bodies over dt lands them on the constraints
+//! (a Baumgarte bias with factor 1 evaluated at the predicted poses and
+//! iterated, all joints at once). Because the correction is made of impulses
+//! exchanged at a common point, it conserves total linear and angular
+//! momentum exactly; a position projection after the drift (post-
+//! stabilisation) would move bodies without changing their velocities and
+//! change the angular momentum by `j x (v_a - v_b)` per step, a first-order
+//! drift we measured on a spinning welded pair before switching.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -26,7 +30,9 @@ use crate::dim::{Dim, Vector};
 use crate::error::{PiolaError, Result};
 
 use super::body::{RigidBodyModel, RigidBodyState};
-use super::impulse::{exchange_impulse, k_matrix, relative_twist, twist_len, unpack_twist};
+use super::impulse::{
+    exchange_impulse, k_matrix, k_matrix_between, relative_twist, twist_len, unpack_twist,
+};
 use super::space::RigidSpace;
 
 type Orientation<const D: usize> = <Dim<D> as RigidSpace<D>>::Orientation;
@@ -238,47 +244,112 @@ where
     Ok(())
 }
 
-/// Move a body by the velocity response to the pseudo-impulse `(j, j_tau)`
-/// at `point` taken over unit time: `dx = m^-1 j`,
-/// `dtheta = I^-1 (r x j + j_tau)` (a world rotation vector).
-fn displace<const D: usize>(
-    model: &RigidBodyModel<D>,
-    state: &mut RigidBodyState<D>,
-    point: &Vector<D>,
-    j: &Vector<D>,
-    j_tau: &Angular<D>,
-) where
-    Dim<D>: RigidSpace<D>,
-{
-    if !model.is_dynamic() {
-        return;
-    }
-    let r = point - state.position;
-    let dtheta = state.inverse_inertia_world(model) * (Dim::<D>::cross(&r, j) + *j_tau);
-    state.position += j * model.inverse_mass;
-    state.orientation = Dim::<D>::rotate_world(&state.orientation, &dtheta);
-}
-
-/// Post-stabilisation: `iterations` Gauss-Seidel sweeps removing the
-/// position-level joint errors (see the module documentation).
-pub fn project_positions<const D: usize>(
+/// Drift correction (see the module documentation): `iterations` rounds of
+///  1. predict the end-of-step poses by drifting copies of all bodies over
+///     `dt` with their current velocities (`drift` is the world's own drift),
+///  2. evaluate the stacked joint errors `C` there,
+///  3. solve `(J K J^T) lambda = -C / dt` for all joints at once and apply
+///     `P^T lambda` as equal and opposite impulses at the joint points of the
+///     start-of-step poses.
+///
+/// The stacked matrix has the block `(i, k) = sum_c s_ic s_kc P_i K_c(x_i,
+/// x_k) P_k^T` over the bodies c shared by joints i and k (`s = +1` for body
+/// a, `-1` for body b, `K_c(x_i, x_k)` from [`k_matrix_between`]). The rows
+/// are taken at the predicted poses, K at the start poses, which makes this
+/// a quasi-Newton iteration whose contraction factor is of order
+/// `dt |omega|`. If the constraints are redundant the matrix is singular and
+/// it is regularised (damped least squares).
+pub fn correct_drift<const D: usize>(
     models: &[RigidBodyModel<D>],
     states: &mut [RigidBodyState<D>],
     joints: &[Joint<D>],
+    dt: f64,
     iterations: usize,
 ) -> Result<()>
 where
     Dim<D>: RigidSpace<D>,
 {
+    if joints.is_empty() {
+        return Ok(());
+    }
+    // Joints incident to each body, in joint order.
+    let mut incident: Vec<Vec<usize>> = vec![Vec::new(); models.len()];
+    for (i, joint) in joints.iter().enumerate() {
+        incident[joint.body_a].push(i);
+        incident[joint.body_b].push(i);
+    }
+    let sign = |joint: &Joint<D>, body: usize| if joint.body_a == body { 1.0 } else { -1.0 };
+    // Impulse points: midpoints of the anchors at the start of the step.
+    let points: Vec<Vector<D>> = joints
+        .iter()
+        .map(|j| {
+            let (pa, pb) = j.world_anchors(&states[j.body_a], &states[j.body_b]);
+            (pa + pb) * 0.5
+        })
+        .collect();
+    let mut predicted = states.to_vec();
     for _ in 0..iterations {
-        for joint in joints {
-            let (a, b) = (joint.body_a, joint.body_b);
-            let (p, c, point) = joint.rows(&states[a], &states[b]);
-            let impulse = constrained_impulse(models, states, joint, &p, &point, &-c)?;
+        for ((model, start), pred) in models.iter().zip(states.iter()).zip(predicted.iter_mut()) {
+            *pred = *start;
+            pred.drift(model, dt)?;
+        }
+        let rows: Vec<_> = joints
+            .iter()
+            .map(|j| j.rows(&predicted[j.body_a], &predicted[j.body_b]))
+            .collect();
+        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        offsets.push(0);
+        for (p, _, _) in &rows {
+            offsets.push(offsets[offsets.len() - 1] + p.nrows());
+        }
+        let m = offsets[rows.len()];
+        let mut rhs = DVector::zeros(m);
+        for (i, (_, c, _)) in rows.iter().enumerate() {
+            rhs.rows_mut(offsets[i], c.len())
+                .copy_from(&(c * (-1.0 / dt)));
+        }
+        let mut system = DMatrix::zeros(m, m);
+        for (body, list) in incident.iter().enumerate() {
+            if !models[body].is_dynamic() {
+                continue;
+            }
+            for &i in list {
+                for &k in list {
+                    let (pi, pk) = (&rows[i].0, &rows[k].0);
+                    let block = pi
+                        * k_matrix_between(&models[body], &states[body], &points[i], &points[k])
+                        * pk.transpose()
+                        * (sign(&joints[i], body) * sign(&joints[k], body));
+                    let mut view =
+                        system.view_mut((offsets[i], offsets[k]), (pi.nrows(), pk.nrows()));
+                    view += block;
+                }
+            }
+        }
+        let system = (&system + system.transpose()) * 0.5;
+        let chol = match system.clone().cholesky() {
+            Some(chol) => chol,
+            None => {
+                // Redundant constraints: damp by a small multiple of the mean
+                // diagonal; the remaining iterations absorb the bias.
+                let damping = 1e-9 * system.trace() / m as f64;
+                let damped = &system + DMatrix::identity(m, m) * damping;
+                damped.cholesky().ok_or_else(|| {
+                    PiolaError::InvalidInput(
+                        "joints: the stacked constraint matrix is not positive semi-definite (a joint between two static or kinematic bodies?)"
+                            .into(),
+                    )
+                })?
+            }
+        };
+        let lambda = chol.solve(&rhs);
+        for (i, joint) in joints.iter().enumerate() {
+            let p = &rows[i].0;
+            let impulse = p.transpose() * lambda.rows(offsets[i], p.nrows());
             let (j, j_tau) = unpack_twist::<D>(&impulse);
+            let (a, b) = (joint.body_a, joint.body_b);
             let (sa, sb) = pair_mut(states, a, b);
-            displace(&models[a], sa, &point, &j, &j_tau);
-            displace(&models[b], sb, &point, &-j, &-j_tau);
+            exchange_impulse((&models[a], sa), (&models[b], sb), &points[i], &j, &j_tau);
         }
     }
     Ok(())

@@ -16,10 +16,10 @@ mod world;
 
 pub use body::{BodyKind, RigidBodyModel, RigidBodyState};
 pub use impulse::{
-    apply_impulse, collision_impulse, exchange_impulse, k_matrix, k_tilde, pack_twist,
-    relative_twist, solve_impulse, twist_len, unpack_twist, BodyRef,
+    apply_impulse, collision_impulse, exchange_impulse, k_matrix, k_matrix_between, k_tilde,
+    pack_twist, relative_twist, solve_impulse, twist_len, unpack_twist, BodyRef,
 };
-pub use joint::{project_positions, solve_velocities, Joint, JointKind};
+pub use joint::{correct_drift, solve_velocities, Joint, JointKind};
 pub use mass_properties::{parallel_axis_shift, MassProperties, PrincipalFrame};
 pub use space::RigidSpace;
 pub use tumbling::{tumbling, TumblingReport, TUMBLING_INERTIA, TUMBLING_OMEGA};

@@ -7,18 +7,19 @@
 //! 1. kick: for dynamic bodies `v += dt (g + F/m)`, `L += dt tau`, with
 //!    `tau = sum r_i x f_i + sum tau_i` accumulated since the last step;
 //! 2. joints, velocity level: Gauss-Seidel sweeps of impulses;
-//! 3. drift: `x += dt v`; the orientation follows the torque-free rotation
+//! 3. joints, drift correction: impulses that make the end-of-step poses
+//!    satisfy the joints (`joint::correct_drift`);
+//! 4. drift: `x += dt v`; the orientation follows the torque-free rotation
 //!    with L fixed (exact in 2D, energy- and |L|-conserving implicit
 //!    midpoint in 3D, see `RigidSpace::advance_free_rotation`); kinematic
-//!    bodies follow their script;
-//! 4. joints, position level: post-stabilisation sweeps;
+//!    bodies follow their script (`RigidBodyState::drift`);
 //! 5. the accumulators are cleared and time advances.
 
 use crate::dim::{Dim, Vector};
 use crate::error::{PiolaError, Result};
 
 use super::body::{BodyKind, RigidBodyModel, RigidBodyState};
-use super::joint::{project_positions, solve_velocities, Joint};
+use super::joint::{correct_drift, solve_velocities, Joint};
 use super::space::RigidSpace;
 
 type Angular<const D: usize> = <Dim<D> as RigidSpace<D>>::Angular;
@@ -35,8 +36,8 @@ where
     pub gravity: Vector<D>,
     /// Velocity-level Gauss-Seidel sweeps per step.
     pub velocity_iterations: usize,
-    /// Position-level (post-stabilisation) sweeps per step.
-    pub position_iterations: usize,
+    /// Drift-correction rounds per step (`joint::correct_drift`).
+    pub drift_iterations: usize,
 }
 
 /// The evolving part: time and one state per body.
@@ -115,8 +116,8 @@ impl<const D: usize> RigidWorld<D>
 where
     Dim<D>: RigidSpace<D>,
 {
-    /// A world with default solver settings (8 velocity sweeps, 4 position
-    /// sweeps). Rejects joints whose bodies are out of range or equal.
+    /// A world with default solver settings (8 velocity sweeps, 4 drift
+    /// correction rounds). Rejects joints whose bodies are out of range or equal.
     pub fn new(
         bodies: Vec<RigidBodyModel<D>>,
         joints: Vec<Joint<D>>,
@@ -137,7 +138,7 @@ where
             joints,
             gravity,
             velocity_iterations: 8,
-            position_iterations: 4,
+            drift_iterations: 4,
         })
     }
 
@@ -185,37 +186,16 @@ where
             &self.joints,
             self.velocity_iterations,
         )?;
-        for (model, s) in self.bodies.iter().zip(state.bodies.iter_mut()) {
-            match model.kind {
-                BodyKind::Dynamic => {
-                    s.position += s.velocity * dt;
-                    s.orientation = Dim::<D>::advance_free_rotation(
-                        &s.orientation,
-                        &s.angular_momentum,
-                        &model.inertia_object_space,
-                        &model.inverse_inertia_object_space,
-                        dt,
-                    )?;
-                }
-                BodyKind::Static => {}
-                BodyKind::Kinematic {
-                    velocity,
-                    angular_velocity,
-                } => {
-                    // Constant scripted angular velocity: the exact rotation
-                    // over dt is exp(dt omega*).
-                    s.position += velocity * dt;
-                    s.orientation =
-                        Dim::<D>::rotate_world(&s.orientation, &(angular_velocity * dt));
-                }
-            }
-        }
-        project_positions(
+        correct_drift(
             &self.bodies,
             &mut state.bodies,
             &self.joints,
-            self.position_iterations,
+            dt,
+            self.drift_iterations,
         )?;
+        for (model, s) in self.bodies.iter().zip(state.bodies.iter_mut()) {
+            s.drift(model, dt)?;
+        }
         for (i, s) in state.bodies.iter_mut().enumerate() {
             s.orientation = Dim::<D>::renormalize(&s.orientation);
             let finite = s
