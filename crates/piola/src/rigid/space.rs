@@ -99,7 +99,6 @@ pub trait RigidSpace<const D: usize>: Send + Sync + 'static {
     fn principal_frame(inertia: &Self::Inertia) -> (Vector<D>, Self::Orientation)
     where
         Self: Sized;
-    fn inertia_is_finite(inertia: &Self::Inertia) -> bool;
 
     /// Torque-free rotation over `dt` with world angular momentum `l` held
     /// fixed (see `docs/rigid-bodies.md`, "Integrator"). 2D: `theta += dt L/I`,
@@ -211,10 +210,6 @@ impl RigidSpace<2> for Dim<2> {
         // The scalar 2D inertia has no axes; report it as the one moment
         // about the out-of-plane axis in both slots.
         (Vector::<2>::new(*inertia, *inertia), 0.0)
-    }
-
-    fn inertia_is_finite(inertia: &f64) -> bool {
-        inertia.is_finite()
     }
 
     fn advance_free_rotation(
@@ -352,10 +347,6 @@ impl RigidSpace<3> for Dim<3> {
         (moments, UnitQuaternion::from_rotation_matrix(&rotation))
     }
 
-    fn inertia_is_finite(inertia: &Matrix3<f64>) -> bool {
-        inertia.iter().all(|x| x.is_finite())
-    }
-
     fn advance_free_rotation(
         q: &UnitQuaternion<f64>,
         l: &Vector3<f64>,
@@ -437,5 +428,105 @@ impl RigidSpace<3> for Dim<3> {
 
     fn hinge_error(axis_a: &Vector3<f64>, axis_b: &Vector3<f64>) -> Vector3<f64> {
         axis_b.cross(axis_a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rate of `orientation_error` is `omega_a - omega_b` at the rest
+    /// pose (central differences over exact rotations).
+    #[test]
+    fn orientation_error_rate_is_relative_angular_velocity() {
+        let qa = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
+        let rest = UnitQuaternion::from_euler_angles(-0.5, 0.4, 0.1);
+        let qb = qa * rest;
+        let (wa, wb) = (Vector3::new(0.3, -1.2, 0.5), Vector3::new(-0.7, 0.2, 0.9));
+        let h = 1e-6;
+        let at = |t: f64| {
+            let a = <Dim<3> as RigidSpace<3>>::rotate_world(&qa, &(wa * t));
+            let b = <Dim<3> as RigidSpace<3>>::rotate_world(&qb, &(wb * t));
+            <Dim<3> as RigidSpace<3>>::orientation_error(&a, &b, &rest)
+        };
+        let rate = (at(h) - at(-h)) / (2.0 * h);
+        // Central difference: O(h^2) truncation plus ~1e-10 rounding.
+        assert!((rate - (wa - wb)).norm() < 1e-8);
+        let rate2 = {
+            let e = |t: f64| {
+                <Dim<2> as RigidSpace<2>>::orientation_error(
+                    &(0.4 + 1.5 * t),
+                    &(1.1 - 0.5 * t),
+                    &0.7,
+                )
+            };
+            (e(h) - e(-h)) / (2.0 * h)
+        };
+        assert!((rate2 - 2.0).abs() < 1e-8);
+    }
+
+    /// The rate of the hinge error along the locked directions is the
+    /// perpendicular part of `omega_a - omega_b`.
+    #[test]
+    fn hinge_error_rate_is_perpendicular_relative_angular_velocity() {
+        let axis = Vector3::new(0.2, -0.5, 0.8).normalize();
+        let (wa, wb) = (Vector3::new(0.3, -1.2, 0.5), Vector3::new(-0.7, 0.2, 0.9));
+        let h = 1e-6;
+        let err = |t: f64| {
+            let a = UnitQuaternion::from_scaled_axis(wa * t) * axis;
+            let b = UnitQuaternion::from_scaled_axis(wb * t) * axis;
+            <Dim<3> as RigidSpace<3>>::hinge_error(&a, &b)
+        };
+        let rate = (err(h) - err(-h)) / (2.0 * h);
+        let (dirs, count) = <Dim<3> as RigidSpace<3>>::hinge_locked_directions(&axis);
+        assert_eq!(count, 2);
+        for t in &dirs {
+            assert!(t.dot(&axis).abs() < 1e-15 && (t.norm() - 1.0).abs() < 1e-15);
+            assert!((t.dot(&rate) - t.dot(&(wa - wb))).abs() < 1e-8);
+        }
+    }
+
+    /// The 3D midpoint rotation conserves energy and keeps R Pi = L; one step
+    /// agrees with the exact flow to second order.
+    #[test]
+    fn midpoint_rotation_invariants() {
+        let inertia = Matrix3::new(2.0, 0.3, -0.2, 0.3, 1.5, 0.1, -0.2, 0.1, 3.0);
+        let inv = inertia.try_inverse().unwrap();
+        let q = UnitQuaternion::from_euler_angles(0.4, 0.1, -0.3);
+        let l = Vector3::new(1.0, -2.0, 0.5);
+        let energy = |q: &UnitQuaternion<f64>| {
+            let pi = q.inverse_transform_vector(&l);
+            0.5 * pi.dot(&(inv * pi))
+        };
+        let mut q1 = q;
+        for _ in 0..1000 {
+            q1 = <Dim<3> as RigidSpace<3>>::advance_free_rotation(&q1, &l, &inertia, &inv, 0.05)
+                .unwrap();
+        }
+        // A large step (dt |omega| ~ 0.1) still conserves energy to rounding.
+        assert!((energy(&q1) - energy(&q)).abs() < 1e-13 * energy(&q));
+        // Halving dt reduces the one-step difference to the exact rotation
+        // (small-step reference) about 8x (local error O(dt^3)).
+        let reference = |dt: f64| {
+            let mut qr = q;
+            for _ in 0..1000 {
+                qr = <Dim<3> as RigidSpace<3>>::advance_free_rotation(
+                    &qr,
+                    &l,
+                    &inertia,
+                    &inv,
+                    dt / 1000.0,
+                )
+                .unwrap();
+            }
+            qr
+        };
+        let e1 = <Dim<3> as RigidSpace<3>>::advance_free_rotation(&q, &l, &inertia, &inv, 0.1)
+            .unwrap()
+            .angle_to(&reference(0.1));
+        let e2 = <Dim<3> as RigidSpace<3>>::advance_free_rotation(&q, &l, &inertia, &inv, 0.05)
+            .unwrap()
+            .angle_to(&reference(0.05));
+        assert!(e1 / e2 > 7.0 && e1 / e2 < 9.0, "ratio {}", e1 / e2);
     }
 }
