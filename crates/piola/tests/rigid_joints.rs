@@ -254,3 +254,50 @@ fn redundant_joints_are_tolerated() {
     assert!((pa - pb).norm() < 3e-7, "gap {}", (pa - pb).norm());
     assert!(state.bodies[1].position.y < -0.1, "the bob swung down");
 }
+
+/// A pendulum hung from a kinematic support moving at constant velocity
+/// swings as in the support's frame (Galilean invariance): same period, and
+/// the support follows its script untouched by the joint.
+#[test]
+fn pendulum_on_moving_kinematic_support() {
+    let (d, theta0, dt): (f64, f64, f64) = (0.5, 0.05, 1e-3);
+    let props = MassProperties::<2>::disk(100.0, 0.1).unwrap();
+    let bob = RigidBodyModel::<2>::from_mass_properties(&props).unwrap();
+    let v_support = Vector2::new(0.7, 0.2);
+    let support = RigidBodyModel::<2>::kinematic(v_support, 0.0);
+    let s_support = RigidBodyState::<2>::at_rest(Vector2::zeros(), 0.0);
+    let mut s_bob =
+        RigidBodyState::<2>::at_rest(Vector2::new(d * theta0.sin(), -d * theta0.cos()), theta0);
+    s_bob.velocity = v_support;
+    let joint = Joint::ball((0, &s_support), (1, &s_bob), &Vector2::zeros());
+    let world = RigidWorld::new(vec![support, bob], vec![joint], Vector2::new(0.0, -G)).unwrap();
+    let mut state = RigidWorldState {
+        time: 0.0,
+        bodies: vec![s_support, s_bob],
+    };
+    let mut loads = world.force_accumulator();
+    let mut angle = Vec::new();
+    for _ in 0..10_000 {
+        world.step(&mut state, &mut loads, dt).unwrap();
+        let rel = state.bodies[1].position - state.bodies[0].position;
+        angle.push(rel.x.atan2(-rel.y));
+    }
+    // The script: x = v t (10^4 additions, rounding ~1e-12).
+    assert!((state.bodies[0].position - v_support * state.time).norm() < 1e-10);
+    let (pa, pb) = joint.world_anchors(&state.bodies[0], &state.bodies[1]);
+    assert!((pa - pb).norm() < 1e-6 * d);
+    let t0 = 2.0 * PI * ((props.inertia + props.mass * d * d) / (props.mass * G * d)).sqrt();
+    let period = mean_period(&upward_crossings(&angle, dt));
+    // Same 0.5% tolerance as the fixed pendulum.
+    assert!((period / t0 - 1.0).abs() < 5e-3, "period {period} vs {t0}");
+}
+
+#[test]
+fn joints_with_bad_indices_are_rejected() {
+    let s = RigidBodyState::<2>::at_rest(Vector2::zeros(), 0.0);
+    let joint = Joint::ball((0, &s), (3, &s), &Vector2::zeros());
+    let bodies = vec![RigidBodyModel::<2>::fixed(), RigidBodyModel::<2>::fixed()];
+    assert!(RigidWorld::new(bodies.clone(), vec![joint], Vector2::zeros()).is_err());
+    let self_joint = Joint::ball((1, &s), (1, &s), &Vector2::zeros());
+    assert!(RigidWorld::new(bodies, vec![self_joint], Vector2::zeros()).is_err());
+}

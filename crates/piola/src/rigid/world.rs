@@ -123,23 +123,34 @@ where
         joints: Vec<Joint<D>>,
         gravity: Vector<D>,
     ) -> Result<Self> {
-        for (i, j) in joints.iter().enumerate() {
-            if j.body_a >= bodies.len() || j.body_b >= bodies.len() || j.body_a == j.body_b {
-                return Err(PiolaError::InvalidInput(format!(
-                    "joint {i}: bodies ({}, {}) must be two distinct indices below {}",
-                    j.body_a,
-                    j.body_b,
-                    bodies.len()
-                )));
-            }
-        }
-        Ok(Self {
+        let world = Self {
             bodies,
             joints,
             gravity,
             velocity_iterations: 8,
             drift_iterations: 4,
-        })
+        };
+        world.validate()?;
+        Ok(world)
+    }
+
+    /// Joint indices must name two distinct bodies (checked by `new` and,
+    /// since the fields are public, again by `step`).
+    fn validate(&self) -> Result<()> {
+        for (i, j) in self.joints.iter().enumerate() {
+            if j.body_a >= self.bodies.len()
+                || j.body_b >= self.bodies.len()
+                || j.body_a == j.body_b
+            {
+                return Err(PiolaError::InvalidInput(format!(
+                    "joint {i}: bodies ({}, {}) must be two distinct indices below {}",
+                    j.body_a,
+                    j.body_b,
+                    self.bodies.len()
+                )));
+            }
+        }
+        Ok(())
     }
 
     pub fn force_accumulator(&self) -> ForceAccumulator<D> {
@@ -159,6 +170,7 @@ where
                 "rigid step: dt {dt:e} must be positive"
             )));
         }
+        self.validate()?;
         if state.bodies.len() != self.bodies.len() || loads.force.len() != self.bodies.len() {
             return Err(PiolaError::InvalidInput(format!(
                 "rigid step: {} body models, {} states, {} force slots",
