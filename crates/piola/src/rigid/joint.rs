@@ -244,6 +244,36 @@ where
     Ok(())
 }
 
+/// Cholesky factor of the stacked constraint matrix `J K J^T`. Redundant
+/// constraints make it singular; rounding then leaves either a failed
+/// factorisation or one with a pivot near zero (which would produce huge,
+/// nearly cancelling impulses). Both cases are damped by a small multiple
+/// of the mean diagonal (damped least squares); the remaining drift
+/// correction rounds absorb the bias.
+fn factor_constraint_matrix(
+    system: DMatrix<f64>,
+) -> Result<nalgebra::Cholesky<f64, nalgebra::Dyn>> {
+    let m = system.nrows();
+    let well_conditioned = |chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>| {
+        let l = chol.l_dirty();
+        // Pivot l_ii^2 relative to the diagonal entry it came from: near 0
+        // means row i is (numerically) a combination of the rows before it.
+        (0..m).all(|i| l[(i, i)] * l[(i, i)] > 1e-10 * system[(i, i)])
+    };
+    if let Some(chol) = system.clone().cholesky() {
+        if well_conditioned(&chol) {
+            return Ok(chol);
+        }
+    }
+    let damping = 1e-9 * system.trace() / m as f64;
+    (&system + DMatrix::identity(m, m) * damping).cholesky().ok_or_else(|| {
+        PiolaError::InvalidInput(
+            "joints: the stacked constraint matrix is not positive semi-definite (a joint between two static or kinematic bodies?)"
+                .into(),
+        )
+    })
+}
+
 /// Drift correction (see the module documentation): `iterations` rounds of
 ///  1. predict the end-of-step poses by drifting copies of all bodies over
 ///     `dt` with their current velocities (`drift` is the world's own drift),
@@ -327,21 +357,7 @@ where
             }
         }
         let system = (&system + system.transpose()) * 0.5;
-        let chol = match system.clone().cholesky() {
-            Some(chol) => chol,
-            None => {
-                // Redundant constraints: damp by a small multiple of the mean
-                // diagonal; the remaining iterations absorb the bias.
-                let damping = 1e-9 * system.trace() / m as f64;
-                let damped = &system + DMatrix::identity(m, m) * damping;
-                damped.cholesky().ok_or_else(|| {
-                    PiolaError::InvalidInput(
-                        "joints: the stacked constraint matrix is not positive semi-definite (a joint between two static or kinematic bodies?)"
-                            .into(),
-                    )
-                })?
-            }
-        };
+        let chol = factor_constraint_matrix(system)?;
         let lambda = chol.solve(&rhs);
         for (i, joint) in joints.iter().enumerate() {
             let p = &rows[i].0;
