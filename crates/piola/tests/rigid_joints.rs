@@ -301,3 +301,54 @@ fn joints_with_bad_indices_are_rejected() {
     let self_joint = Joint::ball((1, &s), (1, &s), &Vector2::zeros());
     assert!(RigidWorld::new(bodies, vec![self_joint], Vector2::zeros()).is_err());
 }
+
+/// `step` is a deterministic function of (world, state, loads, dt): a
+/// checkpointed copy of the state continues bit for bit identically.
+#[test]
+fn step_is_deterministic_and_checkpointable() {
+    let props = MassProperties::cuboid(700.0, Vector3::new(0.05, 0.2, 0.05)).unwrap();
+    let link = RigidBodyModel::<3>::from_mass_properties(&props).unwrap();
+    let mut models = vec![RigidBodyModel::<3>::fixed()];
+    let tilt = UnitQuaternion::from_euler_angles(0.3, 0.2, 1.2);
+    let mut states = vec![RigidBodyState::<3>::at_rest(
+        Vector3::zeros(),
+        UnitQuaternion::identity(),
+    )];
+    let mut joints = Vec::new();
+    for k in 0..3 {
+        let top = tilt * Vector3::new(0.0, -0.2 * k as f64, 0.0);
+        models.push(link);
+        states.push(RigidBodyState::at_rest(
+            top + tilt * Vector3::new(0.0, -0.1, 0.0),
+            tilt,
+        ));
+        joints.push(if k == 1 {
+            Joint::hinge(
+                (k, &states[k]),
+                (k + 1, &states[k + 1]),
+                &top,
+                &Vector3::x(),
+            )
+        } else {
+            Joint::ball((k, &states[k]), (k + 1, &states[k + 1]), &top)
+        });
+    }
+    let world = RigidWorld::new(models, joints, Vector3::new(0.0, -G, 0.0)).unwrap();
+    let mut a = RigidWorldState {
+        time: 0.0,
+        bodies: states,
+    };
+    let mut loads = world.force_accumulator();
+    for _ in 0..300 {
+        world.step(&mut a, &mut loads, 1e-3).unwrap();
+    }
+    let mut b = a.clone();
+    let mut loads_b = world.force_accumulator();
+    for _ in 0..300 {
+        loads.apply_torque(2, &Vector3::new(0.0, 0.01, 0.0));
+        loads_b.apply_torque(2, &Vector3::new(0.0, 0.01, 0.0));
+        world.step(&mut a, &mut loads, 1e-3).unwrap();
+        world.step(&mut b, &mut loads_b, 1e-3).unwrap();
+    }
+    assert_eq!(a, b);
+}
