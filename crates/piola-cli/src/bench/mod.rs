@@ -1,6 +1,7 @@
 //! `piola bench NAME`: reproducible benchmarks that print one
 //! machine-readable JSON line with `--json`.
 
+mod dzhanibekov;
 mod fem_beam;
 mod json;
 
@@ -10,7 +11,7 @@ pub use json::JsonLine;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
-    /// Benchmark: fem-beam
+    /// Benchmark: fem-beam | dzhanibekov
     pub name: String,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -46,7 +47,8 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         .map_err(|e| e.to_string())?;
     let line = pool.install(|| match args.name.as_str() {
         "fem-beam" => fem_beam::run(args, threads),
-        other => Err(format!("unknown benchmark '{other}' (available: fem-beam)")),
+        "dzhanibekov" => dzhanibekov::run(),
+        other => Err(format!("unknown benchmark '{other}' (available: fem-beam, dzhanibekov)")),
     })?;
     Ok(if args.json {
         line.to_json()
