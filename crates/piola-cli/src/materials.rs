@@ -1,6 +1,9 @@
 //! Constitutive models by their CLI names.
 
-use piola::material::{Corotated, Lame, LinearIsotropic, MaterialModel, NeoHookean, StVenantKirchhoff, StableNeoHookean};
+use piola::material::{
+    Corotated, Lame, LinearIsotropic, MaterialModel, NeoHookean, StVenantKirchhoff,
+    StableNeoHookean,
+};
 use piola::Result;
 
 /// Names accepted by `--material`.

@@ -6,9 +6,14 @@ use piola::scenarios::beam;
 use piola::world::State;
 
 fn run_explicit(threads: usize) -> State<3> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
-        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(Lame::from_young_poisson(1e5, 0.3).unwrap()));
+        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(
+            Lame::from_young_poisson(1e5, 0.3).unwrap(),
+        ));
         let model = beam(material, [20, 5, 5]).unwrap();
         let mut state = model.initial_state();
         let mut integrator = ExplicitIntegrator::new(&model);
@@ -20,9 +25,14 @@ fn run_explicit(threads: usize) -> State<3> {
 }
 
 fn run_implicit(threads: usize) -> State<3> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
-        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(Lame::from_young_poisson(1e5, 0.3).unwrap()));
+        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(
+            Lame::from_young_poisson(1e5, 0.3).unwrap(),
+        ));
         let model = beam(material, [12, 3, 3]).unwrap();
         let mut state = model.initial_state();
         let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).unwrap();
@@ -36,7 +46,10 @@ fn run_implicit(threads: usize) -> State<3> {
 #[test]
 fn explicit_steps_are_bitwise_identical_for_1_2_and_4_threads() {
     let one = run_explicit(1);
-    assert!(one.deformables[0].positions.iter().any(|x| x.y < -1e-6), "the beam must have moved");
+    assert!(
+        one.deformables[0].positions.iter().any(|x| x.y < -1e-6),
+        "the beam must have moved"
+    );
     assert_eq!(one, run_explicit(2));
     assert_eq!(one, run_explicit(4));
 }

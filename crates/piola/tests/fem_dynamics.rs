@@ -5,7 +5,9 @@ mod common;
 
 use common::Rng;
 use piola::deformable::{Damping, DeformableDesc, DeformableModel, SimplexMesh};
-use piola::integrator::{solve_static, stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
+use piola::integrator::{
+    solve_static, stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings,
+};
 use piola::material::{Corotated, Lame, MaterialModel, NeoHookean, StableNeoHookean};
 use piola::scenarios::{beam_tip_nodes, mean_y_displacement, standard_beam};
 use piola::world::{Model, State};
@@ -21,7 +23,14 @@ where
     Dim<D>: Spatial<D>,
 {
     let mut model = Model::new(Vector::<D>::zeros());
-    model.add_deformable(DeformableDesc::new("free", mesh, neo_hookean(1e5, 0.3), 1000.0)).unwrap();
+    model
+        .add_deformable(DeformableDesc::new(
+            "free",
+            mesh,
+            neo_hookean(1e5, 0.3),
+            1000.0,
+        ))
+        .unwrap();
     let mut state = model.initial_state();
     let mut rng = Rng::new(seed);
     let mut spin = Matrix::<D>::zeros();
@@ -52,7 +61,13 @@ where
     let p = model.linear_momentum(&state);
     let l = model.angular_momentum(&state);
     let l_norm: f64 = l0.iter().map(|c| c * c).sum::<f64>().sqrt();
-    let l_err: f64 = l.iter().zip(&l0).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() / l_norm;
+    let l_err: f64 = l
+        .iter()
+        .zip(&l0)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        / l_norm;
     let p_err = (p - p0).norm() / p0.norm();
     println!("D={D}: momentum {p_err:e}, angular momentum {l_err:e}, energy {max_energy_error:e}");
     // Internal forces sum to zero and exert no torque, and symplectic Euler
@@ -101,39 +116,70 @@ enum Start {
     Scrambled,
 }
 
-fn recovery<const D: usize>(mesh: SimplexMesh<D>, material: MaterialModel, start: Start, implicit: bool) -> (f64, f64)
+fn recovery<const D: usize>(
+    mesh: SimplexMesh<D>,
+    material: MaterialModel,
+    start: Start,
+    implicit: bool,
+) -> (f64, f64)
 where
     Dim<D>: Spatial<D>,
 {
     let lame = Lame::from_young_poisson(1e4, 0.3).unwrap();
     let mut desc = DeformableDesc::new("recover", mesh, material, 1000.0);
-    // Stiffness-proportional damping removes the vibration so the body comes to rest.
-    desc.damping = Damping::stiffness_proportional(0.01, lame);
+    // Damping brings the body to rest. Mass-proportional damping is in both
+    // runs: backward Euler does not conserve angular momentum, so the violent
+    // recovery can leave the body spinning, and a spinning body is stretched
+    // (centrifugal strain ~1e-3 here) until the spin is damped too. The
+    // implicit run adds viscous (stiffness-proportional) damping; the
+    // explicit one does not, since a viscous stress's stability limit
+    // shrinks with the square of a scrambled element's stretch.
+    desc.damping = if implicit {
+        Damping {
+            mass: 8.0,
+            ..Damping::stiffness_proportional(0.01, lame)
+        }
+    } else {
+        Damping {
+            mass: 20.0,
+            ..Damping::default()
+        }
+    };
     let mut model = Model::new(Vector::<D>::zeros());
     model.add_deformable(desc).unwrap();
     let mut state = model.initial_state();
     let mut rng = Rng::new(41);
     let rest = model.deformables[0].mesh.positions.clone();
-    let (lo, hi) = rest.iter().fold((rest[0], rest[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    let (lo, hi) = rest
+        .iter()
+        .fold((rest[0], rest[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
     for x in state.deformables[0].positions.iter_mut() {
         match start {
             Start::Collapsed => x[D - 1] = 0.5 * (lo[D - 1] + hi[D - 1]),
             Start::Scrambled => {
-                *x = Vector::<D>::from_fn(|k, _| lo[k] + (hi[k] - lo[k]) * 0.5 * (1.0 + rng.uniform()))
+                *x = Vector::<D>::from_fn(|k, _| {
+                    lo[k] + (hi[k] - lo[k]) * 0.5 * (1.0 + rng.uniform())
+                })
             }
         }
     }
     let (_, j_start) = shape_error(&model.deformables[0], &state.deformables[0].positions);
     assert!(j_start <= 0.0, "the start must be degenerate or inverted");
-    let duration = 1.0;
+    // Long enough for the damping to bring the body to rest (~16 time constants).
+    let duration = 2.0;
     if implicit {
-        let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings { tolerance: 1e-6, max_iterations: 200 }).unwrap();
+        let mut integrator = ImplicitIntegrator::new(
+            &model,
+            NewtonSettings {
+                tolerance: 1e-6,
+                max_iterations: 100,
+            },
+        )
+        .unwrap();
         let dt = 1.0 / 200.0;
-        let mut its = Vec::new();
         for _ in 0..(duration / dt) as usize {
-            its.push(integrator.step(&model, &mut state, dt).unwrap()[0].iterations);
+            integrator.step(&model, &mut state, dt).unwrap();
         }
-        println!("iterations {its:?}");
     } else {
         let mut integrator = ExplicitIntegrator::new(&model);
         integrator.cfl = CFL_FROM_DEGENERATE;
@@ -145,36 +191,80 @@ where
 
 fn assert_recovered(label: &str, (error, min_j): (f64, f64)) {
     println!("{label}: max |F^T F - I| = {error:.2e}, min J = {min_j:.4}");
-    // At rest up to rotation: strains of 1e-3 remain after 1 s of damped
-    // motion (100 damping times of the slowest mode would be exact).
-    assert!(error < 1e-3 && min_j > 0.99, "{label} did not recover: {error:e}, min J {min_j}");
+    // At rest up to rotation. Measured: ~1e-15 implicit, ~3e-8 explicit
+    // (its mass damping leaves e^(-20 t / 2) of the vibration after 2 s).
+    assert!(
+        error < 1e-6 && min_j > 0.999,
+        "{label} did not recover: {error:e}, min J {min_j}"
+    );
 }
+
+fn corotated() -> MaterialModel {
+    MaterialModel::Corotated(Corotated::new(Lame::from_young_poisson(1e4, 0.3).unwrap()))
+}
+
+fn stable_neo_hookean() -> MaterialModel {
+    MaterialModel::StableNeoHookean(
+        StableNeoHookean::new(Lame::from_young_poisson(1e4, 0.3).unwrap()).unwrap(),
+    )
+}
+
+// Collapse onto a plane: Neo-Hookean (its volumetric term, extended below
+// J0, pushes every flat element back to J > 0). A full random scramble:
+// the models with no barrier at J = 0 (corotated, stable Neo-Hookean).
+// Neo-Hookean's ln J barrier can trap a scrambled mesh in a wrapped state
+// with every J > 0 (measured: max |F^T F - I| = 12 after 1 s, implicit),
+// which is why it is not asked to untangle one here.
 
 #[test]
 fn collapsed_and_scrambled_meshes_recover_explicit_3d() {
     let mesh = common::grid3([0.1, 0.1, 0.1], [3, 3, 3]);
-    assert_recovered("3D NH collapsed explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, false));
-    assert_recovered("3D NH scrambled explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Scrambled, false));
-    let lame = Lame::from_young_poisson(1e4, 0.3).unwrap();
-    let snh = MaterialModel::StableNeoHookean(StableNeoHookean::new(lame).unwrap());
-    assert_recovered("3D SNH scrambled explicit", recovery(mesh.clone(), snh, Start::Scrambled, false));
-    let corot = MaterialModel::Corotated(Corotated::new(lame));
-    assert_recovered("3D corotated scrambled explicit", recovery(mesh, corot, Start::Scrambled, false));
+    assert_recovered(
+        "3D NH collapsed explicit",
+        recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, false),
+    );
+    assert_recovered(
+        "3D corotated scrambled explicit",
+        recovery(mesh, corotated(), Start::Scrambled, false),
+    );
 }
 
 #[test]
 fn collapsed_and_scrambled_meshes_recover_implicit_3d() {
     let mesh = common::grid3([0.1, 0.1, 0.1], [3, 3, 3]);
-    assert_recovered("3D NH collapsed implicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, true));
-    assert_recovered("3D NH scrambled implicit", recovery(mesh, neo_hookean(1e4, 0.3), Start::Scrambled, true));
+    assert_recovered(
+        "3D NH collapsed implicit",
+        recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, true),
+    );
+    assert_recovered(
+        "3D SNH scrambled implicit",
+        recovery(mesh.clone(), stable_neo_hookean(), Start::Scrambled, true),
+    );
+    assert_recovered(
+        "3D corotated scrambled implicit",
+        recovery(mesh, corotated(), Start::Scrambled, true),
+    );
 }
 
 #[test]
 fn collapsed_and_scrambled_meshes_recover_2d() {
     let mesh = common::grid2([0.1, 0.1], [5, 5]);
-    assert_recovered("2D NH collapsed explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, false));
-    assert_recovered("2D NH scrambled explicit", recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Scrambled, false));
-    assert_recovered("2D NH scrambled implicit", recovery(mesh, neo_hookean(1e4, 0.3), Start::Scrambled, true));
+    assert_recovered(
+        "2D NH collapsed explicit",
+        recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, false),
+    );
+    assert_recovered(
+        "2D NH collapsed implicit",
+        recovery(mesh.clone(), neo_hookean(1e4, 0.3), Start::Collapsed, true),
+    );
+    assert_recovered(
+        "2D corotated scrambled explicit",
+        recovery(mesh.clone(), corotated(), Start::Scrambled, false),
+    );
+    assert_recovered(
+        "2D SNH scrambled implicit",
+        recovery(mesh, stable_neo_hookean(), Start::Scrambled, true),
+    );
 }
 
 #[test]
@@ -182,7 +272,10 @@ fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
     let model = standard_beam(neo_hookean(1e7, 0.3)).unwrap();
     let tip = beam_tip_nodes(&model);
     let mut state: State<3> = model.initial_state();
-    let settings = NewtonSettings { tolerance: 1e-6, max_iterations: 20 };
+    let settings = NewtonSettings {
+        tolerance: 1e-6,
+        max_iterations: 20,
+    };
     let mut integrator = ImplicitIntegrator::new(&model, settings).unwrap();
     let mut worst_iterations = 0;
     let mut worst_residual: f64 = 0.0;
@@ -194,11 +287,23 @@ fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
     }
     let dynamic = mean_y_displacement(&model, &state.deformables[0].positions, &tip);
     let mut static_state = model.initial_state();
-    solve_static(&model, &mut static_state, &NewtonSettings { tolerance: 1e-8, max_iterations: 30 }, 1).unwrap();
+    solve_static(
+        &model,
+        &mut static_state,
+        &NewtonSettings {
+            tolerance: 1e-8,
+            max_iterations: 30,
+        },
+        1,
+    )
+    .unwrap();
     let static_tip = mean_y_displacement(&model, &static_state.deformables[0].positions, &tip);
     println!("newton iterations <= {worst_iterations}, residual <= {worst_residual:.1e}; tip {dynamic:.6e} vs static {static_tip:.6e}");
     assert!(worst_residual <= 1e-6 && worst_iterations <= 20);
     // After 0.5 s (5 periods of the first bending mode, strongly damped by
     // backward Euler at 6 steps per period) the tip is within 2% of static.
-    assert!((dynamic - static_tip).abs() < 0.02 * static_tip.abs(), "tip {dynamic} static {static_tip}");
+    assert!(
+        (dynamic - static_tip).abs() < 0.02 * static_tip.abs(),
+        "tip {dynamic} static {static_tip}"
+    );
 }

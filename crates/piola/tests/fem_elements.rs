@@ -41,7 +41,7 @@ fn b_form_equals_the_face_normal_form_in_3d() {
             })
             .collect();
         let centroid = (x[0] + x[1] + x[2] + x[3]) / 4.0;
-        for i in 0..4 {
+        for (i, f_b) in forces_b.iter().enumerate() {
             // The seed's form: f_i = -1/3 P (A1 N1 + A2 N2 + A3 N3) over the three
             // faces that contain node i, with outward area-weighted normals.
             let mut sum = Vector::<3>::zeros();
@@ -55,10 +55,7 @@ fn b_form_equals_the_face_normal_form_in_3d() {
             }
             let f_seed = -(p * sum) / 3.0;
             // Both are the same closed form; rounding only (1e-12 of |P| |x|^2).
-            assert!(
-                (f_seed - forces_b[i]).norm() < 1e-12 * (1.0 + p.norm()),
-                "node {i}"
-            );
+            assert!((f_seed - f_b).norm() < 1e-12 * (1.0 + p.norm()), "node {i}");
         }
     }
 }

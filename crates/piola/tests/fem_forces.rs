@@ -6,25 +6,62 @@
 mod common;
 
 use common::Rng;
-use piola::deformable::forces::{elastic_force_differential, element_node_forces, internal_forces, ForceScratch};
+use piola::deformable::forces::{
+    elastic_force_differential, element_node_forces, internal_forces, ForceScratch,
+};
 use piola::deformable::{DeformableDesc, DeformableModel, SimplexMesh};
-use piola::material::{Corotated, Lame, LinearIsotropic, MaterialModel, Muscle, NeoHookean, StVenantKirchhoff, StableNeoHookean};
+use piola::material::{
+    Corotated, Lame, LinearIsotropic, MaterialModel, Muscle, NeoHookean, StVenantKirchhoff,
+    StableNeoHookean,
+};
 use piola::{Dim, Spatial, Vector};
 
 fn models() -> Vec<(&'static str, MaterialModel, bool)> {
     let lame = Lame::from_young_poisson(1e4, 0.35).unwrap();
     vec![
-        ("linear", MaterialModel::LinearIsotropic(LinearIsotropic::new(lame)), false),
-        ("stvk", MaterialModel::StVenantKirchhoff(StVenantKirchhoff::new(lame)), true),
-        ("corotated", MaterialModel::Corotated(Corotated::new(lame)), true),
-        ("neo-hookean", MaterialModel::NeoHookean(NeoHookean::new(lame)), true),
-        ("stable-neo-hookean", MaterialModel::StableNeoHookean(StableNeoHookean::new(lame).unwrap()), true),
-        ("muscle", MaterialModel::Muscle(Muscle::new(lame, 0.3, 2e3).unwrap()), true),
+        (
+            "linear",
+            MaterialModel::LinearIsotropic(LinearIsotropic::new(lame)),
+            false,
+        ),
+        (
+            "stvk",
+            MaterialModel::StVenantKirchhoff(StVenantKirchhoff::new(lame)),
+            true,
+        ),
+        (
+            "corotated",
+            MaterialModel::Corotated(Corotated::new(lame)),
+            true,
+        ),
+        (
+            "neo-hookean",
+            MaterialModel::NeoHookean(NeoHookean::new(lame)),
+            true,
+        ),
+        (
+            "stable-neo-hookean",
+            MaterialModel::StableNeoHookean(StableNeoHookean::new(lame).unwrap()),
+            true,
+        ),
+        (
+            "muscle",
+            MaterialModel::Muscle(Muscle::new(lame, 0.3, 2e3).unwrap()),
+            true,
+        ),
     ]
 }
 
-fn perturbed<const D: usize>(body: &DeformableModel<D>, rng: &mut Rng, amount: f64) -> Vec<Vector<D>> {
-    body.mesh.positions.iter().map(|p| p + rng.vector::<D>() * amount).collect()
+fn perturbed<const D: usize>(
+    body: &DeformableModel<D>,
+    rng: &mut Rng,
+    amount: f64,
+) -> Vec<Vector<D>> {
+    body.mesh
+        .positions
+        .iter()
+        .map(|p| p + rng.vector::<D>() * amount)
+        .collect()
 }
 
 fn check_mesh<const D: usize>(mesh: SimplexMesh<D>, seed: u64)
@@ -34,9 +71,15 @@ where
     let mut rng = Rng::new(seed);
     for (name, material, rotation_invariant) in models() {
         let mut desc = DeformableDesc::new(name, mesh.clone(), material, 1.0);
-        desc.fibers = Some((0..mesh.element_count()).map(|_| rng.vector::<D>()).collect());
+        desc.fibers = Some(
+            (0..mesh.element_count())
+                .map(|_| rng.vector::<D>())
+                .collect(),
+        );
         let body = DeformableModel::new(desc).unwrap();
-        let acts: Vec<f64> = (0..body.element_count()).map(|_| 0.5 + 0.5 * rng.uniform()).collect();
+        let acts: Vec<f64> = (0..body.element_count())
+            .map(|_| 0.5 + 0.5 * rng.uniform())
+            .collect();
         let x = perturbed(&body, &mut rng, 0.08);
         let v = vec![Vector::<D>::zeros(); x.len()];
         let mut scratch = ForceScratch::new(&body);
@@ -52,8 +95,13 @@ where
                 let mut xm = x.clone();
                 xp[n][k] += h;
                 xm[n][k] -= h;
-                let fd = -(body.elastic_energy(&xp, &acts) - body.elastic_energy(&xm, &acts)) / (2.0 * h);
-                assert!((fd - f[n][k]).abs() < 1e-6 * scale, "{name} D={D} node {n} axis {k}: fd {fd} force {}", f[n][k]);
+                let fd = -(body.elastic_energy(&xp, &acts) - body.elastic_energy(&xm, &acts))
+                    / (2.0 * h);
+                assert!(
+                    (fd - f[n][k]).abs() < 1e-6 * scale,
+                    "{name} D={D} node {n} axis {k}: fd {fd} force {}",
+                    f[n][k]
+                );
             }
         }
         // The force differential is the directional derivative of the forces.
@@ -67,11 +115,14 @@ where
         let df_scale = df.iter().map(|g| g.norm()).fold(0.0, f64::max);
         for n in 0..x.len() {
             let fd = (fp[n] - fm[n]) / (2.0 * h);
-            assert!((fd - df[n]).norm() < 1e-6 * df_scale, "{name} D={D} differential at node {n}");
+            assert!(
+                (fd - df[n]).norm() < 1e-6 * df_scale,
+                "{name} D={D} differential at node {n}"
+            );
         }
         // Each element: zero net force, and zero net torque when P F^T is symmetric.
-        for e in 0..body.element_count() {
-            let g = element_node_forces(&body, e, &x, acts[e]);
+        for (e, &activation) in acts.iter().enumerate() {
+            let g = element_node_forces(&body, e, &x, activation);
             let nodes = body.mesh.element(e);
             let net: Vector<D> = g.iter().sum();
             let mag: f64 = g.iter().map(|gi| gi.norm()).sum::<f64>().max(1e-300);
@@ -84,7 +135,10 @@ where
                 }
                 let torque = (t - t.transpose()).norm();
                 let lever = x[nodes[0] as usize].norm() + 1.0;
-                assert!(torque < 1e-12 * mag * lever, "{name} element {e}: net torque {torque}");
+                assert!(
+                    torque < 1e-12 * mag * lever,
+                    "{name} element {e}: net torque {torque}"
+                );
             }
         }
     }

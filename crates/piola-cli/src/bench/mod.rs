@@ -48,7 +48,9 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let line = pool.install(|| match args.name.as_str() {
         "fem-beam" => fem_beam::run(args, threads),
         "dzhanibekov" => dzhanibekov::run(),
-        other => Err(format!("unknown benchmark '{other}' (available: fem-beam, dzhanibekov)")),
+        other => Err(format!(
+            "unknown benchmark '{other}' (available: fem-beam, dzhanibekov)"
+        )),
     })?;
     Ok(if args.json {
         line.to_json()

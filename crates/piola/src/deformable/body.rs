@@ -237,7 +237,7 @@ where
             }
         }
         for w in activation.windows(2) {
-            if !(w[1].0 > w[0].0) {
+            if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
                 return Err(PiolaError::InvalidInput(format!(
                     "body '{name}': activation key times must increase strictly"
                 )));

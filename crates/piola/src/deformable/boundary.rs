@@ -85,7 +85,7 @@ impl<const D: usize> Motion<D> {
                     ));
                 }
                 for w in keys.windows(2) {
-                    if !(w[1].0 > w[0].0) {
+                    if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
                         return Err(PiolaError::InvalidInput(format!(
                             "keyframe times must increase strictly ({} then {})",
                             w[0].0, w[1].0

@@ -217,6 +217,11 @@ fn add_viscous_tangent<const D: usize>(
 /// terms each rounded to ~1e-16 of its magnitude, cannot tell two points apart.
 const ENERGY_RESOLUTION: f64 = 1e-10;
 
+/// Relative size of the force rounding floor: positions carry ~1e-16
+/// relative error, which the stiffness of a mesh amplifies by its
+/// conditioning (up to ~1e4 for the meshes we run).
+const FORCE_FLOOR: f64 = 1e-12;
+
 /// Items per parallel work item of the sums and element loops here.
 const CHUNK: usize = 1024;
 
@@ -248,6 +253,14 @@ struct LinearSystem {
     entries: Vec<u32>,
     element_hessians: Vec<f64>,
     rhs: Vec<f64>,
+    /// Absolute force below which the residual counts as converged:
+    /// `FORCE_FLOOR` times the body's force scale (P-wave modulus times
+    /// its rest measure to the power (D-1)/D, a characteristic area).
+    force_floor: f64,
+    /// Absolute energy rounding: every element's energy density loses
+    /// ~1e-16 of the modulus to cancellation (`|F|^2 - D` near rest), so
+    /// the sum is uncertain by `FORCE_FLOOR` times modulus times volume.
+    energy_floor: f64,
 }
 
 /// Per-node scratch of the minimisation.
@@ -313,6 +326,16 @@ where
                 entries,
                 matrix,
                 rhs: vec![0.0; free],
+                force_floor: FORCE_FLOOR
+                    * body.material.wave_modulus()
+                    * body
+                        .rest_measure
+                        .iter()
+                        .sum::<f64>()
+                        .powf((D as f64 - 1.0) / D as f64),
+                energy_floor: FORCE_FLOOR
+                    * body.material.wave_modulus()
+                    * body.rest_measure.iter().sum::<f64>(),
             },
             buffers: Buffers {
                 scratch: ForceScratch::new(body),
@@ -418,10 +441,15 @@ impl LinearSystem {
                 time: f64::NAN,
             });
         }
+        // Forces below this are rounding of the positions amplified by the
+        // stiffness: no Newton step can reduce them further.
+        let floor = self.force_floor;
+        let converged = |g: f64| g <= settings.tolerance * g0 || g <= floor;
+        let g_start = self.free_norm(grad);
         let mut report = NewtonReport {
             iterations: 0,
-            relative_residual: 0.0,
-            converged: g0 == 0.0,
+            relative_residual: if g0 > 0.0 { g_start / g0 } else { 0.0 },
+            converged: converged(g_start),
         };
         if report.converged || self.matrix.dimension() == 0 {
             report.converged = true;
@@ -474,7 +502,10 @@ impl LinearSystem {
                     accepted = true;
                     break;
                 }
-                if attempt == 0 && e.is_finite() && -slope <= ENERGY_RESOLUTION * energy.abs() {
+                if attempt == 0
+                    && e.is_finite()
+                    && -slope <= ENERGY_RESOLUTION * energy.abs() + self.energy_floor
+                {
                     potential.gradient(trial, scratch, forces, trial_grad);
                     if self.free_norm(trial_grad) < gradient_norm {
                         energy = e;
@@ -494,8 +525,9 @@ impl LinearSystem {
             if !gradient_updated {
                 potential.gradient(x, scratch, forces, grad);
             }
-            report.relative_residual = self.free_norm(grad) / g0;
-            if report.relative_residual <= settings.tolerance {
+            let g = self.free_norm(grad);
+            report.relative_residual = g / g0;
+            if converged(g) {
                 report.converged = true;
                 break;
             }
