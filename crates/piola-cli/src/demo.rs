@@ -1,10 +1,9 @@
 //! `piola demo`: a built-in showcase scene that needs no input file.
 //!
-//! Two Neo-Hookean bodies under gravity, integrated with backward Euler:
-//! a cantilever clamped at one end that sags far into the nonlinear range,
-//! and a block hanging from its top face whose nodes start scrambled at
-//! random inside its bounding box (most elements inverted), which must
-//! recover its rest shape.
+//! Two Neo-Hookean bodies under gravity, integrated with backward Euler: a
+//! cantilever clamped at one end that sags far into the nonlinear range,
+//! and a block hanging from its top face that starts squashed flat onto
+//! that face (every element of zero volume) and springs back.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -20,15 +19,19 @@ use piola::Vector;
 use crate::materials::material_by_name;
 
 const DURATION: f64 = 2.0;
-const DT: f64 = 1.0 / 100.0;
+const DT: f64 = 1.0 / 200.0;
 const FRAMES: usize = 50;
+/// Unfolding the squashed block takes many Newton iterations in the first steps.
+const NEWTON: NewtonSettings = NewtonSettings {
+    tolerance: 1e-6,
+    max_iterations: 150,
+};
 
 pub fn run(out: &Path) -> Result<String, String> {
     let (model, mut state) = scene().map_err(|e| e.to_string())?;
     let mut series = FrameSeries::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let inverted_at_start = inverted_elements(&model, &state);
-    let mut integrator =
-        ImplicitIntegrator::new(&model, NewtonSettings::default()).map_err(|e| e.to_string())?;
+    let mut integrator = ImplicitIntegrator::new(&model, NEWTON).map_err(|e| e.to_string())?;
     let steps_per_frame = ((DURATION / FRAMES as f64) / DT).round() as usize;
     let start = Instant::now();
     let mut steps = 0;
@@ -70,7 +73,7 @@ pub fn run(out: &Path) -> Result<String, String> {
     Ok(format!(
         "piola demo: {steps} backward Euler steps of {DT} s ({} Newton iterations) in {:.1} s wall time\n\
          cantilever: tip sag {sag:.4} m after {DURATION} s\n\
-         scrambled block: {} of {} elements inverted at the start, {} at the end; largest node offset from rest {shape_error:.4} m (it hangs and sags under gravity)\n\
+         squashed block: {} of {} elements degenerate or inverted at the start, {} at the end; largest node offset from rest {shape_error:.4} m (it hangs and sags under gravity)\n\
          outputs: {}/scene.pvd (ParaView series of {} frames), {}/stats.csv",
         newton,
         start.elapsed().as_secs_f64(),
@@ -117,7 +120,7 @@ fn scene() -> piola::Result<(Model<3>, piola::world::State<3>)> {
     let origin = Vector::<3>::new(0.6, -0.15, 0.0);
     let size = Vector::<3>::new(0.15, 0.15, 0.15);
     let mut block = DeformableDesc::new(
-        "scrambled block",
+        "squashed block",
         grid(origin, size, [6, 6, 6])?,
         material_by_name("neo-hookean", e, nu)?,
         1000.0,
@@ -132,17 +135,12 @@ fn scene() -> piola::Result<(Model<3>, piola::world::State<3>)> {
     model.add_deformable(block)?;
 
     let mut state = model.initial_state();
-    // Scramble the free nodes of the block: uniform in its bounding box.
-    let mut seed = 0x2545_F491_4F6C_DD1Du64;
-    let mut uniform = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // Squash the block flat: every free node onto the plane of its pinned
+    // top face, so every element starts with zero volume.
+    let top_y = origin.y + size.y;
     for (n, x) in state.deformables[1].positions.iter_mut().enumerate() {
         if !top.contains(&(n as u32)) {
-            *x = origin + Vector::<3>::from_fn(|k, _| size[k] * uniform());
+            x.y = top_y;
         }
     }
     Ok((model, state))
