@@ -141,9 +141,11 @@ impl Spatial<3> for Dim<3> {
 
     #[inline(always)]
     fn cofactor(m: &Matrix<3>) -> Matrix<3> {
-        // Columns of cof(F) are cross products of the columns of F.
-        let (a, b, c) = (m.column(0), m.column(1), m.column(2));
-        Matrix::<3>::from_columns(&[b.cross(&c), c.cross(&a), a.cross(&b)])
+        // Columns of cof(F) are cross products of the columns of F, written
+        // out on the column-major array: this is on the explicit force path.
+        let [a, b, c] = m.data.0;
+        let cross = |u: [f64; 3], v: [f64; 3]| [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        Matrix::<3>::from_data(nalgebra::ArrayStorage([cross(b, c), cross(c, a), cross(a, b)]))
     }
 
     #[inline(always)]

@@ -59,13 +59,14 @@ pub fn accumulate_forces<const D: usize, S>(
         .for_each(|(buffer, block)| {
             buffer.fill(Vector::<D>::zeros());
             let lo = block.nodes.0;
-            for e in block.elements.0 as usize..block.elements.1 as usize {
-                let nodes = model.mesh.element(e);
-                let dm_inv = model.dm_inv[e];
+            let range = block.elements.0 as usize..block.elements.1 as usize;
+            let connectivity = &model.mesh.elements[range.start * (D + 1)..range.end * (D + 1)];
+            let rest = model.dm_inv[range.clone()].iter().zip(&model.rest_measure[range.clone()]);
+            for ((e, nodes), (dm_inv, &measure)) in range.zip(connectivity.chunks_exact(D + 1)).zip(rest) {
                 let f = edge_matrix::<D>(nodes, x) * dm_inv;
                 let p = stress(e, &f);
                 // G = P B = -V P Dm^-T; its columns are the forces on nodes 1..D.
-                let g = (p * dm_inv.transpose()) * (-model.rest_measure[e]);
+                let g = (p * dm_inv.transpose()) * (-measure);
                 let mut sum = Vector::<D>::zeros();
                 for a in 0..D {
                     let col = g.column(a).into_owned();
@@ -154,23 +155,20 @@ where
             out,
         } = self;
         let damping = model.damping;
+        let point = |e: usize| {
+            if material.uses_material_point() {
+                MaterialPoint { fiber: model.fibers[e], activation: activations[e] }
+            } else {
+                MaterialPoint::default()
+            }
+        };
         if damping.is_viscous() {
             accumulate_forces(model, x, scratch, out, |e, f| {
-                let point = MaterialPoint {
-                    fiber: model.fibers[e],
-                    activation: activations[e],
-                };
                 let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
-                material.first_piola(f, &point) + damping.first_piola(f, &f_dot)
+                material.first_piola(f, &point(e)) + damping.first_piola(f, &f_dot)
             });
         } else {
-            accumulate_forces(model, x, scratch, out, |e, f| {
-                let point = MaterialPoint {
-                    fiber: model.fibers[e],
-                    activation: activations[e],
-                };
-                material.first_piola(f, &point)
-            });
+            accumulate_forces(model, x, scratch, out, |e, f| material.first_piola(f, &point(e)));
         }
     }
 }

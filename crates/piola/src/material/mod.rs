@@ -71,6 +71,12 @@ where
     /// `dP/dF` made positive semi-definite, for Newton's method.
     fn stress_derivative_definite(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Tangent<D>;
 
+    /// Whether the model reads `MaterialPoint` (fiber, activation). Hot loops
+    /// skip loading the per-element point data for models that do not.
+    fn uses_material_point(&self) -> bool {
+        false
+    }
+
     /// The P-wave modulus (lambda + 2 mu for isotropic models, the largest
     /// stiffness for anisotropic ones) at rest, for the CFL time step
     /// estimate `c = sqrt(modulus / density)`.
@@ -163,6 +169,10 @@ impl<const D: usize> Material<D> for MaterialModel
 where
     Dim<D>: Spatial<D>,
 {
+    fn uses_material_point(&self) -> bool {
+        true
+    }
+
     fn energy_density(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> f64 {
         self.as_material::<D>().energy_density(f, point)
     }

@@ -193,6 +193,10 @@ impl<const D: usize> Material<D> for Muscle
 where
     Dim<D>: Spatial<D>,
 {
+    fn uses_material_point(&self) -> bool {
+        true
+    }
+
     fn energy_density(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> f64 {
         let (i1, i2, _) = invariants(f);
         let [q1, q2, vol] = self.volume_functions::<D>(Dim::<D>::determinant(f));

@@ -79,7 +79,7 @@ where
         0.5 * self.lame.mu * (f.norm_squared() - D as f64) + h.value
     }
 
-    #[inline]
+    #[inline(always)]
     fn first_piola(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Matrix<D> {
         // The explicit hot path: one cofactor, J by Laplace expansion along
         // its first column, one log and one division above the threshold.
