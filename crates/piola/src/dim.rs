@@ -144,8 +144,18 @@ impl Spatial<3> for Dim<3> {
         // Columns of cof(F) are cross products of the columns of F, written
         // out on the column-major array: this is on the explicit force path.
         let [a, b, c] = m.data.0;
-        let cross = |u: [f64; 3], v: [f64; 3]| [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-        Matrix::<3>::from_data(nalgebra::ArrayStorage([cross(b, c), cross(c, a), cross(a, b)]))
+        let cross = |u: [f64; 3], v: [f64; 3]| {
+            [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ]
+        };
+        Matrix::<3>::from_data(nalgebra::ArrayStorage([
+            cross(b, c),
+            cross(c, a),
+            cross(a, b),
+        ]))
     }
 
     #[inline(always)]
@@ -195,6 +205,39 @@ where
     Some(Dim::<D>::cofactor(m).transpose() / det)
 }
 
+/// `A B` on the column-major arrays with loops of constant length, which
+/// the compiler unrolls completely: the explicit force loop's two products.
+#[inline(always)]
+pub fn mat_mul<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> Matrix<D> {
+    let (a, b) = (&a.data.0, &b.data.0);
+    let mut c = [[0.0; D]; D];
+    for j in 0..D {
+        for k in 0..D {
+            let b_kj = b[j][k];
+            for i in 0..D {
+                c[j][i] += a[k][i] * b_kj;
+            }
+        }
+    }
+    Matrix::from_data(nalgebra::ArrayStorage(c))
+}
+
+/// `A B^T`, as [`mat_mul`].
+#[inline(always)]
+pub fn mat_mul_transpose<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> Matrix<D> {
+    let (a, b) = (&a.data.0, &b.data.0);
+    let mut c = [[0.0; D]; D];
+    for j in 0..D {
+        for k in 0..D {
+            let b_jk = b[k][j];
+            for i in 0..D {
+                c[j][i] += a[k][i] * b_jk;
+            }
+        }
+    }
+    Matrix::from_data(nalgebra::ArrayStorage(c))
+}
+
 /// Double contraction `A : B = sum_ij A_ij B_ij`.
 #[inline(always)]
 pub fn ddot<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> f64 {
@@ -229,6 +272,19 @@ mod tests {
         let m2 = Matrix::<2>::new(1.3, 0.2, -0.4, 0.8);
         let inv2 = inverse::<2>(&m2).unwrap();
         assert!((inv2 * m2 - Matrix::<2>::identity()).norm() < 1e-14);
+    }
+
+    #[test]
+    fn unrolled_products_match_nalgebra() {
+        let (a, b) = (
+            sample3(),
+            sample3().transpose() * 0.7 + Matrix::<3>::identity(),
+        );
+        // Same operations in a different order: agreement to a few ulps.
+        assert!((mat_mul(&a, &b) - a * b).norm() < 1e-14);
+        assert!((mat_mul_transpose(&a, &b) - a * b.transpose()).norm() < 1e-14);
+        let c = Matrix::<2>::new(1.0, 2.0, -0.5, 0.25);
+        assert!((mat_mul(&c, &c) - c * c).norm() < 1e-15);
     }
 
     #[test]

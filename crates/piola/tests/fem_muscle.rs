@@ -22,11 +22,17 @@ fn bar(load: f64, activation: Vec<(f64, f64)>) -> (Model<3>, Vec<u32>) {
     desc.fibers = Some(vec![Vector::<3>::x(); desc.mesh.element_count()]);
     desc.activation = activation;
     common::clamp_x0(&mut desc);
-    let end = Region::HalfSpace { point: Vector::<3>::new(LENGTH, 0.0, 0.0), normal: Vector::<3>::x() };
+    let end = Region::HalfSpace {
+        point: Vector::<3>::new(LENGTH, 0.0, 0.0),
+        normal: Vector::<3>::x(),
+    };
     let tip = end.select_nodes(&desc.mesh);
     if load != 0.0 {
         let facets = end.select_facets(&desc.mesh);
-        desc.loads.push(Load::Traction { facets, traction: Vector::<3>::new(load / (SIDE * SIDE), 0.0, 0.0) });
+        desc.loads.push(Load::Traction {
+            facets,
+            traction: Vector::<3>::new(load / (SIDE * SIDE), 0.0, 0.0),
+        });
     }
     let mut model = Model::new(Vector::<3>::zeros());
     model.add_deformable(desc).unwrap();
@@ -37,9 +43,21 @@ fn static_tip_displacement(load: f64, activation: f64) -> f64 {
     let (model, tip) = bar(load, Vec::new());
     let mut state = model.initial_state();
     state.deformables[0].activations.fill(activation);
-    solve_static(&model, &mut state, &NewtonSettings { tolerance: 1e-9, max_iterations: 40 }, 4).unwrap();
+    solve_static(
+        &model,
+        &mut state,
+        &NewtonSettings {
+            tolerance: 1e-9,
+            max_iterations: 40,
+        },
+        4,
+    )
+    .unwrap();
     let rest = &model.deformables[0].mesh.positions;
-    tip.iter().map(|&n| state.deformables[0].positions[n as usize].x - rest[n as usize].x).sum::<f64>() / tip.len() as f64
+    tip.iter()
+        .map(|&n| state.deformables[0].positions[n as usize].x - rest[n as usize].x)
+        .sum::<f64>()
+        / tip.len() as f64
 }
 
 #[test]
@@ -50,7 +68,10 @@ fn activation_shortens_the_bar_monotonically_and_zero_activation_is_passive() {
     // Under a tensile load of 10% of the maximal active force sigma_max A.
     let load = 0.1 * 3e4 * SIDE * SIDE;
     let levels = [0.0, 0.25, 0.5, 0.75, 1.0];
-    let tips: Vec<f64> = levels.iter().map(|&a| static_tip_displacement(load, a)).collect();
+    let tips: Vec<f64> = levels
+        .iter()
+        .map(|&a| static_tip_displacement(load, a))
+        .collect();
     println!("tip displacement by activation {levels:?}: {tips:?}");
     // Activation 0: the passive response alone, a stretch under the load.
     assert!(tips[0] > 0.0);
@@ -68,7 +89,10 @@ fn scripted_activation_ramp_contracts_the_bar_over_time() {
     let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).unwrap();
     let rest = model.deformables[0].mesh.positions.clone();
     let mean_tip = |s: &piola::world::State<3>| {
-        tip.iter().map(|&n| s.deformables[0].positions[n as usize].x - rest[n as usize].x).sum::<f64>() / tip.len() as f64
+        tip.iter()
+            .map(|&n| s.deformables[0].positions[n as usize].x - rest[n as usize].x)
+            .sum::<f64>()
+            / tip.len() as f64
     };
     let mut previous = 0.0;
     for step in 0..25 {

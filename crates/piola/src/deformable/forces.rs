@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 
 use super::body::{edge_matrix, DeformableModel, ElementBlock};
-use crate::dim::{Dim, Matrix, Spatial, Vector};
+use crate::dim::{mat_mul, mat_mul_transpose, Dim, Matrix, Spatial, Vector};
 use crate::material::{Material, MaterialPoint, MaterialVisitor};
 
 /// Nodes per parallel work item of the node pass.
@@ -61,12 +61,16 @@ pub fn accumulate_forces<const D: usize, S>(
             let lo = block.nodes.0;
             let range = block.elements.0 as usize..block.elements.1 as usize;
             let connectivity = &model.mesh.elements[range.start * (D + 1)..range.end * (D + 1)];
-            let rest = model.dm_inv[range.clone()].iter().zip(&model.rest_measure[range.clone()]);
-            for ((e, nodes), (dm_inv, &measure)) in range.zip(connectivity.chunks_exact(D + 1)).zip(rest) {
-                let f = edge_matrix::<D>(nodes, x) * dm_inv;
+            let rest = model.dm_inv[range.clone()]
+                .iter()
+                .zip(&model.rest_measure[range.clone()]);
+            for ((e, nodes), (dm_inv, &measure)) in
+                range.zip(connectivity.chunks_exact(D + 1)).zip(rest)
+            {
+                let f = mat_mul(&edge_matrix::<D>(nodes, x), dm_inv);
                 let p = stress(e, &f);
                 // G = P B = -V P Dm^-T; its columns are the forces on nodes 1..D.
-                let g = (p * dm_inv.transpose()) * (-measure);
+                let g = mat_mul_transpose(&p, dm_inv) * (-measure);
                 let mut sum = Vector::<D>::zeros();
                 for a in 0..D {
                     let col = g.column(a).into_owned();
@@ -157,7 +161,10 @@ where
         let damping = model.damping;
         let point = |e: usize| {
             if material.uses_material_point() {
-                MaterialPoint { fiber: model.fibers[e], activation: activations[e] }
+                MaterialPoint {
+                    fiber: model.fibers[e],
+                    activation: activations[e],
+                }
             } else {
                 MaterialPoint::default()
             }
@@ -168,7 +175,9 @@ where
                 material.first_piola(f, &point(e)) + damping.first_piola(f, &f_dot)
             });
         } else {
-            accumulate_forces(model, x, scratch, out, |e, f| material.first_piola(f, &point(e)));
+            accumulate_forces(model, x, scratch, out, |e, f| {
+                material.first_piola(f, &point(e))
+            });
         }
     }
 }
