@@ -1,20 +1,27 @@
 //! The same scene gives bitwise the same result whatever the thread count.
 
 use piola::integrator::{ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
-use piola::material::{Lame, LinearIsotropic, MaterialModel};
+use piola::material::{Lame, MaterialModel, NeoHookean};
 use piola::scenarios::beam;
 use piola::world::State;
 
-fn run_explicit(threads: usize) -> State<3> {
-    let pool = rayon::ThreadPoolBuilder::new()
+/// Runs `f` on a pool of exactly `threads` worker threads.
+fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .unwrap();
-    pool.install(|| {
-        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(
-            Lame::from_young_poisson(1e5, 0.3).unwrap(),
-        ));
-        let model = beam(material, [20, 5, 5]).unwrap();
+        .unwrap()
+        .install(f)
+}
+
+fn neo_hookean() -> MaterialModel {
+    MaterialModel::NeoHookean(NeoHookean::new(Lame::from_young_poisson(1e5, 0.3).unwrap()))
+}
+
+fn run_explicit(threads: usize) -> State<3> {
+    with_threads(threads, || {
+        // 6,000 tets: three force blocks, so several threads share the work.
+        let model = beam(neo_hookean(), [20, 5, 10]).unwrap();
         let mut state = model.initial_state();
         let mut integrator = ExplicitIntegrator::new(&model);
         for _ in 0..200 {
@@ -25,15 +32,8 @@ fn run_explicit(threads: usize) -> State<3> {
 }
 
 fn run_implicit(threads: usize) -> State<3> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
-        let material = MaterialModel::LinearIsotropic(LinearIsotropic::new(
-            Lame::from_young_poisson(1e5, 0.3).unwrap(),
-        ));
-        let model = beam(material, [12, 3, 3]).unwrap();
+    with_threads(threads, || {
+        let model = beam(neo_hookean(), [12, 3, 3]).unwrap();
         let mut state = model.initial_state();
         let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).unwrap();
         for _ in 0..3 {

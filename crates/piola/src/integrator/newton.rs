@@ -288,37 +288,31 @@ where
             }
         }
         let free = free as usize;
-        let mut columns: Vec<Vec<usize>> = (0..free).map(|j| vec![j]).collect();
+        // Every (row, column) DOF pair of every element Hessian, in the
+        // element-Hessian layout; `None` where either DOF is prescribed.
         let local = (D + 1) * D;
-        for e in 0..body.element_count() {
-            let nodes = body.mesh.element(e);
-            for p in 0..local {
-                let i = dof[nodes[p / D] as usize * D + p % D];
-                for q in 0..local {
-                    let j = dof[nodes[q / D] as usize * D + q % D];
-                    if i != u32::MAX && j != u32::MAX && i > j {
-                        columns[j as usize].push(i as usize);
-                    }
-                }
-            }
+        let dof_ref = &dof;
+        let element_pairs = || {
+            (0..body.element_count()).flat_map(move |e| {
+                let nodes = body.mesh.element(e);
+                let dof_of = move |p: usize| dof_ref[nodes[p / D] as usize * D + p % D];
+                (0..local * local).map(move |pq| {
+                    let (i, j) = (dof_of(pq / local), dof_of(pq % local));
+                    (i != u32::MAX && j != u32::MAX).then_some((i as usize, j as usize))
+                })
+            })
+        };
+        let mut columns: Vec<Vec<usize>> = (0..free).map(|j| vec![j]).collect();
+        for (i, j) in element_pairs().flatten().filter(|(i, j)| i > j) {
+            columns[j].push(i);
         }
         let matrix = SparseSpd::new(columns)?;
-        let mut entries = Vec::with_capacity(body.element_count() * local * local);
-        for e in 0..body.element_count() {
-            let nodes = body.mesh.element(e);
-            for p in 0..local {
-                let i = dof[nodes[p / D] as usize * D + p % D];
-                for q in 0..local {
-                    let j = dof[nodes[q / D] as usize * D + q % D];
-                    let slot = if i != u32::MAX && j != u32::MAX && i >= j {
-                        matrix.entry(i as usize, j as usize) as u32
-                    } else {
-                        u32::MAX
-                    };
-                    entries.push(slot);
-                }
-            }
-        }
+        let entries: Vec<u32> = element_pairs()
+            .map(|pair| match pair {
+                Some((i, j)) if i >= j => matrix.entry(i, j) as u32,
+                _ => u32::MAX,
+            })
+            .collect();
         Ok(Self {
             system: LinearSystem {
                 dof,
