@@ -13,6 +13,7 @@ use piola::integrator::{ImplicitIntegrator, NewtonSettings};
 use piola::io::series::FrameSeries;
 use piola::material::Lame;
 use piola::mesh_gen::{structured_grid, GridSpec};
+use piola::render::{render, write_png, RenderSettings, StressRange};
 use piola::world::Model;
 use piola::Vector;
 
@@ -21,6 +22,9 @@ use crate::materials::material_by_name;
 const DURATION: f64 = 2.0;
 const DT: f64 = 1.0 / 200.0;
 const FRAMES: usize = 50;
+/// Size of `preview.png`, the picture of the final state.
+const PREVIEW_WIDTH: u32 = 960;
+const PREVIEW_HEIGHT: u32 = 540;
 /// Unfolding the squashed block takes many Newton iterations in the first steps.
 const NEWTON: NewtonSettings = NewtonSettings {
     tolerance: 1e-6,
@@ -31,6 +35,7 @@ pub fn run(out: &Path) -> Result<String, String> {
     let (model, mut state) = scene().map_err(|e| e.to_string())?;
     let mut series = FrameSeries::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let inverted_at_start = inverted_elements(&model, &state);
+    let initial = state.clone();
     let mut integrator = ImplicitIntegrator::new(&model, NEWTON).map_err(|e| e.to_string())?;
     let steps_per_frame = ((DURATION / FRAMES as f64) / DT).round() as usize;
     let start = Instant::now();
@@ -70,11 +75,21 @@ pub fn run(out: &Path) -> Result<String, String> {
         .map(|(x, r)| (x - r).norm())
         .fold(0.0, f64::max);
     let dir: PathBuf = series.dir().to_path_buf();
+    let stress_range = StressRange::spanning(&model, &[&initial, &state]);
+    let preview = dir.join("preview.png");
+    let image = render(
+        &model,
+        &state,
+        &RenderSettings::new(PREVIEW_WIDTH, PREVIEW_HEIGHT, stress_range),
+    )
+    .map_err(|e| e.to_string())?;
+    write_png(&preview, &image).map_err(|e| format!("{}: {e}", preview.display()))?;
     Ok(format!(
         "piola demo: {steps} backward Euler steps of {DT} s ({} Newton iterations) in {:.1} s wall time\n\
          cantilever: tip sag {sag:.4} m after {DURATION} s\n\
          squashed block: {} of {} elements degenerate or inverted at the start, {} at the end; largest node offset from rest {shape_error:.4} m (it hangs and sags under gravity)\n\
-         outputs: {}/scene.pvd (ParaView series of {} frames), {}/stats.csv",
+         outputs: {}/scene.pvd (ParaView series of {} frames), {}/stats.csv\n\
+         preview: {} (final state, von Mises stress {:.3e} to {:.3e} Pa)",
         newton,
         start.elapsed().as_secs_f64(),
         inverted_at_start[1],
@@ -83,6 +98,9 @@ pub fn run(out: &Path) -> Result<String, String> {
         dir.display(),
         series.frame_count(),
         dir.display(),
+        preview.display(),
+        stress_range.min,
+        stress_range.max,
     ))
 }
 

@@ -13,6 +13,7 @@ pub mod io;
 pub mod linalg;
 pub mod material;
 pub mod mesh_gen;
+pub mod render;
 pub mod rigid;
 pub mod scenarios;
 pub mod world;
