@@ -1,6 +1,7 @@
 //! The ground grid: a horizontal plane just below the scene with grid lines
 //! at a round spacing, drawn per pixel by intersecting the pixel's ray with
-//! the plane, and fading out with distance from the scene.
+//! the plane, and fading out with distance from the scene. Shadows cast by
+//! the light darken it.
 
 use super::camera::PerspectiveView;
 use super::raster::{Colour, Framebuffer};
@@ -12,6 +13,8 @@ const LINE: Colour = [0.68, 0.70, 0.74];
 /// than `MIN_LINE_PIXELS` (so distant lines do not break up).
 const LINE_FRACTION: f64 = 0.03;
 const MIN_LINE_PIXELS: f64 = 1.5;
+/// Fraction of the ground's brightness that a shadow takes away.
+const SHADOW_DARKNESS: f32 = 0.3;
 
 /// The plane y = `height` around (`centre_x`, `centre_z`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,9 +41,16 @@ impl Ground {
         }
     }
 
+    /// Where a point lands on the ground along a light that shines in
+    /// direction `-towards_light` (`towards_light.y > 0`).
+    pub fn shadow_of(&self, p: &Vector<3>, towards_light: &Vector<3>) -> Vector<3> {
+        p - towards_light * ((p.y - self.height) / towards_light.y)
+    }
+
     /// Draws the ground into every pixel whose ray hits it in front of the
     /// eye, depth-tested, blended into the background as it fades out.
-    pub fn draw(&self, frame: &mut Framebuffer, view: &PerspectiveView) {
+    /// Pixels drawn in `shadow` (any non-black colour) are in shadow.
+    pub fn draw(&self, frame: &mut Framebuffer, view: &PerspectiveView, shadow: &Framebuffer) {
         let eye = view.eye();
         for y in 0..frame.height() {
             for x in 0..frame.width() {
@@ -60,7 +70,12 @@ impl Ground {
                         .max(MIN_LINE_PIXELS * depth * ray.norm() / view.focal());
                 let on_line = distance_to_multiple(hit.x, self.spacing) < half_width
                     || distance_to_multiple(hit.z, self.spacing) < half_width;
-                let surface = if on_line { LINE } else { GROUND };
+                let lit = if shadow.colour(x, y)[0] > 0.0 {
+                    1.0 - SHADOW_DARKNESS
+                } else {
+                    1.0
+                };
+                let surface = if on_line { LINE } else { GROUND }.map(|c| c * lit);
                 let behind = frame.colour(x, y);
                 let colour = [0, 1, 2]
                     .map(|k| (opacity as f32) * surface[k] + (1.0 - opacity as f32) * behind[k]);
@@ -107,5 +122,8 @@ mod tests {
         let ground = Ground::below(&Vector::<3>::new(0.0, -1.0, 0.0), &Vector::<3>::repeat(1.0));
         assert!((ground.height - (-1.1)).abs() < 1e-12);
         assert_eq!((ground.centre_x, ground.centre_z), (0.5, 0.5));
+        let light = Vector::<3>::new(1.0, 2.0, 0.0);
+        let shadow = ground.shadow_of(&Vector::<3>::new(0.0, 0.9, 0.0), &light);
+        assert!((shadow - Vector::<3>::new(-1.0, -1.1, 0.0)).norm() < 1e-12);
     }
 }

@@ -5,7 +5,8 @@
 //! over a caller-chosen [`StressRange`] (fixed for a run, so frames are
 //! comparable). In 3D the triangles are the outward boundary facets, flat
 //! shaded (Lambert, one directional light plus ambient) under a perspective
-//! [`Camera`] chosen from the scene bounds unless given, above a ground grid;
+//! [`Camera`] chosen from the scene bounds unless given, above a ground grid
+//! on which they cast shadows;
 //! in 2D the elements themselves are drawn in an orthographic view.
 //! Rasterisation is z-buffered and supersampled. See `docs/rendering.md`.
 
@@ -205,8 +206,18 @@ where
             .unwrap_or_else(|| Camera::framing(&points, drawing_width / height as f64));
         let view = PerspectiveView::new(&camera, height as f64, drawing_width / 2.0);
         let (low, high) = bounding_box(&points);
-        Ground::below(&low, &high).draw(&mut frame, &view);
+        let ground = Ground::below(&low, &high);
         let light = Vector::<3>::from(LIGHT).normalize();
+        let mut shadow = Framebuffer::new(width, height, |_| [0.0; 3]);
+        for triangle in &triangles {
+            let on_ground = triangle
+                .corners
+                .map(|p| view.view_coordinates(&ground.shadow_of(&p, &light)));
+            for piece in view.clip_near(on_ground) {
+                shadow.fill_triangle(piece.map(|v| view.project(&v)), [1.0; 3]);
+            }
+        }
+        ground.draw(&mut frame, &view, &shadow);
         for triangle in &triangles {
             let [a, b, c] = triangle.corners;
             let mut normal = (b - a).cross(&(c - a));
