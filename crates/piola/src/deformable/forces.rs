@@ -14,8 +14,9 @@ use super::body::{edge_matrix, DeformableModel, ElementBlock};
 use crate::dim::{mat_mul, mat_mul_transpose, Dim, Matrix, Spatial, Vector};
 use crate::material::{Material, MaterialPoint, MaterialVisitor};
 
-/// Nodes per parallel work item of the node pass.
-pub const NODE_CHUNK: usize = 1024;
+/// Nodes per parallel work item of the node pass: small enough that the
+/// standard beam (4,961 nodes) splits into ~20 items and balances over threads.
+pub const NODE_CHUNK: usize = 256;
 
 /// Per-block force buffers, allocated once per body.
 #[derive(Debug, Clone)]
