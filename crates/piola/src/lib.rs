@@ -8,6 +8,7 @@
 pub mod deformable;
 pub mod dim;
 pub mod error;
+pub mod geometry;
 pub mod integrator;
 pub mod io;
 pub mod linalg;
