@@ -14,6 +14,7 @@ use piola::io::series::FrameSeries;
 use piola::material::Lame;
 use piola::mesh_gen::{structured_grid, GridSpec};
 use piola::render::{render, write_png, RenderSettings, StressRange};
+use piola::scenarios::{beam_tip_nodes, mean_y_displacement, BEAM_LENGTH};
 use piola::world::Model;
 use piola::Vector;
 
@@ -56,17 +57,12 @@ pub fn run(out: &Path) -> Result<String, String> {
             .write_frame(&model, &state, steps)
             .map_err(|e| e.to_string())?;
     }
-    let beam = &model.deformables[0];
-    let tip = Region::HalfSpace {
-        point: Vector::<3>::new(0.4, 0.0, 0.0),
-        normal: Vector::<3>::x(),
-    }
-    .select_nodes(&beam.mesh);
-    let sag: f64 = tip
-        .iter()
-        .map(|&n| state.deformables[0].positions[n as usize].y - beam.mesh.positions[n as usize].y)
-        .sum::<f64>()
-        / tip.len() as f64;
+    // The demo's cantilever is body 0 with the standard beam's length.
+    let sag = mean_y_displacement(
+        &model,
+        &state.deformables[0].positions,
+        &beam_tip_nodes(&model),
+    );
     let block = &model.deformables[1];
     let shape_error = state.deformables[1]
         .positions
@@ -119,7 +115,7 @@ fn scene() -> piola::Result<(Model<3>, piola::world::State<3>)> {
         "cantilever",
         grid(
             Vector::<3>::zeros(),
-            Vector::<3>::new(0.4, 0.1, 0.1),
+            Vector::<3>::new(BEAM_LENGTH, 0.1, 0.1),
             [16, 4, 4],
         )?,
         beam_material,

@@ -244,17 +244,6 @@ pub fn ddot<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> f64 {
     a.component_mul(b).sum()
 }
 
-/// Apply a tangent to a differential: `sum_ij T[i][j] dF_ij`.
-pub fn apply_tangent<const D: usize>(t: &Tangent<D>, df: &Matrix<D>) -> Matrix<D> {
-    let mut out = Matrix::<D>::zeros();
-    for i in 0..D {
-        for j in 0..D {
-            out += t[i][j] * df[(i, j)];
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

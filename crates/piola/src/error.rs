@@ -5,8 +5,9 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum PiolaError {
     /// A rest element with non-positive or tiny measure (volume in 3D, area in 2D).
-    #[error("element {index}: rest {measure_name} {measure:.3e} is {reason}")]
+    #[error("body '{body}': element {index}: rest {measure_name} {measure:.3e} is {reason}")]
     DegenerateElement {
+        body: String,
         index: usize,
         measure_name: &'static str,
         measure: f64,

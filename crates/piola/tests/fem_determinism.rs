@@ -25,7 +25,7 @@ fn run_explicit(threads: usize) -> State<3> {
         let mut state = model.initial_state();
         let mut integrator = ExplicitIntegrator::new(&model);
         for _ in 0..200 {
-            integrator.step(&model, &mut state, 2e-5);
+            integrator.step(&model, &mut state, 2e-5).unwrap();
         }
         state
     })
@@ -33,7 +33,8 @@ fn run_explicit(threads: usize) -> State<3> {
 
 fn run_implicit(threads: usize) -> State<3> {
     with_threads(threads, || {
-        let model = beam(neo_hookean(), [12, 3, 3]).unwrap();
+        // 6,000 tets: three force blocks and several sum chunks.
+        let model = beam(neo_hookean(), [20, 5, 10]).unwrap();
         let mut state = model.initial_state();
         let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).unwrap();
         for _ in 0..3 {

@@ -52,7 +52,7 @@ where
     let mut integrator = ExplicitIntegrator::new(&model);
     let mut max_energy_error: f64 = 0.0;
     for step in 0..10_000 {
-        integrator.step(&model, &mut state, dt);
+        integrator.step(&model, &mut state, dt).unwrap();
         if step % 100 == 0 {
             let e = model.kinetic_energy(&state) + model.elastic_energy(&state);
             max_energy_error = max_energy_error.max((e - e0).abs() / e0);
@@ -299,7 +299,12 @@ fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
     .unwrap();
     let static_tip = mean_y_displacement(&model, &static_state.deformables[0].positions, &tip);
     println!("newton iterations <= {worst_iterations}, residual <= {worst_residual:.1e}; tip {dynamic:.6e} vs static {static_tip:.6e}");
-    assert!(worst_residual <= 1e-6 && worst_iterations <= 20);
+    // The step already fails above 20 iterations; the measured bound is 4, a
+    // regression of Newton (Hessian, line search) shows as more.
+    assert!(
+        worst_residual <= 1e-6 && worst_iterations <= 6,
+        "{worst_iterations} iterations"
+    );
     // After 0.5 s (5 periods of the first bending mode, strongly damped by
     // backward Euler at 6 steps per period) the tip is within 2% of static.
     assert!(

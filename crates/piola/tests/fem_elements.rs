@@ -118,7 +118,8 @@ fn degenerate_and_inverted_rest_elements_are_named() {
         "{err}"
     );
     assert!(
-        err.to_string().starts_with("element 1: rest volume"),
+        err.to_string()
+            .starts_with("body 'b': element 1: rest volume"),
         "{err}"
     );
     let mesh = SimplexMesh::new(positions, vec![0, 1, 2, 3, 0, 2, 1, 3]).unwrap();
@@ -135,7 +136,11 @@ fn degenerate_and_inverted_rest_elements_are_named() {
     ];
     let mesh = SimplexMesh::new(tri, vec![0, 1, 2]).unwrap();
     let err = DeformableModel::new(DeformableDesc::new("t", mesh, linear(), 1.0)).unwrap_err();
-    assert!(err.to_string().starts_with("element 0: rest area"), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with("body 't': element 0: rest area"),
+        "{err}"
+    );
     // Structural errors name the element and the index.
     let err = SimplexMesh::<3>::new(good.to_vec(), vec![0, 1, 2, 7]).unwrap_err();
     assert!(

@@ -60,7 +60,9 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     } else {
         let mut integrator = ExplicitIntegrator::new(&model);
         for _ in 0..steps {
-            integrator.step(&model, &mut state, dt);
+            integrator
+                .step(&model, &mut state, dt)
+                .map_err(|e| e.to_string())?;
         }
         model.check_finite(&state).map_err(|e| e.to_string())?;
     }

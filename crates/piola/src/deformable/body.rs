@@ -173,13 +173,15 @@ where
                     "zero or too small (degenerate element)"
                 };
                 return Err(PiolaError::DegenerateElement {
+                    body: name.clone(),
                     index: e,
                     measure_name,
                     measure,
                     reason,
                 });
             }
-            let inv = inverse::<D>(&dm).ok_or(PiolaError::DegenerateElement {
+            let inv = inverse::<D>(&dm).ok_or_else(|| PiolaError::DegenerateElement {
+                body: name.clone(),
                 index: e,
                 measure_name,
                 measure,
@@ -222,7 +224,9 @@ where
         };
         let mut constrained_axes = vec![0u8; mesh.node_count()];
         for (c, constraint) in constraints.iter().enumerate() {
-            constraint.motion.validate()?;
+            constraint.motion.validate().map_err(|e| {
+                PiolaError::InvalidInput(format!("body '{name}': constraint {c}: {e}"))
+            })?;
             for &n in &constraint.nodes {
                 let slot = constrained_axes.get_mut(n as usize).ok_or_else(|| {
                     PiolaError::InvalidInput(format!(
@@ -236,13 +240,12 @@ where
                 }
             }
         }
-        for w in activation.windows(2) {
-            if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
-                return Err(PiolaError::InvalidInput(format!(
-                    "body '{name}': activation key times must increase strictly"
-                )));
-            }
+        for (l, load) in loads.iter().enumerate() {
+            load.validate(mesh.node_count())
+                .map_err(|e| PiolaError::InvalidInput(format!("body '{name}': load {l}: {e}")))?;
         }
+        super::boundary::check_keys("activation", &activation, |a| a.is_finite())
+            .map_err(|e| PiolaError::InvalidInput(format!("body '{name}': {e}")))?;
         if let Some(&(t, a)) = activation.iter().find(|(_, a)| !(0.0..=1.0).contains(a)) {
             return Err(PiolaError::InvalidInput(format!(
                 "body '{name}': activation {a} at time {t} must lie in [0, 1]"

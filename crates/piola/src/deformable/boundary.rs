@@ -84,19 +84,27 @@ impl<const D: usize> Motion<D> {
                         "keyframe motion needs at least one key".into(),
                     ));
                 }
-                for w in keys.windows(2) {
-                    if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
-                        return Err(PiolaError::InvalidInput(format!(
-                            "keyframe times must increase strictly ({} then {})",
-                            w[0].0, w[1].0
-                        )));
-                    }
-                }
-                Ok(())
+                check_keys("keyframe", keys, |v| v.iter().all(|c| c.is_finite()))
             }
-            Motion::Sinusoid { frequency, .. } if !frequency.is_finite() => Err(
-                PiolaError::InvalidInput(format!("sinusoid frequency {frequency} is not finite")),
-            ),
+            Motion::Sinusoid {
+                amplitude,
+                frequency,
+            } => {
+                if frequency.is_finite() && amplitude.iter().all(|c| c.is_finite()) {
+                    Ok(())
+                } else {
+                    Err(PiolaError::InvalidInput(format!(
+                        "sinusoid amplitude {:?} and frequency {frequency} must be finite",
+                        amplitude.as_slice()
+                    )))
+                }
+            }
+            Motion::Linear { velocity } if !velocity.iter().all(|c| c.is_finite()) => {
+                Err(PiolaError::InvalidInput(format!(
+                    "velocity {:?} is not finite",
+                    velocity.as_slice()
+                )))
+            }
             _ => Ok(()),
         }
     }
@@ -145,4 +153,33 @@ impl<const D: usize> Constraint<D> {
             motion: Motion::Fixed,
         }
     }
+}
+
+/// Checks `(time, value)` keys: finite, strictly increasing times and
+/// finite values (`what` names them in the error).
+pub(crate) fn check_keys<T>(
+    what: &str,
+    keys: &[(f64, T)],
+    finite: impl Fn(&T) -> bool,
+) -> Result<()> {
+    if let Some((i, _)) = keys
+        .iter()
+        .enumerate()
+        .find(|(_, (t, v))| !t.is_finite() || !finite(v))
+    {
+        return Err(PiolaError::InvalidInput(format!(
+            "{what} key {i} is not finite"
+        )));
+    }
+    for (i, w) in keys.windows(2).enumerate() {
+        if w[1].0 <= w[0].0 {
+            return Err(PiolaError::InvalidInput(format!(
+                "{what} key times must increase strictly (key {i} at {} then key {} at {})",
+                w[0].0,
+                i + 1,
+                w[1].0
+            )));
+        }
+    }
+    Ok(())
 }

@@ -28,6 +28,50 @@ impl<const D: usize> Load<D>
 where
     Dim<D>: Spatial<D>,
 {
+    /// Checks that every facet has D nodes in range and the load values are finite.
+    pub fn validate(&self, node_count: usize) -> crate::Result<()> {
+        let bad = |why: String| Err(crate::PiolaError::InvalidInput(why));
+        let check_facets = |facets: &[BoundaryFacet]| -> crate::Result<()> {
+            for (i, f) in facets.iter().enumerate() {
+                if f.nodes.len() != D {
+                    return bad(format!(
+                        "facet {i} has {} nodes, a facet in {D}D has {D}",
+                        f.nodes.len()
+                    ));
+                }
+                if let Some(n) = f.nodes.iter().find(|&&n| n as usize >= node_count) {
+                    return bad(format!(
+                        "facet {i}: node {n} out of range ({node_count} nodes)"
+                    ));
+                }
+            }
+            Ok(())
+        };
+        match self {
+            Load::Traction { facets, traction } => {
+                check_facets(facets)?;
+                if !traction.iter().all(|c| c.is_finite()) {
+                    return bad(format!("traction {:?} is not finite", traction.as_slice()));
+                }
+            }
+            Load::Pressure { facets, pressure } => {
+                check_facets(facets)?;
+                if !pressure.is_finite() {
+                    return bad(format!("pressure {pressure} is not finite"));
+                }
+            }
+            Load::BodyAcceleration { acceleration } => {
+                if !acceleration.iter().all(|c| c.is_finite()) {
+                    return bad(format!(
+                        "body acceleration {:?} is not finite",
+                        acceleration.as_slice()
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Adds this load's nodal forces (for the given current and rest positions) to `forces`.
     pub fn accumulate(
         &self,
@@ -61,10 +105,5 @@ where
                 }
             }
         }
-    }
-
-    /// Whether the load depends on the current configuration.
-    pub fn is_follower(&self) -> bool {
-        matches!(self, Load::Pressure { .. })
     }
 }

@@ -135,12 +135,14 @@ pub fn facet_area_normal_at<const D: usize>(positions: &[Vector<D>], facet: &[u3
 where
     Dim<D>: Spatial<D>,
 {
+    // D - 1 <= 2 edges for the supported dimensions; a fixed array keeps the
+    // per-step load evaluation free of allocation.
     let x0 = positions[facet[0] as usize];
-    let edges: Vec<Vector<D>> = facet[1..]
-        .iter()
-        .map(|&n| positions[n as usize] - x0)
-        .collect();
-    Dim::<D>::facet_area_normal(&edges)
+    let mut edges = [Vector::<D>::zeros(); 2];
+    for (edge, &n) in edges.iter_mut().zip(&facet[1..]) {
+        *edge = positions[n as usize] - x0;
+    }
+    Dim::<D>::facet_area_normal(&edges[..D - 1])
 }
 
 fn sorted_facet(nodes: &[u32], opposite: usize) -> Vec<u32> {

@@ -16,6 +16,7 @@ use crate::world::{Model, State};
 /// `xi = k omega / 2`, `omega = 2 c / h_min` the highest frequency and
 /// `k = (2 eta + zeta) / M` the stiffness-proportional damping time (the
 /// stability limit of a damped oscillator under an explicit update).
+/// Mass damping with coefficient c adds the limit `dt <= cfl * 2 / c`.
 /// `cfl` around 0.5 is safe for symplectic Euler on linear simplices near
 /// rest; strongly compressed or inverted states are stiffer (Neo-Hookean's
 /// extension below `J0` by up to `h''(J0) / h''(1)`) and need a smaller one.
@@ -32,7 +33,14 @@ where
             let h = b.min_altitude();
             let k = (2.0 * b.damping.shear_viscosity + b.damping.volume_viscosity) / modulus;
             let xi = k * c / h;
-            cfl * (h / c) * ((1.0 + xi * xi).sqrt() - xi)
+            let elastic = cfl * (h / c) * ((1.0 + xi * xi).sqrt() - xi);
+            // Mass damping `-c m v` under the explicit update needs c dt < 2.
+            let mass = if b.damping.mass > 0.0 {
+                cfl * 2.0 / b.damping.mass
+            } else {
+                f64::INFINITY
+            };
+            elastic.min(mass)
         })
         .fold(f64::INFINITY, f64::min)
 }
@@ -68,8 +76,9 @@ where
         }
     }
 
-    /// One step of size dt.
-    pub fn step(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
+    /// One step of size dt (a positive finite number, or an error).
+    pub fn step(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) -> Result<()> {
+        super::check_time_step(dt)?;
         let t0 = state.time;
         for (i, (body, s)) in model
             .deformables
@@ -85,6 +94,7 @@ where
             step_body(body, s, model.gravity, t0, dt, buffers);
         }
         state.time = t0 + dt;
+        Ok(())
     }
 
     /// Advances by `duration` in equal sub-steps no larger than the stable
@@ -95,11 +105,18 @@ where
         state: &mut State<D>,
         duration: f64,
     ) -> Result<usize> {
+        if !(self.cfl.is_finite() && self.cfl > 0.0) {
+            return Err(crate::PiolaError::InvalidInput(format!(
+                "cfl {} must be a positive finite number",
+                self.cfl
+            )));
+        }
+        super::check_time_step(duration)?;
         let dt_max = stable_time_step(model, self.cfl);
         let steps = (duration / dt_max).ceil().max(1.0) as usize;
         let dt = duration / steps as f64;
         for _ in 0..steps {
-            self.step(model, state, dt);
+            self.step(model, state, dt)?;
         }
         model.check_finite(state)?;
         Ok(steps)

@@ -17,6 +17,8 @@ pub struct ImplicitIntegrator<const D: usize> {
     pub settings: NewtonSettings,
     solvers: Vec<NewtonSolver<D>>,
     scratch: Vec<StepScratch<D>>,
+    /// The state at the start of the current step, restored if it fails.
+    backup: State<D>,
 }
 
 struct StepScratch<const D: usize> {
@@ -32,6 +34,7 @@ where
 {
     pub fn new(model: &Model<D>, settings: NewtonSettings) -> Result<Self> {
         Ok(Self {
+            backup: model.initial_state(),
             settings,
             solvers: model
                 .deformables
@@ -57,7 +60,24 @@ where
 
     /// One backward Euler step; returns the Newton report of each body.
     /// A step whose Newton iteration does not reach the tolerance is an error.
+    /// A failed step (Newton not converged, non-finite values) leaves the
+    /// state as it was before the step.
     pub fn step(
+        &mut self,
+        model: &Model<D>,
+        state: &mut State<D>,
+        dt: f64,
+    ) -> Result<Vec<NewtonReport>> {
+        super::check_time_step(dt)?;
+        self.backup.clone_from(state);
+        let result = self.try_step(model, state, dt);
+        if result.is_err() {
+            state.clone_from(&self.backup);
+        }
+        result
+    }
+
+    fn try_step(
         &mut self,
         model: &Model<D>,
         state: &mut State<D>,
@@ -85,7 +105,7 @@ where
                 return Err(PiolaError::NotConverged {
                     solver: "backward Euler Newton",
                     detail: format!(
-                        "body '{}' at t = {t0}: relative residual {:.3e} after {} iterations (tolerance {:.1e}); try a smaller dt",
+                        "body '{}' at t = {t0}: relative residual {:.3e} after {} iterations (tolerance {:.1e}); the state is left at t = {t0}, retry with a smaller dt",
                         body.name, report.relative_residual, report.iterations, self.settings.tolerance
                     ),
                 });

@@ -11,3 +11,14 @@ pub use explicit::{stable_time_step, ExplicitIntegrator};
 pub use implicit::ImplicitIntegrator;
 pub use newton::{NewtonReport, NewtonSettings};
 pub use quasistatic::solve_static;
+
+/// A time step must be a positive finite number of seconds.
+fn check_time_step(dt: f64) -> crate::Result<()> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::PiolaError::InvalidInput(format!(
+            "time step {dt} must be a positive finite number of seconds"
+        )))
+    }
+}

@@ -217,10 +217,18 @@ fn add_viscous_tangent<const D: usize>(
 /// terms each rounded to ~1e-16 of its magnitude, cannot tell two points apart.
 const ENERGY_RESOLUTION: f64 = 1e-10;
 
-/// Relative size of the force rounding floor: positions carry ~1e-16
-/// relative error, which the stiffness of a mesh amplifies by its
-/// conditioning (up to ~1e4 for the meshes we run).
-const FORCE_FLOOR: f64 = 1e-12;
+/// Relative size of the force rounding floor, in units of modulus times the
+/// body's characteristic area. Positions carry ~1e-16 relative error; the
+/// node forces this makes are ~1e-16 of modulus times an element's area,
+/// and their norm over a body of n nodes grows like sqrt(n): 1e-14 covers
+/// that for the meshes we run (the recovery tests sit at rest ~100x below
+/// it) while staying below 1e-6 of the weight of the stiffest (E = 1e9)
+/// standard beam.
+const FORCE_FLOOR: f64 = 1e-14;
+
+/// Energy rounding in units of modulus times volume: 1e-16 per term with
+/// a margin of 1e4 for the number of terms and their cancellation.
+const ENERGY_FLOOR: f64 = 1e-12;
 
 /// Items per parallel work item of the sums and element loops here.
 const CHUNK: usize = 1024;
@@ -259,7 +267,7 @@ struct LinearSystem {
     force_floor: f64,
     /// Absolute energy rounding: every element's energy density loses
     /// ~1e-16 of the modulus to cancellation (`|F|^2 - D` near rest), so
-    /// the sum is uncertain by `FORCE_FLOOR` times modulus times volume.
+    /// the sum is uncertain by ~1e-16 (times a margin) of modulus times volume.
     energy_floor: f64,
 }
 
@@ -327,7 +335,7 @@ where
                         .iter()
                         .sum::<f64>()
                         .powf((D as f64 - 1.0) / D as f64),
-                energy_floor: FORCE_FLOOR
+                energy_floor: ENERGY_FLOOR
                     * body.material.wave_modulus()
                     * body.rest_measure.iter().sum::<f64>(),
             },
@@ -461,7 +469,13 @@ impl LinearSystem {
                     }
                 }
             }
-            self.matrix.solve(&mut self.rhs)?;
+            self.matrix.solve(&mut self.rhs).map_err(|e| match e {
+                PiolaError::NotConverged { solver, detail } => PiolaError::NotConverged {
+                    solver,
+                    detail: format!("body '{}': {detail}", potential.body.name),
+                },
+                other => other,
+            })?;
             let mut slope = 0.0;
             for (n, g) in grad.iter().enumerate() {
                 for k in 0..D {

@@ -1,5 +1,7 @@
 //! Quasistatic equilibrium: minimise `Psi(x) - f_ext . x` (no inertia),
-//! with the external load applied in equal increments.
+//! with the external load applied in equal increments. All loads, pressure
+//! included, are evaluated once at the starting positions (dead loads), and
+//! prescribed offsets are applied in full from the first increment.
 
 use super::newton::{NewtonReport, NewtonSettings, NewtonSolver, Potential};
 use crate::dim::{Dim, Spatial, Vector};

@@ -131,7 +131,7 @@ impl SparseSpd {
         }
         Err(PiolaError::NotConverged {
             solver: "sparse Cholesky",
-            detail: "the Hessian stayed indefinite after diagonal shifts up to 1e12".into(),
+            detail: "the Hessian stayed indefinite after diagonal shifts up to 1e10 (is the body constrained against rigid motion?)".into(),
         })
     }
 }

@@ -12,7 +12,8 @@ use crate::deformable::element_outputs;
 use crate::dim::{Dim, Spatial};
 use crate::world::{Model, State};
 
-/// Writes frames as a simulation runs; `finish` (or drop) completes the PVD.
+/// Writes frames as a simulation runs. `scene.pvd` is rewritten after every
+/// frame, so the outputs on disk are complete whenever a run stops.
 pub struct FrameSeries {
     dir: PathBuf,
     frames: Vec<(f64, String)>,
