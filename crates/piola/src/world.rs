@@ -51,17 +51,7 @@ where
 
     /// Kinetic energy `sum m v^2 / 2`.
     pub fn kinetic_energy(&self, state: &State<D>) -> f64 {
-        self.deformables
-            .iter()
-            .zip(&state.deformables)
-            .map(|(b, s)| {
-                b.mass
-                    .iter()
-                    .zip(&s.velocities)
-                    .map(|(m, v)| 0.5 * m * v.norm_squared())
-                    .sum::<f64>()
-            })
-            .sum()
+        self.sum_over_nodes(state, |m, _, v| 0.5 * m * v.norm_squared())
     }
 
     /// Elastic (strain) energy of all bodies.
@@ -75,16 +65,20 @@ where
 
     /// Gravitational potential energy `-sum m g . x`.
     pub fn gravitational_energy(&self, state: &State<D>) -> f64 {
+        self.sum_over_nodes(state, |m, x, _| -m * self.gravity.dot(x))
+    }
+
+    /// `sum f(m, x, v)` over every node of every deformable body, in order.
+    fn sum_over_nodes(
+        &self,
+        state: &State<D>,
+        f: impl Fn(f64, &Vector<D>, &Vector<D>) -> f64,
+    ) -> f64 {
         self.deformables
             .iter()
             .zip(&state.deformables)
-            .map(|(b, s)| {
-                b.mass
-                    .iter()
-                    .zip(&s.positions)
-                    .map(|(m, x)| -m * self.gravity.dot(x))
-                    .sum::<f64>()
-            })
+            .flat_map(|(b, s)| b.mass.iter().zip(&s.positions).zip(&s.velocities))
+            .map(|((m, x), v)| f(*m, x, v))
             .sum()
     }
 

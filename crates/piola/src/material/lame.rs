@@ -58,6 +58,12 @@ impl Lame {
         Ok(Self { mu, lambda })
     }
 
+    /// The P-wave modulus `lambda + 2 mu` (uniaxial-strain stiffness), which
+    /// sets the dilatational wave speed `sqrt((lambda + 2 mu) / rho)`.
+    pub fn p_wave_modulus(&self) -> f64 {
+        self.lambda + 2.0 * self.mu
+    }
+
     /// Young's modulus and Poisson's ratio of these constants.
     pub fn young_poisson(&self) -> (f64, f64) {
         let (mu, l) = (self.mu, self.lambda);

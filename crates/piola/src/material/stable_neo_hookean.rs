@@ -107,7 +107,7 @@ where
     }
 
     fn wave_modulus(&self) -> f64 {
-        self.lame.lambda + 2.0 * self.lame.mu
+        self.lame.p_wave_modulus()
     }
 }
 
