@@ -209,9 +209,15 @@ fn incline_friction_2d() {
     check_incline::<2>(theta, downhill);
 }
 
-/// Largest displacement of any box of a stack of `count` cubes of edge
-/// `size` resting exactly on each other on the ground, after `duration`.
-fn stack_drift<const D: usize>(count: usize, size: f64, dt: f64, duration: f64) -> f64
+/// Largest displacement of any box of a stack of cubes of edge `size`
+/// resting exactly on each other on the ground, one per orientation (bottom
+/// first), during `duration`.
+fn stack_drift<const D: usize>(
+    orientations: &[<Dim<D> as RigidSpace<D>>::Orientation],
+    size: f64,
+    dt: f64,
+    duration: f64,
+) -> f64
 where
     Dim<D>: Spatial<D>,
 {
@@ -219,7 +225,7 @@ where
     let mut model = Model::<D>::new(up::<D>() * -G);
     ground(&mut model, material);
     let mut starts = Vec::new();
-    for k in 0..count {
+    for (k, &orientation) in orientations.iter().enumerate() {
         let start = up::<D>() * (size * (k as f64 + 0.5));
         starts.push(start);
         model
@@ -230,7 +236,7 @@ where
                 },
                 1000.0,
                 material,
-                RigidBodyState::at_rest(start, Dim::<D>::identity_orientation()),
+                RigidBodyState::at_rest(start, orientation),
             )
             .unwrap();
     }
@@ -249,18 +255,51 @@ where
 
 /// A stack of 10 boxes rests for 10 s with every box within 1% of its size
 /// of where it started (the tolerance), at dt = 1/60 s. Measured:
-/// 0.2 mm in 3D (0.04% of the size). With 2 shock-propagation sweeps per
-/// level instead of the default 4 the 3D stack topples: the test guards
-/// that default.
+/// 0.39 mm in 3D (0.08% of the size), 0.30 mm in 2D. With corner-only box
+/// samples and 2 shock-propagation sweeps per level instead of the default
+/// 4 the 3D stack toppled: the test guards that default.
 #[test]
 fn stack_of_ten_rests_3d() {
-    let drift = stack_drift::<3>(10, 0.5, 1.0 / 60.0, 10.0);
+    let drift = stack_drift::<3>(
+        &[Dim::<3>::identity_orientation(); 10],
+        0.5,
+        1.0 / 60.0,
+        10.0,
+    );
+    eprintln!("max drift {drift:.3e} m");
     assert!(drift < 0.01 * 0.5, "drift {drift}");
 }
 
 #[test]
 fn stack_of_ten_rests_2d() {
-    let drift = stack_drift::<2>(10, 0.5, 1.0 / 60.0, 10.0);
+    let drift = stack_drift::<2>(
+        &[Dim::<2>::identity_orientation(); 10],
+        0.5,
+        1.0 / 60.0,
+        10.0,
+    );
+    eprintln!("max drift {drift:.3e} m");
+    assert!(drift < 0.01 * 0.5, "drift {drift}");
+}
+
+/// Equal cubes stacked with each turned about the vertical by a different
+/// angle (0, 45, 20, 70, 10 degrees): a turned cube has none of its corners
+/// over the face below (at 45 degrees the corners of both overhang), so it
+/// is carried only where its edges cross the other's; the stack must rest
+/// for 5 s within 1% of the box size, as the straight stack does.
+#[test]
+fn turned_cubes_stack_3d() {
+    let turns: Vec<_> = [0.0f64, 45.0, 20.0, 70.0, 10.0]
+        .iter()
+        .map(|deg| {
+            nalgebra::UnitQuaternion::from_axis_angle(
+                &nalgebra::Vector3::z_axis(),
+                deg.to_radians(),
+            )
+        })
+        .collect();
+    let drift = stack_drift::<3>(&turns, 0.5, 1.0 / 60.0, 5.0);
+    eprintln!("max drift {drift:.3e} m");
     assert!(drift < 0.01 * 0.5, "drift {drift}");
 }
 

@@ -32,6 +32,37 @@ pub struct CollisionSample<const D: usize> {
     pub radius: f64,
 }
 
+/// A sample on the straight segment between two other samples of the same
+/// body, at `point = (1 - t) ends[0] + t ends[1]` (a lattice point of a box
+/// between the two ends of its lattice line). Against a flat face the gap
+/// is linear along the segment, so when both ends are in contact the
+/// sample's contact is implied by theirs and adds only solver work.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleSpan {
+    pub ends: [u32; 2],
+    pub t: f64,
+}
+
+/// The spans of every sample, flat: those of sample `i` are
+/// `spans[offsets[i]..offsets[i + 1]]`; no offsets when the collider has
+/// no spans (balls, capsules, cylinders, meshes).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SampleSpans {
+    offsets: Vec<u32>,
+    spans: Vec<SampleSpan>,
+}
+
+impl SampleSpans {
+    /// The spans sample `i` lies on (empty for a corner).
+    #[inline]
+    pub fn of(&self, i: usize) -> &[SampleSpan] {
+        match self.offsets.get(i..i + 2) {
+            Some(&[start, end]) => &self.spans[start as usize..end as usize],
+            _ => &[],
+        }
+    }
+}
+
 /// The signed distance field of a collider: analytic for a primitive, a
 /// grid sampled from a closed surface mesh otherwise (shared, since a scene
 /// may hold many copies of one mesh).
@@ -47,6 +78,8 @@ pub enum ColliderGeometry<const D: usize> {
 pub struct Collider<const D: usize> {
     pub geometry: ColliderGeometry<D>,
     pub samples: Vec<CollisionSample<D>>,
+    /// Which samples lie between which others (see [`SampleSpan`]).
+    pub spans: SampleSpans,
     /// Radius about the object origin of a ball that holds every sample
     /// with its inflation (infinite for a half-space).
     pub bounding_radius: f64,
@@ -65,12 +98,13 @@ pub struct Collider<const D: usize> {
 
 impl<const D: usize> Collider<D> {
     /// Collision geometry of a primitive with surface samples no farther
-    /// apart than the shape's smallest dimension (a box gets its corners;
-    /// a long box or capsule gets more along its length).
+    /// apart than half the shape's smallest dimension (a cube gets its
+    /// corners, edge midpoints and face centres; a long box or capsule gets
+    /// more along its length).
     pub fn new(shape: Shape<D>, material: ContactMaterial) -> Result<Self> {
         shape.validate()?;
         material.validate()?;
-        let samples = primitive_samples(&shape);
+        let (samples, spans) = primitive_samples(&shape);
         let bounding_radius = match shape {
             Shape::HalfSpace { .. } => f64::INFINITY,
             _ => samples
@@ -88,6 +122,7 @@ impl<const D: usize> Collider<D> {
             geometry: ColliderGeometry::Primitive(shape),
             local_bounds: sample_bounds(&samples),
             samples,
+            spans,
             bounding_radius,
             material,
             surface: None,
@@ -122,6 +157,7 @@ impl<const D: usize> Collider<D> {
             geometry: ColliderGeometry::Grid(Arc::new(grid)),
             local_bounds: sample_bounds(&samples),
             samples,
+            spans: SampleSpans::default(),
             bounding_radius,
             exact_samples: false,
             material,
@@ -220,14 +256,14 @@ fn count(length: f64, spacing: f64) -> usize {
     ((length / spacing).ceil() as usize + 1).max(2)
 }
 
-fn primitive_samples<const D: usize>(shape: &Shape<D>) -> Vec<CollisionSample<D>> {
-    match *shape {
+fn primitive_samples<const D: usize>(shape: &Shape<D>) -> (Vec<CollisionSample<D>>, SampleSpans) {
+    let samples = match *shape {
         Shape::HalfSpace { .. } => Vec::new(),
         Shape::Ball { radius } => vec![CollisionSample {
             point: Vector::<D>::zeros(),
             radius,
         }],
-        Shape::Box { half_extents } => box_boundary_samples(&half_extents),
+        Shape::Box { half_extents } => return box_boundary_samples(&half_extents),
         Shape::Capsule {
             radius,
             half_length,
@@ -245,35 +281,76 @@ fn primitive_samples<const D: usize>(shape: &Shape<D>) -> Vec<CollisionSample<D>
             radius,
             half_length,
         } => cylinder_samples(radius, half_length),
-    }
+    };
+    (samples, SampleSpans::default())
 }
 
 /// The lattice points on the boundary of the box shrunk by the rounding
-/// radius, each inflated by that radius. Generic over the dimension: a
-/// multi-index walks the `n_0 x ... x n_{D-1}` lattice and keeps the points
-/// with at least one coordinate at an extreme.
-fn box_boundary_samples<const D: usize>(half_extents: &Vector<D>) -> Vec<CollisionSample<D>> {
+/// radius, each inflated by that radius, at most half the smallest edge
+/// apart: a cube gets its corners, edge midpoints and face centres. The
+/// edge midpoints matter: a cube turned about the vertical on an equal cube
+/// (45 degrees, say) has every corner overhanging the face below and is
+/// carried only where the edges cross, and a point at distance `h` from
+/// the centre of a square of half size `h` is inside it at any turn. The
+/// face centres carry a box standing on a post narrower than its face.
+/// Every sample that is not a corner lies on the lattice lines through it
+/// along the axes where it is not at an extreme; their end points are its
+/// [`SampleSpan`]s. Generic over the dimension: a multi-index walks the
+/// `n_0 x ... x n_{D-1}` lattice and keeps the points with at least one
+/// coordinate at an extreme.
+fn box_boundary_samples<const D: usize>(
+    half_extents: &Vector<D>,
+) -> (Vec<CollisionSample<D>>, SampleSpans) {
     let eta = EDGE_ROUNDING * half_extents.min();
     let inner = half_extents.map(|h| h - eta);
-    let spacing = 2.0 * inner.min();
+    let spacing = inner.min();
     let counts: [usize; D] = std::array::from_fn(|k| count(2.0 * inner[k], spacing));
     let total: usize = counts.iter().product();
-    let mut samples = Vec::new();
-    for flat in 0..total {
+    let multi_index = |flat: usize| -> [usize; D] {
         let mut rest = flat;
-        let mut on_boundary = false;
-        let mut point = Vector::<D>::zeros();
-        for k in 0..D {
+        std::array::from_fn(|k| {
             let index = rest % counts[k];
             rest /= counts[k];
-            on_boundary |= index == 0 || index == counts[k] - 1;
-            point[k] = -inner[k] + 2.0 * inner[k] * index as f64 / (counts[k] - 1) as f64;
-        }
-        if on_boundary {
+            index
+        })
+    };
+    let flat_index = |index: &[usize; D]| -> usize {
+        (0..D).rev().fold(0, |flat, k| flat * counts[k] + index[k])
+    };
+    let is_extreme = |index: &[usize; D], k: usize| index[k] == 0 || index[k] == counts[k] - 1;
+    // Lattice point -> sample number, for the boundary points.
+    let mut sample_of = vec![u32::MAX; total];
+    let mut samples = Vec::new();
+    for (flat, slot) in sample_of.iter_mut().enumerate() {
+        let index = multi_index(flat);
+        if (0..D).any(|k| is_extreme(&index, k)) {
+            let point = Vector::<D>::from_fn(|k, _| {
+                -inner[k] + 2.0 * inner[k] * index[k] as f64 / (counts[k] - 1) as f64
+            });
+            *slot = samples.len() as u32;
             samples.push(CollisionSample { point, radius: eta });
         }
     }
-    samples
+    let mut spans = SampleSpans {
+        offsets: vec![0],
+        spans: Vec::new(),
+    };
+    for flat in (0..total).filter(|&f| sample_of[f] != u32::MAX) {
+        let index = multi_index(flat);
+        for k in (0..D).filter(|&k| !is_extreme(&index, k)) {
+            let end = |at: usize| {
+                let mut e = index;
+                e[k] = at;
+                sample_of[flat_index(&e)]
+            };
+            spans.spans.push(SampleSpan {
+                ends: [end(0), end(counts[k] - 1)],
+                t: index[k] as f64 / (counts[k] - 1) as f64,
+            });
+        }
+        spans.offsets.push(spans.spans.len() as u32);
+    }
+    (samples, spans)
 }
 
 /// Rings on the rims of the rounded cylinder (axis along z), and
@@ -351,7 +428,7 @@ mod tests {
     }
 
     #[test]
-    fn a_cube_is_sampled_at_its_rounded_corners() {
+    fn a_cube_is_sampled_at_corners_edge_midpoints_and_face_centres() {
         let h = 0.25;
         let c = Collider::new(
             Shape::<3>::Box {
@@ -360,13 +437,14 @@ mod tests {
             ContactMaterial::default(),
         )
         .unwrap();
-        assert_eq!(c.samples.len(), 8);
+        // 3 x 3 x 3 lattice minus its centre: 8 + 12 + 6.
+        assert_eq!(c.samples.len(), 26);
         // Rounded corners: bounding radius sqrt(3) (h - eta) + eta.
         let eta = EDGE_ROUNDING * h;
         let expected = 3f64.sqrt() * (h - eta) + eta;
         assert!((c.bounding_radius - expected).abs() < 1e-15);
         // A 2D rectangle 10 x 1 gets corners plus points along its long
-        // sides no farther apart than its short side.
+        // sides no farther apart than half its short side.
         let r = Collider::new(
             Shape::<2>::Box {
                 half_extents: Vector::<2>::new(5.0, 0.5),
@@ -382,7 +460,33 @@ mod tests {
             .collect();
         top.sort_by(f64::total_cmp);
         let widest = top.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
-        assert!(widest <= 1.0, "gap {widest}");
+        assert!(widest <= 0.5, "gap {widest}");
+    }
+
+    /// Every span's sample is the stated interpolation of its ends, both
+    /// ends are samples, and only corners have no span.
+    #[test]
+    fn box_spans_interpolate_their_ends() {
+        for half_extents in [
+            Vector::<3>::new(0.25, 0.25, 0.25),
+            Vector::<3>::new(2.0, 0.25, 0.5),
+        ] {
+            let c = Collider::new(Shape::<3>::Box { half_extents }, ContactMaterial::default())
+                .unwrap();
+            let inner_corner = |p: &Vector<3>| {
+                (0..3).all(|k| (p[k].abs() - (half_extents[k] - c.samples[0].radius)).abs() < 1e-12)
+            };
+            for (i, s) in c.samples.iter().enumerate() {
+                let spans = c.spans.of(i);
+                assert_eq!(spans.is_empty(), inner_corner(&s.point), "sample {s:?}");
+                for span in spans {
+                    let [a, b] = span.ends.map(|e| c.samples[e as usize].point);
+                    let between = a * (1.0 - span.t) + b * span.t;
+                    assert!((between - s.point).norm() < 1e-12, "{s:?} {span:?}");
+                    assert!(span.t > 0.0 && span.t < 1.0);
+                }
+            }
+        }
     }
 
     #[test]

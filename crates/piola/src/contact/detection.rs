@@ -8,15 +8,21 @@ use crate::rigid::RigidSpace;
 use crate::world::{Model, State};
 
 use super::body::SolverBody;
-use super::collider::{Collider, CollisionSample};
+use super::collider::{Collider, CollisionSample, SampleSpans};
 use super::material::ContactMaterial;
 use super::row::Contact;
 use super::solver::ContactSolver;
-use crate::geometry::Aabb;
+use crate::geometry::{Aabb, SignedDistance};
 
 /// Absolute speculative distance (m) added to the reach of every body, so
 /// resting contacts are found even when nothing moves.
 const SLOP: f64 = 1e-4;
+
+/// How much deeper than its span's ends interpolated (as a fraction of its
+/// inflation radius) a sample may be and still be dropped: against a flat
+/// face the gap is linear along the span, so this only absorbs rounding
+/// and a slightly curved face (1% of a 0.5 m cube's 5 mm rounding is 0.05 mm).
+const SPAN_TOLERANCE: f64 = 0.01;
 
 impl<const D: usize> ContactSolver<D>
 where
@@ -159,20 +165,20 @@ where
                     (true, true)
                 };
                 if i_in_j {
-                    self.sample_contacts(i, &ci.samples, j, cj, material);
+                    self.sample_contacts(i, &ci.samples, &ci.spans, j, cj, material);
                 }
                 if j_in_i {
-                    self.sample_contacts(j, &cj.samples, i, ci, material);
+                    self.sample_contacts(j, &cj.samples, &cj.spans, i, ci, material);
                 }
             }
             // A surface node (no collider) against a rigid body.
             (None, Some(c)) => {
                 let material = self.node_material(model, i).combine(&c.material);
-                self.sample_contacts(i, &node, j, c, material);
+                self.sample_contacts(i, &node, &SampleSpans::default(), j, c, material);
             }
             (Some(c), None) => {
                 let material = self.node_material(model, j).combine(&c.material);
-                self.sample_contacts(j, &node, i, c, material);
+                self.sample_contacts(j, &node, &SampleSpans::default(), i, c, material);
             }
             (None, None) => {}
         }
@@ -184,11 +190,19 @@ where
     }
 
     /// Tests the samples of body `a` (object space; for a node, its
-    /// position) against the signed distance field of rigid body `b`.
+    /// position) against the signed distance field of rigid body `b`. A
+    /// sample between two others that are both in contact (see
+    /// [`SampleSpan`](super::collider::SampleSpan)) makes no contact when
+    /// its gap is no smaller than theirs interpolated, less
+    /// [`SPAN_TOLERANCE`] of its radius: against a flat face it is then
+    /// implied by them, so a box resting on a face keeps only its corners,
+    /// while an edge crossing a turned box, or a ridge under a face, keeps
+    /// the samples in between.
     fn sample_contacts(
         &mut self,
         a: u32,
         samples: &[CollisionSample<D>],
+        spans: &SampleSpans,
         b: u32,
         collider_b: &Collider<D>,
         material: ContactMaterial,
@@ -203,15 +217,39 @@ where
         };
         let rotation_b = self.rotations[bi];
         let cull = collider_b.bounding_radius;
-        for (feature, s) in samples.iter().enumerate() {
+        self.sample_hits.clear();
+        for s in samples {
             let centre = position_a + rotation_a * s.point;
             let q = rotation_b.tr_mul(&(centre - position_b));
-            if q.norm_squared() > (cull + s.radius + margin).powi(2) {
+            let hit = if q.norm_squared() > (cull + s.radius + margin).powi(2) {
+                None
+            } else {
+                let sd = collider_b.signed_distance(&q);
+                (sd.distance - s.radius < margin).then_some((centre, sd))
+            };
+            self.sample_hits.push(hit);
+        }
+        let gap_of = |hit: &Option<(Vector<D>, SignedDistance<D>)>, radius: f64| {
+            hit.map(|(_, sd)| sd.distance - radius)
+        };
+        for (feature, s) in samples.iter().enumerate() {
+            let Some((centre, sd)) = self.sample_hits[feature] else {
                 continue;
-            }
-            let sd = collider_b.signed_distance(&q);
+            };
             let gap = sd.distance - s.radius;
-            if gap >= margin {
+            let implied = spans.of(feature).iter().any(|span| {
+                let [e0, e1] = span.ends.map(|e| e as usize);
+                match (
+                    gap_of(&self.sample_hits[e0], samples[e0].radius),
+                    gap_of(&self.sample_hits[e1], samples[e1].radius),
+                ) {
+                    (Some(g0), Some(g1)) => {
+                        gap >= g0 + (g1 - g0) * span.t - SPAN_TOLERANCE * s.radius
+                    }
+                    _ => false,
+                }
+            });
+            if implied {
                 continue;
             }
             let normal = rotation_b * sd.normal;

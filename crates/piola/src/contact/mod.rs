@@ -15,7 +15,9 @@ mod settings;
 mod solver;
 
 pub use broad_phase::SweepAndPrune;
-pub use collider::{Collider, ColliderGeometry, CollisionSample, EDGE_ROUNDING};
+pub use collider::{
+    Collider, ColliderGeometry, CollisionSample, SampleSpan, SampleSpans, EDGE_ROUNDING,
+};
 pub use material::ContactMaterial;
 pub use settings::SolverSettings;
 pub use solver::{ContactBody, ContactPoint, ContactSolver};

@@ -27,7 +27,7 @@ use super::broad_phase::SweepAndPrune;
 use super::graph::{ContactGraph, UNSUPPORTED};
 use super::row::{Contact, ContactKey};
 use super::settings::SolverSettings;
-use crate::geometry::Aabb;
+use crate::geometry::{Aabb, SignedDistance};
 
 /// What the first side of a contact is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,6 +72,10 @@ where
     pub(super) sweep: SweepAndPrune,
     pub(super) pairs: Vec<(u32, u32)>,
     pub(super) contacts: Vec<Contact<D>>,
+    /// Per sample of the body pair being tested: its world centre and the
+    /// other body's signed distance there, when within the margin (scratch
+    /// of the narrow phase, kept to avoid allocating in the step).
+    pub(super) sample_hits: Vec<Option<(Vector<D>, SignedDistance<D>)>>,
     sorted: Vec<Contact<D>>,
     sort_keys: Vec<(f64, u32)>,
     /// World contact-pass impulses of the last step, sorted by key: the
@@ -123,6 +127,7 @@ where
             sweep: SweepAndPrune::default(),
             pairs: Vec::new(),
             contacts: Vec::new(),
+            sample_hits: Vec::new(),
             sorted: Vec::new(),
             sort_keys: Vec::new(),
             previous: Vec::new(),
