@@ -1,12 +1,12 @@
 //! Closed surface meshes: exact signed distance against analytic shapes,
-//! sign on a non-convex torus and ring, the sampled grid and its gradient,
-//! and rejection of invalid surfaces.
+//! sign on a non-convex torus and ring, the cylinder's enclosed volume, the
+//! sampled grid and its gradient, and rejection of invalid surfaces.
 
 mod common;
 
 use common::Rng;
 use piola::geometry::{Aabb, SdfGrid, Shape, SurfaceMesh};
-use piola::mesh_gen::{box_surface, icosphere, polygon, torus};
+use piola::mesh_gen::{box_surface, cylinder_surface, icosphere, polygon, torus};
 use piola::Vector;
 
 /// Largest gap between a polyhedron inscribed in the unit-centred sphere of
@@ -66,6 +66,32 @@ fn box_mesh_matches_the_analytic_box() {
         }
     }
     assert!(normals_compared > 1900);
+}
+
+#[test]
+fn cylinder_mesh_encloses_the_inscribed_prism() {
+    let (r, height) = (0.4, 1.5);
+    let exact = std::f64::consts::PI * r * r * height;
+    for segments in [3, 16, 64] {
+        // SurfaceMesh::new accepted it: closed, manifold, outward.
+        let mesh = cylinder_surface(r, height, segments).unwrap();
+        assert_eq!(mesh.face_count(), 4 * segments);
+        let b = mesh.bounds();
+        assert!(b.min.y == 0.0 && b.max.y == height, "{b:?}");
+        // The cross-section is the inscribed n-gon of area
+        // n r^2 sin(2 pi / n) / 2, which is pi r^2 (1 - x^2 / 6 + ...) for
+        // x = 2 pi / n, short of the disc by at most x^2 / 6.
+        let x = std::f64::consts::TAU / segments as f64;
+        let prism = 0.5 * segments as f64 * r * r * x.sin() * height;
+        let volume = mesh.enclosed_measure();
+        assert!(
+            (volume - prism).abs() < 1e-14 * prism,
+            "{volume} vs {prism}"
+        );
+        assert!(volume < exact && exact - volume <= x * x / 6.0 * exact);
+    }
+    assert!(cylinder_surface(r, height, 2).is_err());
+    assert!(cylinder_surface(0.0, height, 8).is_err());
 }
 
 fn torus_distance(x: &Vector<3>, major: f64, minor: f64) -> f64 {

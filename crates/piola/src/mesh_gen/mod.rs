@@ -10,4 +10,4 @@ mod surfaces;
 pub use bcc::{bcc_mesh, tetrahedron_quality, BccOptions};
 pub use grid::{structured_grid, GridSpec};
 pub use quality::{mesh_quality, MeshQuality};
-pub use surfaces::{box_surface, icosphere, polygon, torus};
+pub use surfaces::{box_surface, cylinder_surface, icosphere, polygon, torus};

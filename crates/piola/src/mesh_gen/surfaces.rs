@@ -1,6 +1,7 @@
 //! Closed surface meshes of primitives, outward oriented: a subdivided
-//! icosahedron (sphere), a torus, a box, and in 2D regular polygons. Test
-//! geometry for the signed distance and the mesher, and simple inputs.
+//! icosahedron (sphere), a torus, a box, a cylinder, and in 2D regular
+//! polygons. Test geometry for the signed distance and the mesher, and the
+//! surfaces of the scene format's generated solids.
 
 use std::collections::HashMap;
 
@@ -120,6 +121,40 @@ pub fn box_surface(half_extents: Vector<3>) -> Result<SurfaceMesh<3>> {
         .iter()
         .flat_map(|q| [q[0], q[1], q[2], q[0], q[2], q[3]])
         .collect();
+    SurfaceMesh::new(vertices, faces)
+}
+
+/// The solid cylinder of `radius` about the y axis, its base disc centred
+/// at the origin and its top at y = `height`. The cross-section is the
+/// regular polygon of `segments` sides inscribed in the circle; each side
+/// is a quad of two triangles, each cap a fan around its centre.
+pub fn cylinder_surface(radius: f64, height: f64, segments: usize) -> Result<SurfaceMesh<3>> {
+    if !(radius > 0.0 && height > 0.0) || segments < 3 {
+        return Err(PiolaError::InvalidInput(format!(
+            "cylinder: need radius {radius} > 0, height {height} > 0 and at least 3 segments ({segments})"
+        )));
+    }
+    let ring = |y: f64| {
+        (0..segments).map(move |i| {
+            let t = std::f64::consts::TAU * i as f64 / segments as f64;
+            Vector::<3>::new(radius * t.cos(), y, radius * t.sin())
+        })
+    };
+    // Vertices: the base ring, the top ring, then the two cap centres.
+    let mut vertices: Vec<Vector<3>> = ring(0.0).chain(ring(height)).collect();
+    vertices.push(Vector::<3>::zeros());
+    vertices.push(Vector::<3>::new(0.0, height, 0.0));
+    let n = segments as u32;
+    let (base, top) = (2 * n, 2 * n + 1);
+    let mut faces = Vec::with_capacity(segments * 12);
+    for i in 0..n {
+        let j = (i + 1) % n;
+        // The ring's direction (-sin t, 0, cos t) after the axis y makes an
+        // outward pair: y x (-sin t, 0, cos t) = (cos t, 0, sin t). Across
+        // the base, ring i then i + 1 turns about -y, outward there.
+        faces.extend_from_slice(&[i, n + i, n + j, i, n + j, j]);
+        faces.extend_from_slice(&[base, i, j, top, n + j, n + i]);
+    }
     SurfaceMesh::new(vertices, faces)
 }
 
