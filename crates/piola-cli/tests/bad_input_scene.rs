@@ -23,6 +23,7 @@ const CASES: &[(&str, &str)] = &[
     ("inverted-transform.json", "bodies[0].transform.scale"),
     ("joint-missing-body.json", "joints[0].body_b"),
     ("missing-mesh-file.json", "bodies[0].mesh.file"),
+    ("missing-surface-file.json", "bodies[0].mesh.surface.file"),
     ("negative-density.json", "materials.rubber.density"),
     ("negative-duration.json", "settings.duration"),
     (
@@ -41,6 +42,8 @@ const CASES: &[(&str, &str)] = &[
     ("rigid-negative-density.json", "rigid_bodies[0].density"),
     ("rigid-unknown-shape.json", "rigid_bodies[0].shape"),
     ("rigid-without-dt.json", "settings.dt"),
+    ("sphere-in-2d.json", "bodies[0].mesh.sphere"),
+    ("surface-as-volume-file.json", "bodies[0].mesh.file"),
     ("unknown-contact-material.json", "bodies[0].contact"),
     ("unknown-key-body.json", "bodies[0].colour"),
     (
@@ -52,6 +55,7 @@ const CASES: &[(&str, &str)] = &[
     ("wrong-dimension.json", "settings.dimension"),
     ("wrong-type.json", "settings.duration"),
     ("zero-resolution.json", "bodies[0].mesh.box.cells[0]"),
+    ("zero-spacing.json", "bodies[0].mesh.sphere.spacing"),
 ];
 
 fn corpus() -> PathBuf {

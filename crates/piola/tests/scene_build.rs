@@ -1,11 +1,19 @@
-//! Scene files build the Model they describe: placement, materials, boundary
-//! conditions, initial state, frame schedule, and errors at JSON paths.
+//! Scene files build the Model they describe: placement, materials, meshes
+//! from every source, boundary conditions, initial state, frame schedule,
+//! and errors at JSON paths.
 
-use std::path::Path;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::Rng;
+use piola::deformable::SimplexMesh;
+use piola::io::mesh_file::write_volume_mesh;
+use piola::io::{write_obj, VolumeMesh};
 use piola::material::{Lame, LinearIsotropic, MaterialModel, PlaneMode};
+use piola::mesh_gen::{bcc_mesh, mesh_quality, torus, BccOptions};
 use piola::scene::{FrameSchedule, IntegratorChoice, SceneFile};
-use piola::Vector;
+use piola::{Dim, Spatial, Vector};
 
 fn parse(text: &str) -> SceneFile {
     SceneFile::parse(text, Path::new("test.json")).unwrap()
@@ -19,6 +27,35 @@ fn scene_2d(body: &str) -> String {
               "model": {{ "linear": {{ "youngs_modulus": 1e4, "poisson_ratio": 0.3 }} }} }} }},
             "bodies": [ {body} ] }}"#
     )
+}
+
+fn scene_3d(body: &str) -> String {
+    format!(
+        r#"{{ "settings": {{ "dimension": 3, "duration": 1, "frame_rate": 10, "dt": 0.01,
+              "integrator": {{ "implicit": {{}} }} }},
+            "materials": {{ "gel": {{ "density": 10,
+              "model": {{ "linear": {{ "youngs_modulus": 1e4, "poisson_ratio": 0.3 }} }} }} }},
+            "bodies": [ {body} ] }}"#
+    )
+}
+
+/// A temporary scene directory with a `meshes/` folder for the files a scene
+/// refers to.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("piola-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    dir
+}
+
+/// The rest mesh of the only body of the scene `text`, saved as `dir/scene.json`.
+fn body_mesh<const D: usize>(dir: &Path, text: &str) -> SimplexMesh<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    let scene = dir.join("scene.json");
+    std::fs::write(&scene, text).unwrap();
+    let built = SceneFile::load(&scene).unwrap().build::<D>().unwrap();
+    built.model.deformables[0].mesh.clone()
 }
 
 #[test]
@@ -113,8 +150,7 @@ fn initial_state_has_the_body_velocity_on_free_axes_and_starts_scripted_motion()
 
 #[test]
 fn mesh_files_resolve_against_the_scene_directory() {
-    let dir = std::env::temp_dir().join(format!("piola-scene-mesh-{}", std::process::id()));
-    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    let dir = temp_dir("scene-mesh");
     std::fs::write(
         dir.join("meshes/triangle.json"),
         r#"{ "nodes": [[0, 0], [2, 0], [0, 1]], "elements": [[0, 1, 2]] }"#,
@@ -131,6 +167,133 @@ fn mesh_files_resolve_against_the_scene_directory() {
     let mass: f64 = built.model.deformables[0].mass.iter().sum();
     assert!((mass - 10.0).abs() < 1e-12);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn volume_mesh_files_give_back_the_mesh_they_were_written_from() {
+    let dir = temp_dir("scene-volume-files");
+    // A grid with every node moved by up to 1% of a cell, so coordinates
+    // use all their digits; the writers print the shortest decimal that
+    // reads back to the same double, so the round trip is exact.
+    let mut rng = Rng::new(3);
+    let mut mesh = common::grid3([0.3, 0.1, 0.2], [3, 1, 2]);
+    for p in &mut mesh.positions {
+        *p += 1e-3 * rng.vector::<3>();
+    }
+    for ext in ["msh", "node", "vtu", "vtk", "mesh"] {
+        let file = format!("meshes/block.{ext}");
+        write_volume_mesh(&dir.join(&file), &VolumeMesh::from_simplex_mesh(&mesh)).unwrap();
+        let body = format!(r#"{{ "material": "gel", "mesh": {{ "file": "{file}" }} }}"#);
+        let read = body_mesh::<3>(&dir, &scene_3d(&body));
+        assert_eq!(read, mesh, "{ext}");
+    }
+    let square = common::grid2([0.7, 0.3], [2, 3]);
+    write_volume_mesh(
+        &dir.join("meshes/square.msh"),
+        &VolumeMesh::from_simplex_mesh(&square),
+    )
+    .unwrap();
+    let body = r#"{ "material": "gel", "mesh": { "file": "meshes/square.msh" } }"#;
+    assert_eq!(body_mesh::<2>(&dir, &scene_2d(body)), square);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Total lumped mass of the only body of `text`, and its bounding box.
+fn mass_and_bounds(text: &str) -> (f64, Vector<3>, Vector<3>) {
+    let built = parse(text).build::<3>().unwrap();
+    let body = &built.model.deformables[0];
+    let (mut min, mut max) = (Vector::<3>::repeat(f64::MAX), Vector::<3>::repeat(f64::MIN));
+    for p in &body.mesh.positions {
+        min = min.inf(p);
+        max = max.sup(p);
+    }
+    (body.mass.iter().sum(), min, max)
+}
+
+#[test]
+fn sphere_body_has_the_mass_of_the_ball_centred_at_the_origin() {
+    let (r, h) = (0.3, 0.05);
+    let body = format!(
+        r#"{{ "material": "gel", "mesh": {{ "sphere": {{ "radius": {r}, "spacing": {h} }} }} }}"#
+    );
+    let (mass, min, max) = mass_and_bounds(&scene_3d(&body));
+    let exact = 10.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    // The mesher's volume error on the sphere is 1.4% at spacing r / 5 and
+    // 0.84% at r / 10 (tests/mesh_bcc.rs, on the same 5120-face icosphere
+    // that spacing r / 6 generates, itself 0.2% small); measured here 1.0%.
+    let error = (mass - exact).abs() / exact;
+    assert!(error < 0.015, "mass {mass} vs {exact}: {error}");
+    // Boundary nodes lie on the surface, up to the ones the mesher's repair
+    // sends back towards the lattice (less than a spacing).
+    for k in 0..3 {
+        assert!(
+            (min[k] + r).abs() < h && (max[k] - r).abs() < h,
+            "{min} {max}"
+        );
+    }
+}
+
+#[test]
+fn cylinder_body_has_the_mass_of_the_cylinder_standing_on_the_origin() {
+    let (r, height, h) = (0.1, 0.3, 0.0125);
+    let body = format!(
+        r#"{{ "material": "gel", "mesh": {{ "cylinder": {{ "radius": {r}, "height": {height}, "spacing": {h} }} }} }}"#
+    );
+    let (mass, min, max) = mass_and_bounds(&scene_3d(&body));
+    let exact = 10.0 * std::f64::consts::PI * r * r * height;
+    // Projecting the boundary nodes onto the surface cuts the two
+    // right-angled rims: measured deficits 9.7%, 2.8% and 0.63% at spacing
+    // r / 2, r / 4 and r / 8 follow 4 a h^2 / (r height), a cut of about
+    // a h^2 = 0.3 h^2 of cross-section along each rim; the 101-gon the
+    // surface is built on adds (2 pi / 101)^2 / 6 = 6e-4. The bound leaves
+    // margin over the 0.63%.
+    let error = (mass - exact).abs() / exact;
+    assert!(error < 0.01, "mass {mass} vs {exact}: {error}");
+    // The axis is y, the base on y = 0 centred at the origin.
+    assert!(min.y.abs() < h && (max.y - height).abs() < h, "{min} {max}");
+    for k in [0, 2] {
+        assert!(
+            (min[k] + r).abs() < h && (max[k] - r).abs() < h,
+            "{min} {max}"
+        );
+    }
+}
+
+#[test]
+fn surface_files_are_filled_by_the_bcc_mesher() {
+    let dir = temp_dir("scene-surface-file");
+    let (major, minor, h) = (0.2, 0.08, 0.02);
+    let surface = torus(major, minor, 64, 32).unwrap();
+    let mut obj = Vec::new();
+    write_obj(&mut obj, &surface).unwrap();
+    std::fs::write(dir.join("meshes/ring.obj"), obj).unwrap();
+    let body = format!(
+        r#"{{ "material": "gel", "mesh": {{ "surface": {{ "file": "meshes/ring.obj", "spacing": {h} }} }} }}"#
+    );
+    let mesh = body_mesh::<3>(&dir, &scene_3d(&body));
+    // The OBJ round trip is exact, so the scene meshes the same surface.
+    assert_eq!(mesh, bcc_mesh(&surface, &BccOptions::new(h)).unwrap());
+    // tests/mesh_bcc.rs measures 1.7% on this torus scaled by 5 (the
+    // mesher is scale invariant: its lattice starts a spacing below the
+    // surface's bounds).
+    let exact = 2.0 * std::f64::consts::PI.powi(2) * major * minor * minor;
+    let volume = mesh_quality(&mesh).total_measure;
+    assert!(
+        (volume - exact).abs() / exact < 0.025,
+        "{volume} vs {exact}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_surface_given_as_a_volume_mesh_file_is_pointed_to_surface() {
+    let text = scene_3d(r#"{ "material": "gel", "mesh": { "file": "meshes/bunny.stl" } }"#);
+    let err = parse(&text).build::<3>().unwrap_err();
+    assert_eq!(err.path, "bodies[0].mesh.file");
+    assert!(
+        err.message.contains("bunny.stl") && err.message.contains(r#"{"surface": {"file""#),
+        "{err}"
+    );
 }
 
 #[test]

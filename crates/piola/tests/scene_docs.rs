@@ -1,9 +1,9 @@
 //! The examples of docs/scene-format.md are valid: the complete scene, the
-//! material table and the body example build.
+//! material table and the body example build, the mesh examples parse.
 
 use std::path::Path;
 
-use piola::scene::SceneFile;
+use piola::scene::{MeshSpec, SceneFile};
 
 fn json_blocks() -> Vec<String> {
     let doc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/scene-format.md");
@@ -102,4 +102,31 @@ fn the_body_example_builds() {
                "youngs_modulus": 3e4, "poisson_ratio": 0.45, "max_isometric_stress": 3e5 }} }} }} }},
              "bodies": [{body}] }}"#
     ));
+}
+
+#[test]
+fn every_mesh_kind_has_an_example_that_parses() {
+    let block = json_blocks()
+        .into_iter()
+        .find(|b| b.contains("\"cylinder\""))
+        .unwrap();
+    let mut documented: Vec<String> = block
+        .lines()
+        .map(|line| {
+            serde_json::from_str::<MeshSpec>(line).unwrap_or_else(|e| panic!("{line}: {e}"));
+            let value: serde_json::Value = serde_json::from_str(line).unwrap();
+            value.as_object().unwrap().keys().next().unwrap().clone()
+        })
+        .collect();
+    documented.dedup();
+    // The kinds, in the order of the MeshSpec variants: each variant of the
+    // schema's oneOf requires its one key.
+    let schema: serde_json::Value = serde_json::from_str(&piola::scene::schema_json()).unwrap();
+    let kinds: Vec<String> = schema["$defs"]["MeshSpec"]["oneOf"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["required"][0].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(documented, kinds);
 }

@@ -32,7 +32,7 @@ pub use material::{
     AnisotropicSpec, Isotropic, MaterialRef, MaterialSpec, ModelSpec, MuscleSpec, NeoHookeanSpec,
     PlaneModeSpec,
 };
-pub use mesh::{GridMeshSpec, InlineMesh, MeshSpec};
+pub use mesh::{CylinderSpec, GridMeshSpec, InlineMesh, MeshSpec, SphereSpec, SurfaceSpec};
 pub use render::{CameraSpec, RenderOptions, RenderSpec};
 pub use rigid::{
     AngularSpec, BallSpec, BoxShapeSpec, KindSpec, MeshShapeSpec, OrientationSpec, PlaneSpec,
@@ -145,6 +145,14 @@ fn located_error(file: &Path, text: &str, json_path: &str, message: String) -> S
         None => message,
     };
     SceneError::new(file, json_path, message)
+}
+
+/// `value` as the type `U`, which is `T` itself: a 3D-only value built in
+/// 3D handed to code generic over D once D is known to be 3.
+fn same_type<T: 'static, U: 'static>(value: T) -> U {
+    *(Box::new(value) as Box<dyn std::any::Any>)
+        .downcast::<U>()
+        .expect("called only when the two types are one")
 }
 
 /// The JSON Schema of scene files, pretty-printed with a final newline.

@@ -1,7 +1,6 @@
 //! Rigid bodies in scene files: shape (a primitive or a closed surface mesh
 //! file), density or mass, pose, velocities, kind and contact material.
 
-use std::any::Any;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
@@ -10,6 +9,7 @@ use serde::Deserialize;
 
 use super::contact::ContactRef;
 use super::error::{at, engine_at, LocatedResult};
+use super::same_type;
 use super::vector::VectorSpec;
 use crate::contact::{Collider, ContactMaterial};
 use crate::dim::{Dim, Spatial, Vector};
@@ -146,14 +146,6 @@ pub enum AngularSpec {
 
 type Orientation<const D: usize> = <Dim<D> as RigidSpace<D>>::Orientation;
 type Angular<const D: usize> = <Dim<D> as RigidSpace<D>>::Angular;
-
-/// `value` as the type `U`, which is `T` itself: a 3D-only value built in
-/// 3D handed to code generic over D once D is known to be 3.
-fn same_type<T: 'static, U: 'static>(value: T) -> U {
-    *(Box::new(value) as Box<dyn Any>)
-        .downcast::<U>()
-        .expect("called only when the two types are one")
-}
 
 impl RigidBodySpec {
     /// Adds body `index` (JSON path `rigid_bodies[index]`) to `model`.
