@@ -60,8 +60,11 @@ fn main() {
     let cli = Cli::parse();
     let mut interrupted = false;
     let result = match cli.command {
-        Command::Demo { out } => demo::run(&out),
         Command::Bench(args) => bench::run(&args),
+        Command::Demo { out } => demo::run(&out).map(|outcome| {
+            interrupted = outcome.interrupted;
+            outcome.text
+        }),
         Command::Run(args) => run::run(&args).map(|outcome| {
             interrupted = outcome.interrupted;
             outcome.text
