@@ -225,6 +225,31 @@ fn colour_bar_moves_the_scene_left() {
     assert!(square[gap + 1] > 300, "bar starts at {}", square[gap + 1]);
 }
 
+/// A world of rigid bodies only has nothing coloured by stress, so it gets
+/// no colour bar: no pixel of the picture is coloured (rigid bodies, sky
+/// and ground are grey), while the same settings draw the bar beside a
+/// deformable body.
+#[test]
+fn rigid_only_world_has_no_colour_bar() {
+    let mut model = Model::<3>::new(Vector::<3>::zeros());
+    model
+        .add_static_shape(
+            "ball",
+            piola::geometry::Shape::Ball { radius: 0.5 },
+            piola::contact::ContactMaterial::default(),
+            Vector::<3>::zeros(),
+            nalgebra::UnitQuaternion::identity(),
+        )
+        .unwrap();
+    let settings = RenderSettings::new(200, 100, StressRange::new(0.0, 1.0));
+    let image = render(&model, &model.initial_state(), &settings).unwrap();
+    let coloured = (0..200)
+        .flat_map(|x| (0..100).map(move |y| (x, y)))
+        .filter(|&(x, y)| is_coloured(image.pixel(x, y)))
+        .count();
+    assert_eq!(coloured, 0);
+}
+
 #[test]
 fn png_round_trips() {
     let image = cube_image(StressRange::new(0.0, 1.0));

@@ -96,7 +96,8 @@ pub struct RenderSettings {
     pub stress_range: StressRange,
     /// 3D only: `None` frames the scene automatically ([`Camera::framing`]).
     pub camera: Option<Camera>,
-    /// Draw the colour bar with the range's labels at the right edge.
+    /// Draw the colour bar with the range's labels at the right edge (never
+    /// for a world without deformable bodies: nothing is coloured by stress).
     pub colour_bar: bool,
     /// 2D only: the box `(low, high)` (z ignored) the view frames; `None`
     /// frames the state's own bounds. A fixed box keeps the frames of an
@@ -250,8 +251,7 @@ where
             model.deformables.len()
         )));
     }
-    let colour_bar = settings
-        .colour_bar
+    let colour_bar = (settings.colour_bar && !model.deformables.is_empty())
         .then(|| ColourBar::layout(&settings.stress_range, settings.width, settings.height));
     let reserved = colour_bar.as_ref().map_or(0, ColourBar::reserved_width);
     let factor = settings.supersampling as usize;
