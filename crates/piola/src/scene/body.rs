@@ -12,7 +12,7 @@ use super::contact::ContactRef;
 use super::error::{at, LocatedResult};
 use super::material::{BuiltMaterial, MaterialRef};
 use super::mesh::MeshSpec;
-use super::vector::VectorSpec;
+use super::vector::{rotation_axis, VectorSpec};
 use crate::deformable::{Damping, DeformableDesc, SimplexMesh};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::material::MaterialModel;
@@ -210,23 +210,7 @@ impl TransformSpec {
 
 impl RotationSpec {
     fn matrix<const D: usize>(&self, path: &str) -> LocatedResult<Matrix<D>> {
-        let axis = match (D, &self.axis) {
-            (2, None) => Vector::<3>::z(),
-            (2, Some(_)) => {
-                return Err(at(
-                    format!("{path}.axis"),
-                    "a 2D rotation is about the out-of-plane axis; leave axis out",
-                ))
-            }
-            (_, None) => return Err(at(path, "a 3D rotation needs an axis")),
-            (_, Some(a)) => {
-                let a = a.to::<3>(&format!("{path}.axis"))?;
-                if a.norm() == 0.0 {
-                    return Err(at(format!("{path}.axis"), "axis is zero"));
-                }
-                a
-            }
-        };
+        let axis = rotation_axis::<D>(self.axis.as_ref(), path)?;
         if !self.degrees.is_finite() {
             return Err(at(format!("{path}.degrees"), "must be finite"));
         }

@@ -6,7 +6,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use super::error::{at, engine_at, LocatedResult};
-use super::vector::VectorSpec;
+use super::vector::{rotation_axis, VectorSpec};
 use crate::deformable::{Constraint, Load, Motion, Region, SimplexMesh};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 
@@ -242,23 +242,7 @@ impl<const D: usize> RotationMotion<D> {
                 format!("duration {duration} must be positive"),
             ));
         }
-        let axis = match (D, axis) {
-            (2, None) => Vector::<3>::z(),
-            (2, Some(_)) => {
-                return Err(at(
-                    format!("{path}.axis"),
-                    "a 2D rotation is about the out-of-plane axis; leave axis out",
-                ))
-            }
-            (_, None) => return Err(at(path, "a 3D rotation needs an axis")),
-            (_, Some(a)) => {
-                let a = a.to::<3>(&format!("{path}.axis"))?;
-                if a.norm() == 0.0 {
-                    return Err(at(format!("{path}.axis"), "axis is zero"));
-                }
-                a
-            }
-        };
+        let axis = rotation_axis::<D>(axis, path)?;
         let axis = Unit::new_normalize(axis);
         let keys = (degrees.abs() / ROTATION_KEY_DEGREES).ceil().max(1.0) as usize;
         let key_rotations = (0..=keys)

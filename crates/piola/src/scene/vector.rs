@@ -47,3 +47,26 @@ impl VectorSpec {
         Ok(Vector::<D>::from_column_slice(&self.0))
     }
 }
+
+/// The axis of a rotation given in a scene at `path`: none in 2D (the
+/// out-of-plane axis, z), a nonzero 3-vector `axis` in 3D.
+pub(super) fn rotation_axis<const D: usize>(
+    axis: Option<&VectorSpec>,
+    path: &str,
+) -> LocatedResult<Vector<3>> {
+    match (D, axis) {
+        (2, None) => Ok(Vector::<3>::z()),
+        (2, Some(_)) => Err(at(
+            format!("{path}.axis"),
+            "a 2D rotation is about the out-of-plane axis; leave axis out",
+        )),
+        (_, None) => Err(at(path, "a 3D rotation needs an axis")),
+        (_, Some(a)) => {
+            let a = a.to::<3>(&format!("{path}.axis"))?;
+            if a.norm() == 0.0 {
+                return Err(at(format!("{path}.axis"), "axis is zero"));
+            }
+            Ok(a)
+        }
+    }
+}
