@@ -22,6 +22,11 @@ const CASES: &[(&str, &str)] = &[
     ("inverted-inline-element.json", "bodies[0].mesh"),
     ("inverted-transform.json", "bodies[0].transform.scale"),
     ("joint-missing-body.json", "joints[0].body_b"),
+    (
+        "attachment-unknown-rigid-body.json",
+        "attachments[0].rigid_body",
+    ),
+    ("attachment-of-pinned-nodes.json", "attachments[0]"),
     ("missing-mesh-file.json", "bodies[0].mesh.file"),
     ("missing-surface-file.json", "bodies[0].mesh.surface.file"),
     ("negative-density.json", "materials.rubber.density"),

@@ -5,6 +5,7 @@
 //! See `docs/ARCHITECTURE.md` for the module layout and the data flow of one
 //! time step.
 
+pub mod attachment;
 pub mod contact;
 pub mod deformable;
 pub mod dim;

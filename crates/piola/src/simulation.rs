@@ -7,9 +7,11 @@
 //! 2. collision pass: restitution impulses on the rigid-rigid contacts with
 //!    the velocities of the start of the step;
 //! 3. velocity update: the rigid kick (gravity, applied forces and
-//!    torques), the joint velocity solve, and the deformable integrator
+//!    torques), the joint velocity solve, the held nodes' velocities onto
+//!    their rigid bodies' predicted poses, the deformable integrator
 //!    (explicit with CFL sub-steps, or one backward Euler solve), which also
-//!    moves the nodes;
+//!    moves the nodes, and the attachment reactions on the rigid bodies
+//!    (`attachment.rs`);
 //! 4. contact pass with the restitution ramp, then shock propagation, on
 //!    every contact (rigid-rigid and node-rigid); nodes whose velocity the
 //!    contacts changed move by `dt` times the change;
@@ -23,6 +25,7 @@
 //!    then confined to the steps with contacts, where the position update
 //!    must use the contact-corrected velocity.
 
+use crate::attachment::{AttachmentCoupling, ForceForm};
 use crate::contact::{ContactPoint, ContactSolver};
 use crate::dim::{Dim, Spatial};
 use crate::error::{PiolaError, Result};
@@ -50,6 +53,7 @@ where
     /// Forces and torques on rigid bodies for the next step (cleared by it).
     pub loads: ForceAccumulator<D>,
     contact: ContactSolver<D>,
+    attachments: AttachmentCoupling<D>,
     rigid_models: Vec<RigidBodyModel<D>>,
     /// Rigid bodies that some joint connects.
     jointed: Vec<bool>,
@@ -77,13 +81,21 @@ where
     }
 
     fn with(model: &Model<D>, integrator: DeformableIntegrator<D>) -> Self {
+        let form = match integrator {
+            DeformableIntegrator::Explicit(_) => ForceForm::Current,
+            DeformableIntegrator::Implicit(_) => ForceForm::FrozenViscous,
+        };
         Self {
             integrator,
             loads: ForceAccumulator::new(model.rigid_bodies.len()),
             contact: ContactSolver::new(model),
+            attachments: AttachmentCoupling::new(model, form),
             rigid_models: model.rigid_bodies.iter().map(|b| b.model).collect(),
             jointed: (0..model.rigid_bodies.len())
-                .map(|i| model.joints.iter().any(|j| j.body_a == i || j.body_b == i))
+                .map(|i| {
+                    model.joints.iter().any(|j| j.body_a == i || j.body_b == i)
+                        || model.attachments.iter().any(|a| a.rigid == i)
+                })
                 .collect(),
             backup: model.initial_state(),
         }
@@ -135,6 +147,7 @@ where
     fn check_shapes(&self, model: &Model<D>, state: &State<D>) -> Result<()> {
         model.solver.validate()?;
         model.validate_joints()?;
+        model.check_attachment_indices()?;
         let consistent = state.rigid.len() == model.rigid_bodies.len()
             && self.rigid_models.len() == model.rigid_bodies.len()
             && self.jointed.len() == model.rigid_bodies.len()
@@ -178,6 +191,7 @@ where
             &model.joints,
             model.solver.joint_velocity_iterations,
         )?;
+        self.attachments.hold(model, state, dt)?;
         if !model.deformables.is_empty() {
             match &mut self.integrator {
                 DeformableIntegrator::Explicit(integrator) => {
@@ -188,6 +202,7 @@ where
                 }
             }
         }
+        self.attachments.react(model, state, dt);
         self.contact.contact_pass(model, state, dt);
         correct_drift(
             &self.rigid_models,

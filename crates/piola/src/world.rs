@@ -3,6 +3,7 @@
 //! coupled world step) or, for deformables alone, the integrators, as a
 //! function of (Model, State, dt).
 
+use crate::attachment::Attachment;
 use crate::contact::{Collider, ContactMaterial, SolverSettings};
 use crate::deformable::{DeformableDesc, DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
@@ -39,6 +40,8 @@ where
     pub deformable_contact: Vec<Option<ContactMaterial>>,
     pub rigid_bodies: Vec<RigidBody<D>>,
     pub joints: Vec<Joint<D>>,
+    /// Deformable nodes held to rigid bodies.
+    pub attachments: Vec<Attachment<D>>,
     pub gravity: Vector<D>,
     pub solver: SolverSettings,
 }
@@ -64,6 +67,7 @@ where
             deformable_contact: Vec::new(),
             rigid_bodies: Vec::new(),
             joints: Vec::new(),
+            attachments: Vec::new(),
             gravity,
             solver: SolverSettings::default(),
         }
@@ -220,6 +224,68 @@ where
                 return Err(PiolaError::InvalidInput(format!(
                     "joint {i}: bodies ({}, {}) must be two distinct indices below {n}",
                     j.body_a, j.body_b
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Holds `nodes` of deformable body `deformable` to rigid body `rigid`
+    /// at the points of the body where they are at t = 0 (the nodes' rest
+    /// positions, the body's initial pose); returns the attachment's index.
+    /// The body may be static (the nodes are then pinned where they are),
+    /// kinematic or dynamic. The nodes become prescribed degrees of freedom
+    /// of the deformable body (see [`crate::attachment`]).
+    pub fn attach(&mut self, deformable: usize, nodes: Vec<u32>, rigid: usize) -> Result<usize> {
+        let (Some(body), Some(bone)) = (
+            self.deformables.get(deformable),
+            self.rigid_bodies.get(rigid),
+        ) else {
+            return Err(PiolaError::InvalidInput(format!(
+                "attach: deformable body {deformable} or rigid body {rigid} does not exist ({} and {} bodies)",
+                self.deformables.len(),
+                self.rigid_bodies.len()
+            )));
+        };
+        let anchors = nodes
+            .iter()
+            .map(|&n| {
+                body.mesh
+                    .positions
+                    .get(n as usize)
+                    .map_or(Vector::<D>::repeat(f64::NAN), |x| {
+                        bone.initial.object_point(x)
+                    })
+            })
+            .collect();
+        let attachment = Attachment {
+            deformable,
+            rigid,
+            nodes,
+            anchors,
+        };
+        attachment.validate(self)?;
+        crate::attachment::mark_held(self, &attachment);
+        self.attachments.push(attachment);
+        Ok(self.attachments.len() - 1)
+    }
+
+    /// Every attachment names existing bodies and nodes, one anchor per
+    /// node (the cheap part of [`Attachment::validate`], checked every step
+    /// since the fields are public).
+    pub fn check_attachment_indices(&self) -> Result<()> {
+        for (i, a) in self.attachments.iter().enumerate() {
+            let nodes = self
+                .deformables
+                .get(a.deformable)
+                .map(|b| b.mesh.node_count());
+            let fine = nodes.is_some_and(|count| a.nodes.iter().all(|&n| (n as usize) < count))
+                && a.rigid < self.rigid_bodies.len()
+                && a.anchors.len() == a.nodes.len();
+            if !fine {
+                return Err(PiolaError::InvalidInput(format!(
+                    "attachment {i}: deformable {} / rigid {} / nodes or anchors out of range",
+                    a.deformable, a.rigid
                 )));
             }
         }

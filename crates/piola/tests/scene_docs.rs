@@ -130,3 +130,17 @@ fn every_mesh_kind_has_an_example_that_parses() {
         .collect();
     assert_eq!(documented, kinds);
 }
+
+#[test]
+fn the_attachment_example_parses() {
+    let blocks: Vec<String> = json_blocks()
+        .into_iter()
+        .filter(|b| b.contains("\"attachments\"") && !b.contains("\"settings\""))
+        .collect();
+    assert_eq!(blocks.len(), 1);
+    let value: serde_json::Value = serde_json::from_str(&blocks[0]).unwrap();
+    let attachments: Vec<piola::scene::AttachmentSpec> =
+        serde_json::from_value(value["attachments"].clone()).unwrap();
+    assert_eq!(attachments.len(), 1);
+    assert_eq!(attachments[0].rigid_body, "forearm");
+}

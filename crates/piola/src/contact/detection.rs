@@ -116,13 +116,26 @@ where
         let owner = &self.box_owner;
         let bodies = &self.bodies;
         let movable = |k: u32| bodies[k as usize].inv_mass > 0.0;
+        let (node_refs, held_by, jointed) = (&self.node_refs, &self.held_by, &self.jointed_pairs);
+        let joined = |i: u32, j: u32| jointed.binary_search(&(i.min(j), i.max(j))).is_ok();
+        let held = |node: u32, rigid: u32| {
+            let (body, n) = node_refs[(node - rigid_count) as usize];
+            held_by[body as usize][n as usize] == rigid
+        };
         self.sweep.overlapping_pairs(
             &self.boxes,
             |p, q| {
                 let (i, j) = (owner[p as usize], owner[q as usize]);
                 // Node-node pairs would be self-contact (not yet handled);
-                // pairs of immovable bodies exchange no impulse.
-                !(i >= rigid_count && j >= rigid_count) && (movable(i) || movable(j))
+                // pairs of immovable bodies exchange no impulse; a node held
+                // to a rigid body does not collide with it, nor do two rigid
+                // bodies a joint connects.
+                match (i >= rigid_count, j >= rigid_count) {
+                    (true, true) => false,
+                    (true, false) => !held(i, j) && (movable(i) || movable(j)),
+                    (false, true) => !held(j, i) && (movable(i) || movable(j)),
+                    (false, false) => !joined(i, j) && (movable(i) || movable(j)),
+                }
             },
             &mut self.pairs,
         );
@@ -131,7 +144,12 @@ where
         }
         for &u in &self.unbounded {
             for &o in owner.iter() {
-                if movable(o) {
+                let excluded = if o >= rigid_count {
+                    held(o, u)
+                } else {
+                    joined(o, u)
+                };
+                if movable(o) && !excluded {
                     self.pairs.push((o, u));
                 }
             }

@@ -61,6 +61,13 @@ where
 {
     /// Surface nodes of each deformable body (empty when it does not collide).
     pub(super) surface_nodes: Vec<Vec<u32>>,
+    /// Per deformable body and node, the rigid body it is attached to
+    /// (`u32::MAX`: none); a held node does not collide with its own body.
+    pub(super) held_by: Vec<Vec<u32>>,
+    /// Pairs of rigid bodies (lower index first, sorted) that a joint
+    /// connects: they do not collide, the joint decides how they touch
+    /// (an elbow's bones overlap at the hinge).
+    pub(super) jointed_pairs: Vec<(u32, u32)>,
     pub(super) bodies: Vec<SolverBody<D>>,
     /// (deformable body, node) of solver bodies `rigid_count..`.
     pub(super) node_refs: Vec<(u32, u32)>,
@@ -115,8 +122,30 @@ where
                 nodes
             })
             .collect();
+        let mut held_by: Vec<Vec<u32>> = model
+            .deformables
+            .iter()
+            .map(|b| vec![u32::MAX; b.mesh.node_count()])
+            .collect();
+        for a in &model.attachments {
+            for &n in &a.nodes {
+                held_by[a.deformable][n as usize] = a.rigid as u32;
+            }
+        }
+        let mut jointed_pairs: Vec<(u32, u32)> = model
+            .joints
+            .iter()
+            .map(|j| {
+                let (a, b) = (j.body_a as u32, j.body_b as u32);
+                (a.min(b), a.max(b))
+            })
+            .collect();
+        jointed_pairs.sort_unstable();
+        jointed_pairs.dedup();
         Self {
             surface_nodes,
+            held_by,
+            jointed_pairs,
             bodies: Vec::new(),
             node_refs: Vec::new(),
             rigid_count: 0,

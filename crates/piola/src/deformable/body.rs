@@ -107,7 +107,9 @@ pub struct DeformableModel<const D: usize> {
     pub blocks: Vec<ElementBlock>,
     pub fibers: Vec<Vector<D>>,
     pub constraints: Vec<Constraint<D>>,
-    /// Bit k set: axis k of the node is prescribed by a constraint.
+    /// Bit k set: axis k of the node is prescribed by a constraint, or the
+    /// node is held by an attachment to a rigid body (then also the bit
+    /// [`crate::attachment::HELD`]).
     pub constrained_axes: Vec<u8>,
     pub loads: Vec<Load<D>>,
     pub activation: Vec<(f64, f64)>,

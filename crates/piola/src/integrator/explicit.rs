@@ -2,6 +2,7 @@
 
 use rayon::prelude::*;
 
+use crate::attachment::is_held;
 use crate::deformable::forces::{internal_forces, ForceScratch, NODE_CHUNK};
 use crate::deformable::{DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
@@ -172,6 +173,11 @@ fn step_body<const D: usize>(
         .for_each(|(chunk, (xs, vs))| {
             for (i, (x, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
                 let n = chunk * NODE_CHUNK + i;
+                if is_held(body.constrained_axes[n]) {
+                    // Carried by its rigid body at the velocity the world set.
+                    *x += *v * dt;
+                    continue;
+                }
                 let m = body.mass[n];
                 let mut f = internal[n] - *v * (mass_damping * m);
                 if has_loads {

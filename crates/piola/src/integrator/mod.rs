@@ -3,7 +3,7 @@
 
 pub mod explicit;
 pub mod implicit;
-mod newton;
+pub(crate) mod newton;
 pub mod quasistatic;
 mod sparse;
 

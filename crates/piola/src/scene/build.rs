@@ -177,6 +177,9 @@ impl SceneFile {
         for (j, joint) in scene.joints.iter().enumerate() {
             joint.add_to::<D>(j, &rigid_names, &at_rest, &mut model)?;
         }
+        for (a, attachment) in scene.attachments.iter().enumerate() {
+            attachment.add_to::<D>(a, &names, &rigid_names, &mut model)?;
+        }
 
         let integrator = match &settings.integrator {
             IntegratorSpec::Explicit(e) => {

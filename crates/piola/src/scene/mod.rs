@@ -7,6 +7,7 @@
 //! (`schema/scene.schema.json`) is generated from these types by
 //! [`schema_json`].
 
+mod attachment;
 mod body;
 mod boundary;
 mod build;
@@ -22,6 +23,7 @@ mod run;
 mod settings;
 mod vector;
 
+pub use attachment::AttachmentSpec;
 pub use body::{BodySpec, DampingSpec, RotationSpec, TransformSpec};
 pub use boundary::{Axis, ConstraintSpec, LoadSpec, MotionSpec, RegionSpec};
 pub use build::{BuiltScene, IntegratorChoice};
@@ -71,6 +73,9 @@ pub struct Scene {
     /// Joints between named rigid bodies.
     #[serde(default)]
     pub joints: Vec<JointSpec>,
+    /// Nodes of deformable bodies held to rigid bodies.
+    #[serde(default)]
+    pub attachments: Vec<AttachmentSpec>,
     #[serde(default)]
     pub render: Option<RenderSpec>,
 }
