@@ -9,6 +9,8 @@ use std::process::Command;
 const CASES: &[(&str, &str)] = &[
     ("activation-out-of-range.json", "bodies[0].activation[1]"),
     ("activation-without-muscle.json", "bodies[0].activation"),
+    ("attachment-of-pinned-nodes.json", "attachments[0]"),
+    ("attachment-unknown-rigid-body.json", "attachments[0].rigid_body"),
     ("bad-integrator.json", "settings.integrator"),
     ("box-in-2d.json", "bodies[0].mesh.box"),
     ("duplicate-body-name.json", "bodies[1].name"),
