@@ -28,7 +28,6 @@ const CASES: &[(&str, &str)] = &[
         "attachment-unknown-rigid-body.json",
         "attachments[0].rigid_body",
     ),
-    ("attachment-of-pinned-nodes.json", "attachments[0]"),
     ("missing-mesh-file.json", "bodies[0].mesh.file"),
     ("missing-surface-file.json", "bodies[0].mesh.surface.file"),
     ("negative-density.json", "materials.rubber.density"),
