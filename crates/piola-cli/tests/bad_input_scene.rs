@@ -10,7 +10,10 @@ const CASES: &[(&str, &str)] = &[
     ("activation-out-of-range.json", "bodies[0].activation[1]"),
     ("activation-without-muscle.json", "bodies[0].activation"),
     ("attachment-of-pinned-nodes.json", "attachments[0]"),
-    ("attachment-unknown-rigid-body.json", "attachments[0].rigid_body"),
+    (
+        "attachment-unknown-rigid-body.json",
+        "attachments[0].rigid_body",
+    ),
     ("bad-integrator.json", "settings.integrator"),
     ("box-in-2d.json", "bodies[0].mesh.box"),
     ("duplicate-body-name.json", "bodies[1].name"),
@@ -24,10 +27,6 @@ const CASES: &[(&str, &str)] = &[
     ("inverted-inline-element.json", "bodies[0].mesh"),
     ("inverted-transform.json", "bodies[0].transform.scale"),
     ("joint-missing-body.json", "joints[0].body_b"),
-    (
-        "attachment-unknown-rigid-body.json",
-        "attachments[0].rigid_body",
-    ),
     ("missing-mesh-file.json", "bodies[0].mesh.file"),
     ("missing-surface-file.json", "bodies[0].mesh.surface.file"),
     ("negative-density.json", "materials.rubber.density"),
