@@ -10,7 +10,6 @@ use crate::world::{Model, State};
 use super::body::SolverBody;
 use super::collider::{Collider, CollisionSample, SampleSpans};
 use super::material::ContactMaterial;
-use super::row::Contact;
 use super::solver::ContactSolver;
 use crate::geometry::{Aabb, SignedDistance};
 
@@ -23,6 +22,20 @@ const SLOP: f64 = 1e-4;
 /// face the gap is linear along the span, so this only absorbs rounding
 /// and a slightly curved face (1% of a 0.5 m cube's 5 mm rounding is 0.05 mm).
 const SPAN_TOLERANCE: f64 = 0.01;
+
+/// A contact found by the narrow phase, before its solver rows are built:
+/// small, so sorting the candidates deepest first moves little memory and
+/// each full [`super::row::Contact`] is built once, in its final place.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Candidate<const D: usize> {
+    pub a: u32,
+    pub b: u32,
+    pub point: Vector<D>,
+    pub normal: Vector<D>,
+    pub gap: f64,
+    pub material: ContactMaterial,
+    pub feature: u32,
+}
 
 impl<const D: usize> ContactSolver<D>
 where
@@ -271,22 +284,17 @@ where
                 continue;
             }
             let normal = rotation_b * sd.normal;
-            let point = centre - normal * s.radius;
-            let order = self.contacts.len() as u32;
             self.bodies[ai].in_contact = true;
             self.bodies[bi].in_contact = true;
-            let contact = Contact::new(
-                &self.bodies,
+            self.candidates.push(Candidate {
                 a,
                 b,
-                point,
+                point: centre - normal * s.radius,
                 normal,
                 gap,
                 material,
-                order,
-                feature as u32,
-            );
-            self.contacts.push(contact);
+                feature: feature as u32,
+            });
         }
     }
 }

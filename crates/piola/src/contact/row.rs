@@ -47,8 +47,6 @@ where
     /// Accumulated penetration-recovery (pseudo) impulse along the normal.
     pub pseudo_impulse: f64,
     pub level: u32,
-    /// Creation order, the tie-break of the deepest-first sort.
-    pub order: u32,
     /// Which sample of `a` (0 for a node): with `a` and `b` it names the
     /// contact from one step to the next, for warm starting.
     pub feature: u32,
@@ -97,7 +95,6 @@ where
         normal: Vector<D>,
         gap: f64,
         material: ContactMaterial,
-        order: u32,
         feature: u32,
     ) -> Self {
         let (body_a, body_b) = (&bodies[a as usize], &bodies[b as usize]);
@@ -130,7 +127,6 @@ where
             collision_impulse: Vector::<D>::zeros(),
             pseudo_impulse: 0.0,
             level: u32::MAX,
-            order,
             feature,
         }
     }

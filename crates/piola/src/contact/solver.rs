@@ -24,6 +24,7 @@ use crate::world::{Model, State};
 
 use super::body::{Angular, SolverBody};
 use super::broad_phase::SweepAndPrune;
+use super::detection::Candidate;
 use super::graph::{ContactGraph, UNSUPPORTED};
 use super::row::{Contact, ContactKey};
 use super::settings::SolverSettings;
@@ -83,7 +84,7 @@ where
     /// other body's signed distance there, when within the margin (scratch
     /// of the narrow phase, kept to avoid allocating in the step).
     pub(super) sample_hits: Vec<Option<(Vector<D>, SignedDistance<D>)>>,
-    sorted: Vec<Contact<D>>,
+    pub(super) candidates: Vec<Candidate<D>>,
     sort_keys: Vec<(f64, u32)>,
     /// World contact-pass impulses of the last step, sorted by key: the
     /// starting guess of this step's contact pass (warm start).
@@ -157,7 +158,7 @@ where
             pairs: Vec::new(),
             contacts: Vec::new(),
             sample_hits: Vec::new(),
-            sorted: Vec::new(),
+            candidates: Vec::new(),
             sort_keys: Vec::new(),
             previous: Vec::new(),
             restored: None,
@@ -262,24 +263,31 @@ where
         self.previous.sort_unstable_by_key(|p| p.0);
         self.load_bodies(model, state, dt);
         self.find_pairs(model);
-        self.contacts.clear();
+        self.candidates.clear();
         for k in 0..self.pairs.len() {
             let (i, j) = self.pairs[k];
             self.narrow_phase(model, i, j);
         }
-        // Deepest first: sort small keys, then move each contact once.
+        // Deepest first (creation order breaks ties): sort small keys, then
+        // build each contact in its place.
         self.sort_keys.clear();
-        self.sort_keys
-            .extend(self.contacts.iter().map(|c| (c.gap, c.order)));
+        self.sort_keys.extend(
+            self.candidates
+                .iter()
+                .enumerate()
+                .map(|(k, c)| (c.gap, k as u32)),
+        );
         self.sort_keys
             .sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
-        self.sorted.clear();
-        self.sorted.extend(
-            self.sort_keys
-                .iter()
-                .map(|&(_, k)| self.contacts[k as usize]),
-        );
-        std::mem::swap(&mut self.contacts, &mut self.sorted);
+        self.contacts.clear();
+        let (bodies, candidates) = (&self.bodies, &self.candidates);
+        self.contacts
+            .extend(self.sort_keys.iter().map(|&(_, order)| {
+                let c = &candidates[order as usize];
+                Contact::new(
+                    bodies, c.a, c.b, c.point, c.normal, c.gap, c.material, c.feature,
+                )
+            }));
         self.max_penetration = self.contacts.iter().map(|c| -c.gap).fold(0.0, f64::max);
         let groups = 1 + self.rigid_count + model.deformables.len();
         self.graph.assign(&mut self.contacts, &self.bodies, groups);
