@@ -177,7 +177,7 @@ where
         return Err(message);
     }
     let mut text = format!(
-        "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, energy.svg, {}",
+        "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, energy.svg, {}",
         sim.frame,
         sim.steps - first_steps,
         sim.state.time,
