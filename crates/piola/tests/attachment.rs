@@ -34,6 +34,12 @@ fn bone_mass<const D: usize>() -> f64 {
 }
 const BONE_WIDTH: f64 = 7.5 * WIDTH;
 const BONE_HEIGHT: f64 = 0.04;
+/// Newton to 1e-8 of the reference force: tighter stalls at the rounding of
+/// the stiff bar's forces.
+const NEWTON: NewtonSettings = NewtonSettings {
+    tolerance: 1e-8,
+    max_iterations: 50,
+};
 
 /// A Neo-Hookean bar `[0, WIDTH]^(D-1) x [0, LENGTH]` (up the last axis),
 /// with no lateral contraction (Poisson ratio 0, so the held and pinned end
@@ -105,14 +111,7 @@ where
     let (model, bone) = bar_and_bone::<D>(G, true);
     let mut state = model.initial_state();
     let start = state.rigid[bone].position;
-    let mut sim = Simulation::implicit(
-        &model,
-        NewtonSettings {
-            tolerance: 1e-8,
-            max_iterations: 50,
-        },
-    )
-    .unwrap();
+    let mut sim = Simulation::implicit(&model, NEWTON).unwrap();
     let dt = 5e-4;
     let drop =
         |state: &piola::world::State<D>| (start - state.rigid[bone].position).dot(&up::<D>());
@@ -172,14 +171,7 @@ where
     let rigid = &model.rigid_bodies[bone].model;
     state.rigid[bone].set_angular_velocity(rigid, &omega);
     let initial = model.linear_momentum(&state);
-    let mut sim = Simulation::implicit(
-        &model,
-        NewtonSettings {
-            tolerance: 1e-8,
-            max_iterations: 50,
-        },
-    )
-    .unwrap();
+    let mut sim = Simulation::implicit(&model, NEWTON).unwrap();
     for _ in 0..400 {
         sim.step(&model, &mut state, 1e-3).unwrap();
     }
