@@ -5,6 +5,7 @@
 //! dimension (determinant, cofactor, rotation-variant SVD, the measure of a
 //! simplex) live in the [`Spatial`] implementations for `Dim<2>` and `Dim<3>`.
 
+use crate::linalg::lanes::{Lanes, MatrixLanes};
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
 /// A point or vector in D-dimensional space.
@@ -34,6 +35,9 @@ pub trait Spatial<const D: usize>: crate::rigid::RigidSpace<D> + Send + Sync + '
     /// Cofactor matrix `cof(F) = det(F) F^-T`, a polynomial in F, so it is
     /// defined (and smooth) for singular and inverted F as well.
     fn cofactor(m: &Matrix<D>) -> Matrix<D>;
+
+    /// [`Spatial::cofactor`] of every lane, bitwise equal to it lane by lane.
+    fn cofactor_lanes(m: &MatrixLanes<D>) -> MatrixLanes<D>;
 
     /// Derivative of the cofactor in direction `dm` (Jacobi's formula, polynomial).
     fn cofactor_differential(m: &Matrix<D>, dm: &Matrix<D>) -> Matrix<D>;
@@ -103,6 +107,13 @@ impl Spatial<2> for Dim<2> {
     }
 
     #[inline(always)]
+    fn cofactor_lanes(m: &MatrixLanes<2>) -> MatrixLanes<2> {
+        let [[a, b], [c, d]] = m.0;
+        let neg = |x: Lanes| x.map(|v| -v);
+        MatrixLanes([[d, neg(c)], [neg(b), a]])
+    }
+
+    #[inline(always)]
     fn cofactor_differential(_m: &Matrix<2>, dm: &Matrix<2>) -> Matrix<2> {
         Self::cofactor(dm)
     }
@@ -161,6 +172,18 @@ impl Spatial<3> for Dim<3> {
     }
 
     #[inline(always)]
+    fn cofactor_lanes(m: &MatrixLanes<3>) -> MatrixLanes<3> {
+        let [a, b, c] = m.0;
+        let cross = |u: [Lanes; 3], v: [Lanes; 3]| {
+            let component = |p: usize, q: usize| -> Lanes {
+                std::array::from_fn(|l| u[p][l] * v[q][l] - u[q][l] * v[p][l])
+            };
+            [component(1, 2), component(2, 0), component(0, 1)]
+        };
+        MatrixLanes([cross(b, c), cross(c, a), cross(a, b)])
+    }
+
+    #[inline(always)]
     fn cofactor_differential(m: &Matrix<3>, dm: &Matrix<3>) -> Matrix<3> {
         let (a, b, c) = (m.column(0), m.column(1), m.column(2));
         let (da, db, dc) = (dm.column(0), dm.column(1), dm.column(2));
@@ -207,39 +230,6 @@ where
     Some(Dim::<D>::cofactor(m).transpose() / det)
 }
 
-/// `A B` on the column-major arrays with loops of constant length, which
-/// the compiler unrolls completely: the explicit force loop's two products.
-#[inline(always)]
-pub fn mat_mul<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> Matrix<D> {
-    let (a, b) = (&a.data.0, &b.data.0);
-    let mut c = [[0.0; D]; D];
-    for j in 0..D {
-        for k in 0..D {
-            let b_kj = b[j][k];
-            for i in 0..D {
-                c[j][i] += a[k][i] * b_kj;
-            }
-        }
-    }
-    Matrix::from_data(nalgebra::ArrayStorage(c))
-}
-
-/// `A B^T`, as [`mat_mul`].
-#[inline(always)]
-pub fn mat_mul_transpose<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> Matrix<D> {
-    let (a, b) = (&a.data.0, &b.data.0);
-    let mut c = [[0.0; D]; D];
-    for j in 0..D {
-        for k in 0..D {
-            let b_jk = b[k][j];
-            for i in 0..D {
-                c[j][i] += a[k][i] * b_jk;
-            }
-        }
-    }
-    Matrix::from_data(nalgebra::ArrayStorage(c))
-}
-
 /// Double contraction `A : B = sum_ij A_ij B_ij`.
 #[inline(always)]
 pub fn ddot<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> f64 {
@@ -263,19 +253,6 @@ mod tests {
         let m2 = Matrix::<2>::new(1.3, 0.2, -0.4, 0.8);
         let inv2 = inverse::<2>(&m2).unwrap();
         assert!((inv2 * m2 - Matrix::<2>::identity()).norm() < 1e-14);
-    }
-
-    #[test]
-    fn unrolled_products_match_nalgebra() {
-        let (a, b) = (
-            sample3(),
-            sample3().transpose() * 0.7 + Matrix::<3>::identity(),
-        );
-        // Same operations in a different order: agreement to a few ulps.
-        assert!((mat_mul(&a, &b) - a * b).norm() < 1e-14);
-        assert!((mat_mul_transpose(&a, &b) - a * b.transpose()).norm() < 1e-14);
-        let c = Matrix::<2>::new(1.0, 2.0, -0.5, 0.25);
-        assert!((mat_mul(&c, &c) - c * c).norm() < 1e-15);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 use nalgebra::{DMatrix, SMatrix};
 use piola::dim::{Dim, Matrix, Spatial, Tangent, Vector};
+use piola::linalg::lanes::{MatrixLanes, LANES};
 use piola::material::{
     tangent_from_differential, Corotated, Lame, LinearAnisotropic, LinearIsotropic, Material,
     MaterialModel, MaterialPoint, MaterialVisitor, Muscle, NeoHookean, PlaneMode,
@@ -233,6 +234,49 @@ where
             );
         }
     }
+}
+
+/// The force loop's lane-wise stress equals the scalar stress bit for bit:
+/// a group of well-shaped elements (the vectorised path of closed-form
+/// models) and groups that mix in inverted and collapsed ones (their
+/// per-lane fallback).
+fn check_lanes_equal_scalar<const D: usize>(seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut rng = Rng::new(seed);
+    let all = models::<D>(PlaneMode::PlaneStrain).into_iter();
+    for (name, model) in all.chain(nearly_incompressible_models()) {
+        let f: Vec<Matrix<D>> = samples::<D>(&mut rng).into_iter().map(|s| s.1).collect();
+        for group in f.chunks(LANES) {
+            let points: [MaterialPoint<D>; LANES] = std::array::from_fn(|_| point(&mut rng));
+            let mut lanes = MatrixLanes::<D>::identity();
+            for (l, f) in group.iter().enumerate() {
+                lanes.set_lane(l, f);
+            }
+            let p = model.first_piola_lanes(&lanes, &points);
+            for l in 0..LANES {
+                let scalar = model.first_piola(&lanes.lane(l), &points[l]);
+                assert!(
+                    p.lane(l)
+                        .iter()
+                        .zip(&scalar)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{D}D {name}: lane {l} of the lane-wise stress differs from the scalar stress"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn lane_wise_stress_equals_scalar_stress_2d() {
+    check_lanes_equal_scalar::<2>(11);
+}
+
+#[test]
+fn lane_wise_stress_equals_scalar_stress_3d() {
+    check_lanes_equal_scalar::<3>(12);
 }
 
 #[test]

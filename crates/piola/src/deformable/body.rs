@@ -6,6 +6,7 @@ use super::loads::Load;
 use super::mesh::SimplexMesh;
 use crate::dim::{inverse, Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
+use crate::linalg::lanes::{MatrixLanes, LANES};
 use crate::material::{Material, MaterialModel, MaterialPoint};
 
 /// Viscous damping. The damping stress acts on the Green strain rate
@@ -100,6 +101,9 @@ pub struct DeformableModel<const D: usize> {
     pub dm_inv: Vec<Matrix<D>>,
     /// Rest measure (volume in 3D, area in 2D) per element.
     pub rest_measure: Vec<f64>,
+    /// The same rest data grouped [`LANES`] elements at a time, for the
+    /// force loop's vector loads (see [`RestLanes`]).
+    pub rest_lanes: Vec<RestLanes<D>>,
     /// Lumped node masses: every element gives `rho V / (D + 1)` to each node.
     pub mass: Vec<f64>,
     /// Fixed partition of the elements for the force accumulation
@@ -253,7 +257,7 @@ where
                 "body '{name}': activation {a} at time {t} must lie in [0, 1]"
             )));
         }
-        Ok(Self {
+        let mut model = Self {
             name,
             mesh,
             material,
@@ -261,6 +265,7 @@ where
             damping,
             dm_inv,
             rest_measure,
+            rest_lanes: Vec::new(),
             mass,
             blocks,
             fibers,
@@ -268,7 +273,9 @@ where
             constrained_axes,
             loads,
             activation,
-        })
+        };
+        model.rest_lanes = model.group_rest_lanes();
+        Ok(model)
     }
 
     pub fn node_count(&self) -> usize {
@@ -354,6 +361,38 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
     ds
 }
 
+/// `Dm^-1` and `B = -V Dm^-T` of elements `LANES g .. LANES g + LANES`,
+/// lane by lane (a short last group is padded with `Dm^-1 = I`, `B = 0`).
+/// Blocks start at multiples of [`LANES`], so the force loop reads a
+/// block's groups in order, with vector loads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestLanes<const D: usize> {
+    pub dm_inv: MatrixLanes<D>,
+    pub b: MatrixLanes<D>,
+}
+
+impl<const D: usize> DeformableModel<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    fn group_rest_lanes(&self) -> Vec<RestLanes<D>> {
+        (0..self.element_count().div_ceil(LANES))
+            .map(|g| {
+                let mut group = RestLanes {
+                    dm_inv: MatrixLanes::identity(),
+                    b: MatrixLanes::ZERO,
+                };
+                for (l, e) in (LANES * g..(LANES * g + LANES).min(self.element_count())).enumerate()
+                {
+                    group.dm_inv.set_lane(l, &self.dm_inv[e]);
+                    group.b.set_lane(l, &self.b(e));
+                }
+                group
+            })
+            .collect()
+    }
+}
+
 /// A contiguous range of elements and the range of node indices they touch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ElementBlock {
@@ -364,8 +403,10 @@ pub struct ElementBlock {
 
 /// Elements per accumulation block: enough work per parallel item, and a
 /// private force buffer that stays in L1/L2 cache on meshes numbered with
-/// locality (structured grids, or any mesh after a bandwidth-reducing ordering).
+/// locality (structured grids, or any mesh after a bandwidth-reducing
+/// ordering). A multiple of [`LANES`], so [`RestLanes`] groups never straddle blocks.
 pub const BLOCK_ELEMENTS: usize = 2048;
+const _: () = assert!(BLOCK_ELEMENTS % LANES == 0);
 
 fn element_blocks<const D: usize>(mesh: &SimplexMesh<D>) -> Vec<ElementBlock>
 where

@@ -11,7 +11,8 @@
 use rayon::prelude::*;
 
 use super::body::{edge_matrix, DeformableModel, ElementBlock};
-use crate::dim::{mat_mul, mat_mul_transpose, Dim, Matrix, Spatial, Vector};
+use crate::dim::{Dim, Matrix, Spatial, Vector};
+use crate::linalg::lanes::{MatrixLanes, LANES};
 use crate::material::{Material, MaterialPoint, MaterialVisitor};
 
 /// Nodes per parallel work item of the node pass: small enough that the
@@ -39,9 +40,14 @@ where
     }
 }
 
-/// Sums `G_e = P_e B_e` over all elements into `out` (overwritten), where
-/// `stress(e, F_e)` gives the first Piola stress of element e at its
-/// deformation gradient.
+/// Sums `G_e = P_e B_e` over all elements into `out` (overwritten).
+///
+/// The elements of a block are taken [`LANES`] at a time: `stress(e0, n,
+/// F)` gives the first Piola stress of elements `e0 .. e0 + n` (`n <=
+/// LANES`; the remaining lanes of a short last group hold `F = I` and their
+/// stress is ignored). Lane-wise arithmetic vectorises, and every lane is
+/// computed exactly as a lone element would be, so the grouping does not
+/// change a bit of the result.
 pub fn accumulate_forces<const D: usize, S>(
     model: &DeformableModel<D>,
     x: &[Vector<D>],
@@ -50,7 +56,7 @@ pub fn accumulate_forces<const D: usize, S>(
     stress: S,
 ) where
     Dim<D>: Spatial<D>,
-    S: Fn(usize, &Matrix<D>) -> Matrix<D> + Sync,
+    S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync,
 {
     let blocks = &model.blocks;
     scratch
@@ -60,25 +66,27 @@ pub fn accumulate_forces<const D: usize, S>(
         .for_each(|(buffer, block)| {
             buffer.fill(Vector::<D>::zeros());
             let lo = block.nodes.0;
-            let range = block.elements.0 as usize..block.elements.1 as usize;
-            let connectivity = &model.mesh.elements[range.start * (D + 1)..range.end * (D + 1)];
-            let rest = model.dm_inv[range.clone()]
-                .iter()
-                .zip(&model.rest_measure[range.clone()]);
-            for ((e, nodes), (dm_inv, &measure)) in
-                range.zip(connectivity.chunks_exact(D + 1)).zip(rest)
-            {
-                let f = mat_mul(&edge_matrix::<D>(nodes, x), dm_inv);
-                let p = stress(e, &f);
-                // G = P B = -V P Dm^-T; its columns are the forces on nodes 1..D.
-                let g = mat_mul_transpose(&p, dm_inv) * (-measure);
-                let mut sum = Vector::<D>::zeros();
-                for a in 0..D {
-                    let col = g.column(a).into_owned();
-                    sum += col;
-                    buffer[(nodes[a + 1] - lo) as usize] += col;
+            let (start, end) = (block.elements.0 as usize, block.elements.1 as usize);
+            for e0 in (start..end).step_by(LANES) {
+                let count = LANES.min(end - e0);
+                let connectivity = &model.mesh.elements[e0 * (D + 1)..(e0 + count) * (D + 1)];
+                let rest = &model.rest_lanes[e0 / LANES];
+                let mut ds = MatrixLanes::<D>::identity();
+                for (l, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
+                    ds.set_lane(l, &edge_matrix::<D>(nodes, x));
                 }
-                buffer[(nodes[0] - lo) as usize] -= sum;
+                let p = stress(e0, count, &ds.mul(&rest.dm_inv));
+                // G = P B, B = -V Dm^-T; its columns are the forces on nodes 1..D.
+                let g = p.mul(&rest.b);
+                for (l, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
+                    let mut sum = Vector::<D>::zeros();
+                    for a in 0..D {
+                        let col = Vector::<D>::from_fn(|i, _| g.0[a][i][l]);
+                        sum += col;
+                        buffer[(nodes[a + 1] - lo) as usize] += col;
+                    }
+                    buffer[(nodes[0] - lo) as usize] -= sum;
+                }
             }
         });
     let buffers = &scratch.buffers;
@@ -92,6 +100,20 @@ pub fn accumulate_forces<const D: usize, S>(
                 add_overlap(block, buffer, first, last, forces);
             }
         });
+}
+
+/// A stress closure for [`accumulate_forces`] from one that takes a single
+/// element `stress(e, F_e)`, evaluated lane by lane.
+pub fn per_element<const D: usize>(
+    stress: impl Fn(usize, &Matrix<D>) -> Matrix<D> + Sync,
+) -> impl Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync {
+    move |e0, count, f| {
+        let mut p = MatrixLanes::ZERO;
+        for l in 0..count {
+            p.set_lane(l, &stress(e0 + l, &f.lane(l)));
+        }
+        p
+    }
 }
 
 /// Adds the part of a block buffer that falls in nodes `[first, last)`.
@@ -160,24 +182,31 @@ where
             out,
         } = self;
         let damping = model.damping;
-        let point = |e: usize| {
-            if material.uses_material_point() {
-                MaterialPoint {
-                    fiber: model.fibers[e],
-                    activation: activations[e],
+        let points = |e0: usize, count: usize| {
+            std::array::from_fn(|l| {
+                if material.uses_material_point() && l < count {
+                    MaterialPoint {
+                        fiber: model.fibers[e0 + l],
+                        activation: activations[e0 + l],
+                    }
+                } else {
+                    MaterialPoint::default()
                 }
-            } else {
-                MaterialPoint::default()
-            }
+            })
         };
         if damping.is_viscous() {
-            accumulate_forces(model, x, scratch, out, |e, f| {
-                let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
-                material.first_piola(f, &point(e)) + damping.first_piola(f, &f_dot)
+            accumulate_forces(model, x, scratch, out, |e0, count, f| {
+                let mut p = material.first_piola_lanes(f, &points(e0, count));
+                for l in 0..count {
+                    let e = e0 + l;
+                    let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
+                    p.set_lane(l, &(p.lane(l) + damping.first_piola(&f.lane(l), &f_dot)));
+                }
+                p
             });
         } else {
-            accumulate_forces(model, x, scratch, out, |e, f| {
-                material.first_piola(f, &point(e))
+            accumulate_forces(model, x, scratch, out, |e0, count, f| {
+                material.first_piola_lanes(f, &points(e0, count))
             });
         }
     }
@@ -224,7 +253,7 @@ where
 {
     let mut scratch = ForceScratch::new(model);
     let mut out = vec![Vector::<D>::zeros(); model.node_count()];
-    accumulate_forces(model, x, &mut scratch, &mut out, |e, f| {
+    let differential = per_element(|e, f| {
         let df = edge_matrix::<D>(model.mesh.element(e), dx) * model.dm_inv[e];
         let point = MaterialPoint {
             fiber: model.fibers[e],
@@ -232,5 +261,6 @@ where
         };
         model.material.first_piola_differential(f, &df, &point)
     });
+    accumulate_forces(model, x, &mut scratch, &mut out, differential);
     out
 }

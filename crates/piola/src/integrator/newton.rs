@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 
 use super::sparse::SparseSpd;
-use crate::deformable::forces::{accumulate_forces, ForceScratch};
+use crate::deformable::forces::{accumulate_forces, per_element, ForceScratch};
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
@@ -133,13 +133,14 @@ where
         grad: &mut [Vector<D>],
     ) {
         let body = self.body;
-        accumulate_forces(body, x, scratch, forces, |e, f| {
+        let stress = per_element(|e, f| {
             let p = body.material.first_piola(f, &self.point(e));
             match self.viscous_stress(e, f) {
                 Some(pd) => p + pd,
                 None => p,
             }
         });
+        accumulate_forces(body, x, scratch, forces, stress);
         let forces = &*forces;
         grad.par_iter_mut().enumerate().for_each(|(n, g)| {
             // Internal forces are minus the gradient of the internal energy.

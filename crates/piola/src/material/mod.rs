@@ -22,6 +22,7 @@ pub use st_venant_kirchhoff::StVenantKirchhoff;
 pub use stable_neo_hookean::StableNeoHookean;
 
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
+use crate::linalg::lanes::{MatrixLanes, LANES};
 
 /// Per-element data a model may read besides F.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +60,24 @@ where
 
     /// First Piola–Kirchhoff stress `P = dPsi/dF`.
     fn first_piola(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D>;
+
+    /// [`Material::first_piola`] of [`LANES`] elements at once (lane l at
+    /// `points[l]`), bitwise equal to it lane by lane: the explicit force
+    /// loop's call. Models whose stress is closed form override it with
+    /// lane-wise arithmetic that compiles to SIMD; the default evaluates the
+    /// lanes one after the other.
+    #[inline(always)]
+    fn first_piola_lanes(
+        &self,
+        f: &MatrixLanes<D>,
+        points: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        let mut p = MatrixLanes::ZERO;
+        for (l, point) in points.iter().enumerate() {
+            p.set_lane(l, &self.first_piola(&f.lane(l), point));
+        }
+        p
+    }
 
     /// Differential `dP = (dP/dF) : dF`.
     fn first_piola_differential(
@@ -179,6 +198,14 @@ where
 
     fn first_piola(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
         self.as_material::<D>().first_piola(f, point)
+    }
+
+    fn first_piola_lanes(
+        &self,
+        f: &MatrixLanes<D>,
+        points: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        self.as_material::<D>().first_piola_lanes(f, points)
     }
 
     fn first_piola_differential(

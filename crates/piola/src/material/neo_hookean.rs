@@ -20,6 +20,8 @@ use super::invertible::{
 use super::{Lame, Material, MaterialPoint};
 use crate::dim::{ddot, Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
+use crate::linalg::lanes::{dot_lanes, MatrixLanes, LANES};
+use crate::linalg::log::ln_normal;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeoHookean {
@@ -56,6 +58,20 @@ impl NeoHookean {
         })
     }
 
+    /// Whether `J` takes the exact branch through [`ln_normal`]: at or above
+    /// the threshold and finite (NaN fails the comparison and so takes
+    /// [`Self::volumetric`], which propagates it).
+    #[inline(always)]
+    fn exact_volumetric(&self, j: f64) -> bool {
+        j >= self.inversion_threshold && j <= f64::MAX
+    }
+
+    /// `h'(J) = (lambda ln J - mu) / J` on the exact branch.
+    #[inline(always)]
+    fn volumetric_slope(&self, j: f64) -> f64 {
+        (self.lame.lambda * ln_normal(j) - self.lame.mu) / j
+    }
+
     /// `h(J) = -mu ln J + lambda/2 (ln J)²` and its derivatives, extended below `J0`.
     fn volumetric(&self, j: f64) -> Jet {
         let (mu, lambda) = (self.lame.mu, self.lame.lambda);
@@ -84,13 +100,37 @@ where
         // The explicit hot path: one cofactor, J by Laplace expansion along
         // its first column, one log and one division above the threshold.
         let cof = Dim::<D>::cofactor(f);
-        let j = f.column(0).dot(&cof.column(0));
-        let d1 = if j >= self.inversion_threshold {
-            (self.lame.lambda * j.ln() - self.lame.mu) / j
+        // Summed in the order of `dot_lanes`, so both paths agree bitwise.
+        let mut j = 0.0;
+        for i in 0..D {
+            j += cof[(i, 0)] * f[(i, 0)];
+        }
+        let d1 = if self.exact_volumetric(j) {
+            self.volumetric_slope(j)
         } else {
             self.volumetric(j).d1
         };
         self.lame.mu * f + cof * d1
+    }
+
+    #[inline(always)]
+    fn first_piola_lanes(
+        &self,
+        f: &MatrixLanes<D>,
+        points: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        let cof = Dim::<D>::cofactor_lanes(f);
+        let j = dot_lanes(&cof.0[0], &f.0[0]);
+        if !j.iter().all(|&j| self.exact_volumetric(j)) {
+            // Rare (collapsed, inverted or non-finite elements): lane by lane.
+            let mut p = MatrixLanes::ZERO;
+            for (l, point) in points.iter().enumerate() {
+                p.set_lane(l, &Material::<D>::first_piola(self, &f.lane(l), point));
+            }
+            return p;
+        }
+        let d1 = j.map(|j| self.volumetric_slope(j));
+        MatrixLanes::scaled_sum(self.lame.mu, f, &d1, &cof)
     }
 
     fn first_piola_differential(

@@ -1,0 +1,126 @@
+//! Small matrices of [`LANES`] elements at once, for the explicit force loop.
+//!
+//! A [`MatrixLanes`] holds the same D x D matrix of `LANES` different
+//! elements, component by component (`m.0[column][row][lane]`). Every
+//! operation here is a loop over the lanes of one component, the same scalar
+//! arithmetic in the same order as on one [`Matrix`], so the compiler turns
+//! it into packed SIMD instructions and each lane's result is bitwise equal
+//! to the scalar computation (IEEE operations are exact per lane, and Rust
+//! never contracts `a * b + c` into a fused multiply-add on its own).
+
+use crate::dim::Matrix;
+
+/// Elements evaluated together: four f64 fill one AVX register or two SSE2
+/// registers, and keep the per-group gather and scatter short.
+pub const LANES: usize = 4;
+
+/// One scalar per lane.
+pub type Lanes = [f64; LANES];
+
+/// `LANES` D x D matrices stored component-major: `self.0[j][i][l]` is
+/// entry (i, j) of the matrix in lane l.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatrixLanes<const D: usize>(pub [[Lanes; D]; D]);
+
+impl<const D: usize> MatrixLanes<D> {
+    pub const ZERO: Self = Self([[[0.0; LANES]; D]; D]);
+
+    /// The identity in every lane.
+    pub fn identity() -> Self {
+        let mut m = Self::ZERO;
+        for i in 0..D {
+            m.0[i][i] = [1.0; LANES];
+        }
+        m
+    }
+
+    /// The matrix of lane `l`.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Matrix<D> {
+        Matrix::from_fn(|i, j| self.0[j][i][l])
+    }
+
+    /// Overwrites lane `l` with `m`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, l: usize, m: &Matrix<D>) {
+        for j in 0..D {
+            for i in 0..D {
+                self.0[j][i][l] = m[(i, j)];
+            }
+        }
+    }
+
+    /// `A B` lane by lane (the k = 0 product starts each sum, rather than
+    /// a zero that `0 + x` would keep the compiler from dropping).
+    #[inline(always)]
+    pub fn mul(&self, b: &Self) -> Self {
+        let mut c = Self::ZERO;
+        for j in 0..D {
+            for i in 0..D {
+                for l in 0..LANES {
+                    c.0[j][i][l] = self.0[0][i][l] * b.0[j][0][l];
+                }
+            }
+            for k in 1..D {
+                for i in 0..D {
+                    for l in 0..LANES {
+                        c.0[j][i][l] += self.0[k][i][l] * b.0[j][k][l];
+                    }
+                }
+            }
+        }
+        c
+    }
+
+    /// `a A + s_l B` in every lane.
+    #[inline(always)]
+    pub fn scaled_sum(a: f64, m: &Self, s: &Lanes, n: &Self) -> Self {
+        let mut c = Self::ZERO;
+        for j in 0..D {
+            for i in 0..D {
+                for l in 0..LANES {
+                    c.0[j][i][l] = a * m.0[j][i][l] + n.0[j][i][l] * s[l];
+                }
+            }
+        }
+        c
+    }
+}
+
+/// `sum_i a_i b_i` over the lanes of two columns.
+#[inline(always)]
+pub fn dot_lanes<const D: usize>(a: &[Lanes; D], b: &[Lanes; D]) -> Lanes {
+    let mut s = [0.0; LANES];
+    for i in 0..D {
+        for l in 0..LANES {
+            s[l] += a[i][l] * b[i][l];
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(seed: usize) -> MatrixLanes<3> {
+        let mut m = MatrixLanes::<3>::ZERO;
+        for l in 0..LANES {
+            m.set_lane(
+                l,
+                &Matrix::<3>::from_fn(|i, j| ((seed + 7 * l + 3 * i + j) as f64 * 0.37).sin()),
+            );
+        }
+        m
+    }
+
+    #[test]
+    fn lane_product_equals_the_matrix_product() {
+        let (a, b) = (sample(1), sample(2));
+        let ab = a.mul(&b);
+        for l in 0..LANES {
+            // Entries are O(1) sums of three products: a few ulps of 1.
+            assert!((ab.lane(l) - a.lane(l) * b.lane(l)).amax() < 1e-15);
+        }
+    }
+}
