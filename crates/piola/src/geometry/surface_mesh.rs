@@ -132,10 +132,17 @@ where
             .map(|f| enclosed_part::<D>(&corners(f)))
             .sum();
         if volume <= 0.0 {
-            return invalid(format!(
-                "faces are oriented inward (enclosed {} {volume:.3e} is not positive): reverse the corner order of every face",
-                if D == 3 { "volume" } else { "area" }
-            ));
+            // In 2D the faces are the edges of polygons, and a polygon's
+            // orientation is the order of its vertices.
+            return invalid(if D == 3 {
+                format!(
+                    "faces are oriented inward (enclosed volume {volume:.3e} is not positive): reverse the corner order of every face"
+                )
+            } else {
+                format!(
+                    "segments are oriented inward (enclosed area {volume:.3e} is not positive): a polygon's vertices must run counter-clockwise around a nonzero area"
+                )
+            });
         }
         let boxes: Vec<Aabb<D>> = (0..face_count)
             .map(|f| Aabb::around(corners(f).iter()))

@@ -4,8 +4,8 @@
 //!
 //! 3D: spheres are level-2 icospheres, boxes their 12 triangles, capsules and
 //! cylinders surfaces of revolution about z; 2D: filled polygons (a fan about
-//! the centre), so ParaView and the renderer show them like the deformable
-//! triangles. A half-space is a finite square (3D) or band (2D) of half size
+//! the centre for primitives, ear clipping for mesh colliders), so ParaView
+//! and the renderer show them like the deformable triangles. A half-space is a finite square (3D) or band (2D) of half size
 //! [`HALF_SPACE_EXTENT`] about the point of its boundary nearest the origin,
 //! flagged `unbounded` so views can leave it out of their framing.
 
@@ -39,33 +39,35 @@ pub struct Tessellation<const D: usize> {
     pub unbounded: bool,
 }
 
-/// The triangles of `collider`; empty for a 2D mesh collider (its surface is
-/// a polyline, which has no triangulation without ear clipping).
+/// The triangles of `collider`. A 2D mesh collider's polygons are filled
+/// by ear clipping; one with a hole (a clockwise loop) has no triangles,
+/// which ear clipping alone cannot give it.
 pub fn tessellate<const D: usize>(collider: &Collider<D>) -> Result<Tessellation<D>> {
     let lift = |v: &[f64]| Vector::<D>::from_fn(|i, _| v[i]);
     let mut unbounded = false;
     let (vertices, triangles): (Vec<Vector<D>>, Vec<[u32; 3]>) = match &collider.geometry {
-        // The surface's accessors need the 3D face geometry; seen as the
-        // 3D type (which it is when D = 3) they are available here.
-        ColliderGeometry::Grid(_) => match collider
-            .surface
-            .as_ref()
-            .and_then(|s| (s as &dyn Any).downcast_ref::<Arc<SurfaceMesh<3>>>())
-        {
-            Some(surface) => (
-                surface
-                    .vertices()
-                    .iter()
-                    .map(|v| lift(v.as_slice()))
-                    .collect(),
-                surface
-                    .faces()
-                    .chunks(3)
-                    .map(|f| [f[0], f[1], f[2]])
-                    .collect(),
-            ),
-            None => (Vec::new(), Vec::new()),
-        },
+        // The surface's accessors need the face geometry of a concrete
+        // dimension; seen as the type of its dimension (which it is when D
+        // is that dimension) they are available here.
+        ColliderGeometry::Grid(_) => {
+            let surface = collider.surface.as_ref().map(|s| s as &dyn Any);
+            let (points, triangles): (Vec<&[f64]>, Vec<[u32; 3]>) = if let Some(s) =
+                surface.and_then(|s| s.downcast_ref::<Arc<SurfaceMesh<3>>>())
+            {
+                (
+                    s.vertices().iter().map(|v| v.as_slice()).collect(),
+                    s.faces().chunks(3).map(|f| [f[0], f[1], f[2]]).collect(),
+                )
+            } else if let Some(s) = surface.and_then(|s| s.downcast_ref::<Arc<SurfaceMesh<2>>>()) {
+                (
+                    s.vertices().iter().map(|v| v.as_slice()).collect(),
+                    fill_polygons(s),
+                )
+            } else {
+                (Vec::new(), Vec::new())
+            };
+            (points.iter().map(|p| lift(p)).collect(), triangles)
+        }
         ColliderGeometry::Primitive(shape) => {
             let (points, triangles) = if D == 3 {
                 primitive_3d(shape)?
@@ -241,10 +243,97 @@ fn primitive_2d<const D: usize>(shape: &Shape<D>) -> Triangles {
     (vertices, triangles)
 }
 
+/// Counter-clockwise triangles filling the polygons a 2D surface is made
+/// of, each loop ear-clipped on its own; none when a loop runs clockwise
+/// (a hole, which clipping each loop cannot cut out of the one around it).
+fn fill_polygons(surface: &SurfaceMesh<2>) -> Vec<[u32; 3]> {
+    let vertices = surface.vertices();
+    // On a validated surface every vertex starts one segment (or none, if
+    // no segment uses it), so following `next` walks a loop.
+    let mut next = vec![None; vertices.len()];
+    for f in 0..surface.face_count() {
+        let s = surface.face(f);
+        next[s[0] as usize] = Some(s[1] as usize);
+    }
+    let mut seen = vec![false; vertices.len()];
+    let mut triangles = Vec::new();
+    for start in 0..vertices.len() {
+        let mut ring = Vec::new();
+        let mut at = start;
+        while let (false, Some(n)) = (seen[at], next[at]) {
+            seen[at] = true;
+            ring.push(at as u32);
+            at = n;
+        }
+        if ring.is_empty() {
+            continue;
+        }
+        let area: f64 = (0..ring.len())
+            .map(|k| {
+                let (a, b) = (ring[k] as usize, ring[(k + 1) % ring.len()] as usize);
+                vertices[a].perp(&vertices[b])
+            })
+            .sum();
+        if area <= 0.0 {
+            return Vec::new();
+        }
+        ear_clip(vertices, ring, &mut triangles);
+    }
+    triangles
+}
+
+/// Twice the signed area of the triangle (a, b, c): positive when it turns
+/// counter-clockwise.
+fn turn(a: &Vector<2>, b: &Vector<2>, c: &Vector<2>) -> f64 {
+    (b - a).perp(&(c - a))
+}
+
+/// Triangulates the simple counter-clockwise polygon `ring` (indices into
+/// `vertices`) by cutting off ears: a corner turning counter-clockwise
+/// whose triangle with its two neighbours holds no other corner, not even
+/// on its sides. A simple polygon with more than three corners has two
+/// (Meister 1975), so every cut succeeds; a corner in line with its
+/// neighbours is dropped with no triangle, which removes no area.
+fn ear_clip(vertices: &[Vector<2>], mut ring: Vec<u32>, out: &mut Vec<[u32; 3]>) {
+    let p = |i: u32| &vertices[i as usize];
+    // Start each search next to the last cut, whose neighbours changed:
+    // that keeps a typical polygon at O(n^2) tests instead of O(n^3).
+    let (mut k, mut misses) = (0, 0);
+    while ring.len() >= 3 {
+        let n = ring.len();
+        let (a, b, c) = (ring[(k + n - 1) % n], ring[k], ring[(k + 1) % n]);
+        let t = turn(p(a), p(b), p(c));
+        let ear = t > 0.0
+            && ring.iter().all(|&j| {
+                [a, b, c].contains(&j)
+                    || turn(p(a), p(b), p(j)) < 0.0
+                    || turn(p(b), p(c), p(j)) < 0.0
+                    || turn(p(c), p(a), p(j)) < 0.0
+            });
+        if ear || t == 0.0 {
+            if ear {
+                out.push([a, b, c]);
+            }
+            ring.remove(k);
+            k = k.saturating_sub(1);
+            misses = 0;
+        } else {
+            k = (k + 1) % n;
+            misses += 1;
+            // A full turn without an ear happens only when rounding makes
+            // a corner look reflex; the rest is left unfilled.
+            if misses > n {
+                return;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::contact::ContactMaterial;
+    use crate::mesh_gen::polygon;
 
     /// Enclosed volume of a closed, outward-oriented triangle surface.
     fn volume(t: &Tessellation<3>) -> f64 {
@@ -319,5 +408,48 @@ mod tests {
         .unwrap();
         // 2 x 1 exactly (the corners are exact binary numbers).
         assert_eq!(area(&tessellate(&rect).unwrap()), 2.0);
+    }
+
+    #[test]
+    fn non_convex_2d_surfaces_are_ear_clipped_and_holes_left_unfilled() {
+        let m = ContactMaterial::default();
+        // A U (a 4 x 3 block less a 2 x 2 notch from the top), with a
+        // vertex in line with its neighbours on the bottom edge.
+        let outline = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 3.0],
+            [3.0, 3.0],
+            [3.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 3.0],
+            [0.0, 3.0],
+        ];
+        let vertices: Vec<Vector<2>> = outline
+            .iter()
+            .map(|&[x, y]| Vector::<2>::new(x, y))
+            .collect();
+        let n = vertices.len() as u32;
+        let faces: Vec<u32> = (0..n).flat_map(|i| [i, (i + 1) % n]).collect();
+        let u = SurfaceMesh::new(vertices, faces).unwrap();
+        let t = tessellate(&Collider::from_surface(&u, 0.25, m).unwrap()).unwrap();
+        // The in-line vertex is dropped; the 8 corners that turn give
+        // 8 - 2 = 6 triangles, each counter-clockwise, covering 12 - 4 = 8
+        // exactly (the corners are exact binary numbers).
+        assert_eq!(t.triangles.len(), 6);
+        assert_eq!(area(&t), 8.0);
+        for tri in &t.triangles {
+            let [a, b, c] = tri.map(|i| t.vertices[i as usize]);
+            assert!(turn(&a, &b, &c) > 0.0, "{tri:?}");
+        }
+        // A ring: a counter-clockwise square around a clockwise one.
+        let (mut ring_v, mut ring_f) = polygon(Vector::<2>::zeros(), 2.0, 4, false);
+        let (hole_v, hole_f) = polygon(Vector::<2>::zeros(), 1.0, 4, true);
+        ring_v.extend(hole_v);
+        ring_f.extend(hole_f.iter().map(|i| i + 4));
+        let ring = SurfaceMesh::new(ring_v, ring_f).unwrap();
+        let t = tessellate(&Collider::from_surface(&ring, 0.25, m).unwrap()).unwrap();
+        assert!(t.triangles.is_empty());
     }
 }
