@@ -37,6 +37,18 @@ const CASES: &[(&str, &str)] = &[
     ),
     ("poisson-half.json", "bodies[0].material.model"),
     (
+        "polygon-clockwise.json",
+        "rigid_bodies[1].shape.polygon.vertices",
+    ),
+    (
+        "polygon-self-intersecting.json",
+        "rigid_bodies[1].shape.polygon.vertices",
+    ),
+    (
+        "polygon-too-few-vertices.json",
+        "rigid_bodies[1].shape.polygon.vertices",
+    ),
+    (
         "region-selects-nothing.json",
         "bodies[0].constraints[0].region",
     ),

@@ -420,3 +420,223 @@ fn rigid_bodies_in_2d_take_an_angle_and_a_scalar_angular_velocity() {
         s.angular_momentum
     );
 }
+
+/// A 2D scene of rigid bodies (explicit, no deformables) around `bodies`.
+fn rigid_scene_2d(dt: f64, duration: f64, bodies: &str) -> String {
+    format!(
+        r#"{{ "settings": {{ "dimension": 2, "duration": {duration}, "frame_rate": 10, "dt": {dt},
+              "integrator": {{ "explicit": {{}} }} }},
+            "rigid_bodies": [ {bodies} ] }}"#
+    )
+}
+
+/// An L of two legs, [0, 0.3] x [0, 0.1] along x and [0, 0.1] x [0.1, 0.4]
+/// up y, counter-clockwise from the corner at the origin.
+const L_OUTLINE: &str = "[[0, 0], [0.3, 0], [0.3, 0.1], [0.1, 0.1], [0.1, 0.4], [0, 0.4]]";
+
+#[test]
+fn an_l_shaped_polygon_has_the_mass_inertia_and_centre_of_its_two_rectangles() {
+    let l = |rest: &str| {
+        format!(
+            r#"{{ "shape": {{ "polygon": {{ "vertices": {L_OUTLINE}, "resolution": 0.01 }} }}, {rest} }}"#
+        )
+    };
+    let text = rigid_scene_2d(
+        0.01,
+        1.0,
+        &[
+            l(r#""density": 500, "position": [1, 2], "orientation": { "degrees": 30 }"#),
+            l(r#""mass": 6"#),
+            l(r#""kind": "static", "position": [-1, 0]"#),
+            l(r#""kind": "kinematic", "velocity": [0.5, 0], "angular_velocity": 1"#),
+        ]
+        .join(", "),
+    );
+    let built = parse(&text).build::<2>().unwrap();
+    let (bodies, states) = (&built.model.rigid_bodies, &built.state.rigid);
+    // The legs as (width, height, centre): their areas add, their centres
+    // average by area, and each adds its own (w^2 + h^2) / 12 per unit mass
+    // about its centre plus its offset from the L's centre squared.
+    let legs = [
+        (0.3, 0.1, Vector::<2>::new(0.15, 0.05)),
+        (0.1, 0.3, Vector::<2>::new(0.05, 0.25)),
+    ];
+    let area: f64 = legs.iter().map(|(w, h, _)| w * h).sum();
+    let com = legs.iter().map(|(w, h, c)| c * (w * h)).sum::<Vector<2>>() / area;
+    let polar_per_density: f64 = legs
+        .iter()
+        .map(|(w, h, c)| w * h * ((w * w + h * h) / 12.0 + (c - com).norm_squared()))
+        .sum();
+    // The polygon integrals are exact in exact arithmetic; the non-binary
+    // corners and a few dozen operations round at ~1e-16 relative, so
+    // 1e-12 relative is far above the rounding.
+    let close = |got: f64, want: f64| (got - want).abs() <= 1e-12 * want.abs();
+    let l_density = &bodies[0].model;
+    assert!(close(l_density.mass, 500.0 * area), "{}", l_density.mass);
+    assert!(
+        close(l_density.inertia_object_space, 500.0 * polar_per_density),
+        "{} vs {}",
+        l_density.inertia_object_space,
+        500.0 * polar_per_density
+    );
+    // A given mass rescales the density, and the inertia with it.
+    let l_mass = &bodies[1].model;
+    assert!(close(l_mass.mass, 6.0), "{}", l_mass.mass);
+    assert!(close(
+        l_mass.inertia_object_space,
+        6.0 / area * polar_per_density
+    ));
+    // Every kind is placed with the outline's origin at `position`, so its
+    // state (the centre of mass) is the rotated centre from there; the
+    // rotation's rounding at these magnitudes is ~1e-16 m.
+    let (s, c) = 30f64.to_radians().sin_cos();
+    let rotated = Vector::<2>::new(c * com.x - s * com.y, s * com.x + c * com.y);
+    let placed = [
+        Vector::<2>::new(1.0, 2.0) + rotated,
+        com,
+        Vector::<2>::new(-1.0, 0.0) + com,
+        com,
+    ];
+    for (k, want) in placed.iter().enumerate() {
+        assert!(
+            (states[k].position - want).norm() < 1e-14,
+            "body {k}: {} vs {want}",
+            states[k].position
+        );
+    }
+    assert!(!bodies[2].model.is_dynamic() && !bodies[3].model.is_dynamic());
+    assert_eq!(states[3].velocity, Vector::<2>::new(0.5, 0.0));
+    // The collider is the outline about the centre of mass: its area is the
+    // L's and its corner nearest the origin of the outline sits at -com.
+    let surface = bodies[0]
+        .collider
+        .as_ref()
+        .unwrap()
+        .surface
+        .clone()
+        .unwrap();
+    assert!(close(surface.enclosed_measure(), area));
+    assert!((surface.vertices()[0] + com).norm() < 1e-15);
+}
+
+/// An inverted U (a cap: 0.5 m wide and tall, 0.1 m walls and roof, its
+/// slot 0.3 m wide and 0.4 m high) dropped from 0.5 m over a post 0.1 m wide
+/// and 0.3 m tall, 5 cm off the post's axis, lands upright with its walls
+/// on the floor around the post. Any convex shape with the cap's corners
+/// covers the slot and lands on the post's top instead (measured with the
+/// hull, the 0.5 m square: it tips off the post and ends on its side at
+/// x = 0.37 m, its centre at 0.25 m), which fails every bound below.
+#[test]
+fn a_cap_shaped_polygon_falls_over_a_post_onto_the_floor() {
+    let cap = "[[-0.25, 0], [-0.15, 0], [-0.15, 0.4], [0.15, 0.4], [0.15, 0], [0.25, 0], [0.25, 0.5], [-0.25, 0.5]]";
+    let bodies = format!(
+        r#"{{ "name": "floor", "kind": "static", "shape": {{ "plane": {{ "normal": [0, 1] }} }} }},
+           {{ "name": "post", "kind": "static", "shape": {{ "box": {{ "size": [0.1, 0.3] }} }},
+             "position": [0, 0.15] }},
+           {{ "name": "cap", "shape": {{ "polygon": {{ "vertices": {cap}, "resolution": 0.01 }} }},
+             "density": 500, "position": [0.05, 0.5] }}"#
+    );
+    let text = rigid_scene_2d(1.0 / 240.0, 2.0, &bodies);
+    let mut run = piola::scene::Run::new(parse(&text).build::<2>().unwrap()).unwrap();
+    let mut deepest: f64 = 0.0;
+    while run.frame < run.schedule.frame_count() {
+        run.advance_frame().unwrap();
+        deepest = deepest.max(run.max_penetration);
+    }
+    // The cap's centre of mass above its walls' feet: roof 0.5 x 0.1 at
+    // y = 0.45, two walls 0.1 x 0.4 at y = 0.2.
+    let height = (0.05 * 0.45 + 2.0 * 0.04 * 0.2) / (0.05 + 2.0 * 0.04);
+    let cap = &run.state.rigid[2];
+    // The feet stand on the plane, which the cap's corners meet exactly
+    // (analytic half-space, samples at the corners); what is left is the
+    // resting penetration, within the recovery slop of 1e-5 m (measured
+    // 3e-7 m), so 1e-4 m bounds it with room.
+    assert!(
+        (cap.position.y - height).abs() < 1e-4,
+        "cap centre at height {} (on the floor: {height})",
+        cap.position.y
+    );
+    // The post is still inside the slot, which holds it while the cap's
+    // centre is within 0.1 m of the post's axis, and the cap stands
+    // upright: one foot 1e-4 m higher than the other, 0.4 m away, would
+    // tilt it 2.5e-4 rad (measured 1.2e-6 rad).
+    assert!(cap.position.x.abs() < 0.1, "cap at x = {}", cap.position.x);
+    assert!(
+        cap.orientation.abs() < 1e-3,
+        "cap turned {} rad",
+        cap.orientation
+    );
+    // The landing at 3.1 m/s is caught within a step (measured 7e-7 m
+    // deep at most); the cap's grid spacing, 1 cm, bounds it with room.
+    assert!(deepest < 0.01, "penetration {deepest}");
+}
+
+#[test]
+fn bad_polygons_are_errors_at_their_json_path() {
+    let polygon = |vertices: &str| {
+        format!(
+            r#"{{ "shape": {{ "polygon": {{ "vertices": {vertices}, "resolution": 0.01 }} }}, "density": 500 }}"#
+        )
+    };
+    let error = |text: &str| parse(text).build::<2>().unwrap_err();
+    let at = "rigid_bodies[0].shape.polygon.vertices";
+    let cases = [
+        ("[[0, 0], [1, 0]]", "2 vertices: a polygon needs at least 3"),
+        (
+            "[[0, 0], [0, 1], [1, 1], [1, 0]]",
+            "segments are oriented inward (enclosed area -1.000e0 is not positive)",
+        ),
+        (
+            "[[0, 0], [1, 0], [2, 0]]",
+            "segments are oriented inward (enclosed area 0.000e0 is not positive)",
+        ),
+        // A bow tie whose loop still encloses a positive area.
+        (
+            "[[0, 0], [2, 0], [2, 2], [1, 2], [1, -1], [0, -1]]",
+            "self-intersecting surface: edge 0 (vertices 0 and 1) and edge 3 (vertices 3 and 4) intersect",
+        ),
+        (
+            "[[0, 0], [1, 0], [1, 0], [0, 1]]",
+            "edge 1 (vertices 1 and 2): degenerate",
+        ),
+    ];
+    for (vertices, message) in cases {
+        let e = error(&rigid_scene_2d(0.01, 1.0, &polygon(vertices)));
+        assert_eq!(e.path, at, "{vertices}: {e}");
+        assert!(e.message.starts_with(message), "{vertices}: {e}");
+        // Located on the line of the value: the scene's first two lines
+        // hold the settings, the third the bodies.
+        assert!(e.message.ends_with("(line 3)"), "{vertices}: {e}");
+    }
+    // Scenes built in code can hold non-finite numbers, which JSON cannot.
+    let mut file = parse(&rigid_scene_2d(0.01, 1.0, &polygon(L_OUTLINE)));
+    if let piola::scene::ShapeSpec::Polygon(p) = &mut file.scene.rigid_bodies[0].shape {
+        p.vertices[2][1] = f64::NAN;
+    }
+    let e = file.build::<2>().unwrap_err();
+    assert_eq!(e.path, at);
+    assert!(
+        e.message
+            .starts_with("vertex 2: coordinates [0.3, NaN] are not finite"),
+        "{e}"
+    );
+    // The resolution, and the shape in the wrong dimension.
+    let text = rigid_scene_2d(0.01, 1.0, &polygon(L_OUTLINE)).replace("0.01 }", "0 }");
+    let e = error(&text);
+    assert_eq!(e.path, "rigid_bodies[0].shape.polygon.resolution", "{e}");
+    assert!(
+        e.message
+            .starts_with("resolution 0 must be a positive length"),
+        "{e}"
+    );
+    let text = rigid_scene_2d(0.01, 1.0, &polygon(L_OUTLINE))
+        .replace(r#""dimension": 2"#, r#""dimension": 3"#);
+    let e = parse(&text).build::<3>().unwrap_err();
+    assert_eq!(e.path, "rigid_bodies[0].shape.polygon", "{e}");
+    assert!(e.message.starts_with("polygon shapes are 2D only"), "{e}");
+    let mesh =
+        r#"{ "shape": { "mesh": { "file": "x.obj", "resolution": 0.01 } }, "density": 500 }"#;
+    let e = error(&rigid_scene_2d(0.01, 1.0, mesh));
+    assert_eq!(e.path, "rigid_bodies[0].shape.mesh", "{e}");
+    assert!(e.message.starts_with("mesh shapes are 3D only"), "{e}");
+}

@@ -1,5 +1,6 @@
 //! The examples of docs/scene-format.md are valid: the complete scene, the
-//! material table and the body example build, the mesh examples parse.
+//! material table, the body example and the polygon shape build, the mesh
+//! examples parse.
 
 use std::path::Path;
 
@@ -143,4 +144,25 @@ fn the_attachment_example_parses() {
         serde_json::from_value(value["attachments"].clone()).unwrap();
     assert_eq!(attachments.len(), 1);
     assert_eq!(attachments[0].rigid_body, "forearm");
+}
+
+#[test]
+fn the_polygon_example_builds_a_body_of_its_area() {
+    let blocks: Vec<String> = json_blocks()
+        .into_iter()
+        .filter(|b| b.contains("\"polygon\"") && !b.contains("\"settings\""))
+        .collect();
+    assert_eq!(blocks.len(), 1);
+    let text = format!(
+        r#"{{ "settings": {{ "dimension": 2, "duration": 1, "frame_rate": 1, "dt": 0.01,
+               "integrator": {{ "explicit": {{}} }} }},
+             "rigid_bodies": [ {{ "shape": {}, "density": 1 }} ] }}"#,
+        blocks[0]
+    );
+    let file = SceneFile::parse(&text, Path::new("docs/scene-format.md")).unwrap();
+    let built = file.build::<2>().unwrap();
+    // The documented cup: a 0.4 x 0.15 block less its 0.3 x 0.11 hollow,
+    // 0.027 m^2; at density 1 the mass is the area, to rounding.
+    let mass = built.model.rigid_bodies[0].model.mass;
+    assert!((mass - (0.4 * 0.15 - 0.3 * 0.11)).abs() < 1e-15, "{mass}");
 }

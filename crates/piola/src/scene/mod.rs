@@ -38,7 +38,7 @@ pub use mesh::{CylinderSpec, GridMeshSpec, InlineMesh, MeshSpec, SphereSpec, Sur
 pub use render::{CameraSpec, RenderOptions, RenderSpec};
 pub use rigid::{
     AngularSpec, BallSpec, BoxShapeSpec, KindSpec, MeshShapeSpec, OrientationSpec, PlaneSpec,
-    RigidBodySpec, RoundSpec, ShapeSpec,
+    PolygonShapeSpec, RigidBodySpec, RoundSpec, ShapeSpec,
 };
 pub use run::{FrameSchedule, Run};
 pub use settings::{ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings};

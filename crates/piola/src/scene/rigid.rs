@@ -1,5 +1,6 @@
-//! Rigid bodies in scene files: shape (a primitive or a closed surface mesh
-//! file), density or mass, pose, velocities, kind and contact material.
+//! Rigid bodies in scene files: shape (a primitive, a closed surface mesh
+//! file in 3D or a polygon in 2D), density or mass, pose, velocities, kind
+//! and contact material.
 
 use std::path::{Path, PathBuf};
 
@@ -13,7 +14,7 @@ use super::same_type;
 use super::vector::VectorSpec;
 use crate::contact::{Collider, ContactMaterial};
 use crate::dim::{Dim, Spatial, Vector};
-use crate::geometry::{Shape, SurfaceMesh};
+use crate::geometry::{Shape, SurfaceMesh, SurfaceSpatial};
 use crate::io::mesh_file::read_surface_mesh;
 use crate::rigid::{MassProperties, RigidBodyModel, RigidBodyState, RigidSpace};
 use crate::world::Model;
@@ -85,6 +86,8 @@ pub enum ShapeSpec {
     Plane(PlaneSpec),
     /// 3D: a closed surface from an `.obj` or `.stl` file.
     Mesh(MeshShapeSpec),
+    /// 2D: a simple closed polygon, possibly non-convex.
+    Polygon(PolygonShapeSpec),
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
@@ -119,6 +122,19 @@ pub struct PlaneSpec {
 pub struct MeshShapeSpec {
     /// Path relative to the scene file; the file's origin is placed at `position`.
     pub file: PathBuf,
+    /// Spacing (m) of the signed distance grid the collisions read.
+    pub resolution: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PolygonShapeSpec {
+    /// The corners `[x, y]` counter-clockwise in object coordinates, whose
+    /// origin is placed at `position`; the last joins the first. The
+    /// polygon must be simple (no edge touches another but its neighbours
+    /// at their shared corners).
+    #[schemars(length(min = 3))]
+    pub vertices: Vec<[f64; 2]>,
     /// Spacing (m) of the signed distance grid the collisions read.
     pub resolution: f64,
 }
@@ -180,18 +196,36 @@ impl RigidBodySpec {
         let dynamic = self.kind == KindSpec::Dynamic;
         let density = self.density_or_mass(dynamic, &path)?;
         let (body_model, collider, offset) = match &self.shape {
+            // Read and integrated in their own dimension, then handed to
+            // this generic code, where D is known to be that dimension.
             ShapeSpec::Mesh(mesh) => {
                 let shape_path = format!("{path}.shape.mesh");
                 if D != 3 {
-                    return Err(at(shape_path, "mesh shapes are 3D only"));
+                    return Err(at(
+                        shape_path,
+                        "mesh shapes are 3D only; a 2D body of any outline is a polygon",
+                    ));
                 }
-                let built = mesh.build(density, material, scene_dir, &shape_path)?;
-                let (m, c, offset): (RigidBodyModel<3>, Collider<3>, Vector<3>) = built;
-                (
-                    same_type(m),
-                    same_type(c),
-                    same_type::<_, Vector<D>>(offset),
-                )
+                same_type::<SurfaceBody<3>, SurfaceBody<D>>(mesh.build(
+                    density,
+                    material,
+                    scene_dir,
+                    &shape_path,
+                )?)
+            }
+            ShapeSpec::Polygon(polygon) => {
+                let shape_path = format!("{path}.shape.polygon");
+                if D != 2 {
+                    return Err(at(
+                        shape_path,
+                        "polygon shapes are 2D only; a 3D body of any shape is a mesh",
+                    ));
+                }
+                same_type::<SurfaceBody<2>, SurfaceBody<D>>(polygon.build(
+                    density,
+                    material,
+                    &shape_path,
+                )?)
             }
             spec => {
                 let shape_path = format!("{path}.shape");
@@ -323,58 +357,133 @@ impl ShapeSpec {
                 }
             }
             ShapeSpec::Mesh(_) => return Err(at(format!("{path}.mesh"), "not a primitive")),
+            ShapeSpec::Polygon(_) => return Err(at(format!("{path}.polygon"), "not a primitive")),
         };
         shape.validate().map_err(|e| engine_at(path, e))?;
         Ok(shape)
     }
 }
 
+/// A body bounded by a closed surface: its mass model, its collider
+/// (centred on the centre of mass) and the centre of mass in the surface's
+/// own coordinates.
+type SurfaceBody<const D: usize> = (RigidBodyModel<D>, Collider<D>, Vector<D>);
+
+/// The body bounded by `surface` (a 3D mesh, a 2D polygon), in D
+/// dimensions: `mass_properties(rho)` integrates the solid at density rho
+/// (in the surface's coordinates); its errors, and the surface's, are
+/// reported at `geometry_path`, the resolution's at `path.resolution`.
+/// Static and kinematic bodies are centred on their centre of mass too, so
+/// every surface body turns about the same point whatever its kind.
+fn surface_body<const D: usize>(
+    surface: &SurfaceMesh<D>,
+    mass_properties: impl Fn(f64) -> crate::Result<MassProperties<D>>,
+    density: Option<Density>,
+    resolution: f64,
+    material: ContactMaterial,
+    path: &str,
+    geometry_path: &str,
+) -> LocatedResult<SurfaceBody<D>>
+where
+    Dim<D>: SurfaceSpatial<D>,
+{
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Err(at(
+            format!("{path}.resolution"),
+            format!("resolution {resolution} must be a positive length"),
+        ));
+    }
+    let props = |rho: f64| mass_properties(rho).map_err(|e| engine_at(geometry_path, e));
+    let unit = props(1.0)?;
+    let centre = unit.center_of_mass;
+    let centred: Vec<Vector<D>> = surface.vertices().iter().map(|v| v - centre).collect();
+    let centred = SurfaceMesh::new(centred, surface.faces().to_vec())
+        .map_err(|e| engine_at(geometry_path, e))?;
+    let model = match density {
+        None => RigidBodyModel::fixed(),
+        Some(d) => {
+            let rho = match d {
+                Density::PerVolume(rho) => rho,
+                Density::Total(mass) => mass / unit.mass,
+            };
+            let p = props(rho)?;
+            RigidBodyModel::dynamic(p.mass, p.inertia).map_err(|e| engine_at(path, e))?
+        }
+    };
+    let collider =
+        Collider::from_surface(&centred, resolution, material).map_err(|e| engine_at(path, e))?;
+    Ok((model, collider, centre))
+}
+
 impl MeshShapeSpec {
-    /// Mass model, collider (centred on the centre of mass) and the centre
-    /// of mass in the file's coordinates.
+    /// The body bounded by the file's closed triangle mesh.
     fn build(
         &self,
         density: Option<Density>,
         material: ContactMaterial,
         scene_dir: &Path,
         path: &str,
-    ) -> LocatedResult<(RigidBodyModel<3>, Collider<3>, Vector<3>)> {
-        if !(self.resolution.is_finite() && self.resolution > 0.0) {
-            return Err(at(
-                format!("{path}.resolution"),
-                format!("resolution {} must be a positive length", self.resolution),
-            ));
-        }
-        let surface = read_surface_mesh(&scene_dir.join(&self.file))
-            .map_err(|e| engine_at(format!("{path}.file"), e))?;
+    ) -> LocatedResult<SurfaceBody<3>> {
+        let file_path = format!("{path}.file");
+        let surface =
+            read_surface_mesh(&scene_dir.join(&self.file)).map_err(|e| engine_at(&file_path, e))?;
         let triangles: Vec<[usize; 3]> = surface
             .faces()
             .chunks(3)
             .map(|f| [f[0] as usize, f[1] as usize, f[2] as usize])
             .collect();
-        let props = |rho: f64| {
-            MassProperties::triangle_mesh(rho, surface.vertices(), &triangles)
-                .map_err(|e| engine_at(format!("{path}.file"), e))
-        };
-        let unit = props(1.0)?;
-        let centre = unit.center_of_mass;
-        let centred: Vec<Vector<3>> = surface.vertices().iter().map(|v| v - centre).collect();
-        let centred = SurfaceMesh::new(centred, surface.faces().to_vec())
-            .map_err(|e| engine_at(format!("{path}.file"), e))?;
-        let model = match density {
-            None => RigidBodyModel::fixed(),
-            Some(d) => {
-                let rho = match d {
-                    Density::PerVolume(rho) => rho,
-                    Density::Total(mass) => mass / unit.mass,
-                };
-                let p = props(rho)?;
-                RigidBodyModel::dynamic(p.mass, p.inertia).map_err(|e| engine_at(path, e))?
-            }
-        };
-        let collider = Collider::from_surface(&centred, self.resolution, material)
-            .map_err(|e| engine_at(path, e))?;
-        Ok((model, collider, centre))
+        surface_body(
+            &surface,
+            |rho| MassProperties::triangle_mesh(rho, surface.vertices(), &triangles),
+            density,
+            self.resolution,
+            material,
+            path,
+            &file_path,
+        )
+    }
+}
+
+impl PolygonShapeSpec {
+    /// The body bounded by the polygon. `SurfaceMesh` validates the outline
+    /// (finite corners, no zero-length edge, counter-clockwise with a
+    /// positive area, simple); only the corner count is checked here, where
+    /// too few corners would otherwise be reported as a zero area.
+    fn build(
+        &self,
+        density: Option<Density>,
+        material: ContactMaterial,
+        path: &str,
+    ) -> LocatedResult<SurfaceBody<2>> {
+        let vertices_path = format!("{path}.vertices");
+        let n = self.vertices.len();
+        if n < 3 {
+            return Err(at(
+                vertices_path,
+                format!("{n} vertices: a polygon needs at least 3"),
+            ));
+        }
+        let vertices: Vec<Vector<2>> = self
+            .vertices
+            .iter()
+            .map(|&[x, y]| Vector::<2>::new(x, y))
+            .collect();
+        let edges: Vec<u32> = (0..n as u32)
+            .flat_map(|i| [i, (i + 1) % n as u32])
+            .collect();
+        let surface = SurfaceMesh::with_face_names(vertices, edges, &|f| {
+            format!("edge {f} (vertices {f} and {})", (f + 1) % n)
+        })
+        .map_err(|e| engine_at(&vertices_path, e))?;
+        surface_body(
+            &surface,
+            |rho| MassProperties::polygon(rho, surface.vertices()),
+            density,
+            self.resolution,
+            material,
+            path,
+            &vertices_path,
+        )
     }
 }
 
