@@ -255,8 +255,8 @@ where
                 lanes.set_lane(l, f);
             }
             let p = model.first_piola_lanes(&lanes, &points);
-            for l in 0..LANES {
-                let scalar = model.first_piola(&lanes.lane(l), &points[l]);
+            for (l, point) in points.iter().enumerate() {
+                let scalar = model.first_piola(&lanes.lane(l), point);
                 assert!(
                     p.lane(l)
                         .iter()

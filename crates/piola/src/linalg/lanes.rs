@@ -8,6 +8,10 @@
 //! to the scalar computation (IEEE operations are exact per lane, and Rust
 //! never contracts `a * b + c` into a fused multiply-add on its own).
 
+// Lane loops index several arrays with one lane index, the form the
+// vectoriser recognises; iterator zips of three or four arrays only hide it.
+#![allow(clippy::needless_range_loop)]
+
 use crate::dim::Matrix;
 
 /// Elements evaluated together: four f64 fill one AVX register or two SSE2
