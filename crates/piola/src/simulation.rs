@@ -55,7 +55,9 @@ where
     contact: ContactSolver<D>,
     attachments: AttachmentCoupling<D>,
     rigid_models: Vec<RigidBodyModel<D>>,
-    /// Rigid bodies that some joint connects.
+    /// Rigid bodies that some joint or attachment connects: their
+    /// acceleration is not the free-flight one, so the position update
+    /// leaves out its ballistic `-a dt^2 / 2` correction for them.
     jointed: Vec<bool>,
     backup: State<D>,
 }

@@ -206,6 +206,21 @@ where
         )
     }
 
+    /// Adds a static ground named "ground": the half-space below the plane
+    /// through the origin with unit normal `up`.
+    pub fn add_ground(&mut self, up: Vector<D>, material: ContactMaterial) -> Result<usize> {
+        self.add_static_shape(
+            "ground",
+            Shape::HalfSpace {
+                normal: up,
+                offset: 0.0,
+            },
+            material,
+            Vector::<D>::zeros(),
+            Dim::<D>::identity_orientation(),
+        )
+    }
+
     /// Adds a joint after checking that it names two distinct rigid bodies.
     pub fn add_joint(&mut self, joint: Joint<D>) -> Result<usize> {
         self.joints.push(joint);

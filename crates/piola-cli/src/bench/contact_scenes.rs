@@ -27,16 +27,7 @@ struct Run {
 
 fn ground(model: &mut Model<3>, material: ContactMaterial) -> Result<(), String> {
     model
-        .add_static_shape(
-            "ground",
-            Shape::HalfSpace {
-                normal: Vector3::z(),
-                offset: 0.0,
-            },
-            material,
-            Vector3::zeros(),
-            Dim::<3>::identity_orientation(),
-        )
+        .add_ground(Vector3::z(), material)
         .map(|_| ())
         .map_err(|e| e.to_string())
 }

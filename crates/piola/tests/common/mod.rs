@@ -99,17 +99,5 @@ pub fn ground<const D: usize>(
 ) where
     piola::Dim<D>: piola::Spatial<D>,
 {
-    use piola::rigid::RigidSpace;
-    model
-        .add_static_shape(
-            "ground",
-            piola::geometry::Shape::HalfSpace {
-                normal: up::<D>(),
-                offset: 0.0,
-            },
-            material,
-            Vector::<D>::zeros(),
-            piola::Dim::<D>::identity_orientation(),
-        )
-        .unwrap();
+    model.add_ground(up::<D>(), material).unwrap();
 }
