@@ -5,9 +5,9 @@
 //! standard beam it cost about 40% of the Neo-Hookean force pass. This one
 //! is the textbook reduction: `x = 2^e m` with `m` in `[sqrt(1/2), sqrt(2))`,
 //! then `ln m = 2 atanh(s)` with `s = (m - 1) / (m + 1)`, `|s| < 0.172`,
-//! summed as a truncated Taylor series in `z = s^2` (the terms fall by `s^2 < 0.0295`
-//! each, so twelve terms leave a truncation error below 1e-19 of the
-//! result). Every step is a select, an integer bit operation or an IEEE
+//! summed as a truncated Taylor series in `z = s^2 < 0.0295`: after the
+//! eleven terms `2s (1 + z/3 + ... + z^10/21)` the rest is below
+//! `z^11 / 23 < 1e-18` of the result, a hundredth of an ulp. Every step is a select, an integer bit operation or an IEEE
 //! operation, so the lanes of a [`Lanes`] vectorise and each lane equals the
 //! scalar [`ln_normal`] bit for bit.
 
@@ -37,14 +37,14 @@ pub fn ln_normal(x: f64) -> f64 {
     let f = m - 1.0;
     let s = f / (2.0 + f);
     let z = s * s;
-    // t = 2 (z/3 + z^2/5 + ... + z^12/25), so ln m = 2s + s t = f - s (f - t).
+    // t = 2 (z/3 + z^2/5 + ... + z^10/21), so ln m = 2s + s t = f - s (f - t).
     // Estrin's scheme: pairs, then pairs of pairs in z^2, z^4, z^8, four
-    // dependent steps where Horner's rule takes eleven.
+    // dependent steps where Horner's rule takes nine.
     let c = |k: usize| 2.0 / (2 * k + 3) as f64;
     let (z2, z4) = (z * z, (z * z) * (z * z));
     let pair = |k: usize| c(k) + c(k + 1) * z;
     let quad = |k: usize| pair(k) + pair(k + 2) * z2;
-    let series = (quad(0) + quad(4) * z4) + quad(8) * (z4 * z4);
+    let series = (quad(0) + quad(4) * z4) + pair(8) * (z4 * z4);
     let t = series * z;
     exponent * std::f64::consts::LN_2 + (f - s * (f - t))
 }
