@@ -1,15 +1,10 @@
 //! The `piola` command-line tool.
 
 mod bench;
-mod binary;
-mod checkpoint;
 mod demo;
-mod energy_plot;
-mod frame_record;
 mod info;
 mod materials;
 mod mesh;
-mod preview;
 mod progress;
 mod render_command;
 mod run;

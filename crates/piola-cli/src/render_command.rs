@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
+use piola::recorder::write_pictures;
 use piola::scene::SceneFile;
 
-use crate::{preview, run};
+use crate::run;
 
 pub fn run(dir: &Path) -> Result<String, String> {
     let scene = run::manifest_scene(dir)?;
@@ -14,11 +15,11 @@ pub fn run(dir: &Path) -> Result<String, String> {
     match file.dimension() {
         2 => {
             let built = file.build::<2>().map_err(|e| e.to_string())?;
-            preview::write(dir, &built.model, &built.render, rate)
+            write_pictures(dir, &built.model, &built.render, rate)
         }
         3 => {
             let built = file.build::<3>().map_err(|e| e.to_string())?;
-            preview::write(dir, &built.model, &built.render, rate)
+            write_pictures(dir, &built.model, &built.render, rate)
         }
         d => Err(format!("{}: dimension {d} must be 2 or 3", scene.display())),
     }

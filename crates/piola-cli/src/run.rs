@@ -10,14 +10,12 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use clap::Args;
-use piola::io::series::FrameSeries;
+use piola::recorder::checkpoint::{self, Checkpoint};
+use piola::recorder::{self, Recorder, MANIFEST};
 use piola::scene::{Run, SceneFile};
 use piola::{Dim, Spatial};
 
-use crate::checkpoint::{self, Checkpoint};
-use crate::frame_record::FrameRecord;
 use crate::progress::Progress;
-use crate::{energy_plot, preview};
 
 #[derive(Args)]
 pub struct RunArgs {
@@ -48,9 +46,6 @@ pub struct RunOutcome {
     pub text: String,
     pub interrupted: bool,
 }
-
-/// The manifest `piola render DIR` reads to rebuild the scene.
-pub const MANIFEST: &str = "run.json";
 
 pub fn run(args: &RunArgs) -> Result<RunOutcome, String> {
     let mut file = SceneFile::load(&args.scene).map_err(|e| e.to_string())?;
@@ -106,9 +101,8 @@ where
         total = total.min(n);
     }
     let mut sim = Run::new(built).map_err(|e| format!("{}: {e}", file.path.display()))?;
-    let io_error = |e: std::io::Error| format!("{}: {e}", out.display());
 
-    let (mut series, mut record) = if args.resume.is_some() {
+    let mut recorder = if args.resume.is_some() {
         let saved = checkpoint::load::<D>(out, &sim.model)?;
         if saved.frame > total {
             return Err(format!(
@@ -118,20 +112,12 @@ where
             ));
         }
         sim.resume_at(saved.state, saved.warm_start, saved.frame, saved.steps);
-        (
-            FrameSeries::resume(out, sim.frame + 1).map_err(io_error)?,
-            FrameRecord::resume(out, &sim.model, sim.frame + 1).map_err(io_error)?,
-        )
+        Recorder::resume(out, &sim.model, sim.frame + 1)?
     } else {
-        clear_stale_outputs(out).map_err(io_error)?;
-        let mut series = FrameSeries::create(out).map_err(io_error)?;
-        let mut record = FrameRecord::create(out, &sim.model).map_err(io_error)?;
+        let mut recorder = Recorder::create(out, &sim.model)?;
         write_manifest(out, &file.path, D)?;
-        series
-            .write_frame(&sim.model, &sim.state, sim.steps, sim.max_penetration)
-            .map_err(io_error)?;
-        record.append(&sim.state).map_err(io_error)?;
-        (series, record)
+        recorder.record(&sim.model, &sim.state, sim.steps, sim.max_penetration)?;
+        recorder
     };
 
     let stop = Arc::new(AtomicBool::new(false));
@@ -158,10 +144,7 @@ where
             ));
             break;
         }
-        series
-            .write_frame(&sim.model, &sim.state, sim.steps, sim.max_penetration)
-            .map_err(io_error)?;
-        record.append(&sim.state).map_err(io_error)?;
+        recorder.record(&sim.model, &sim.state, sim.steps, sim.max_penetration)?;
         if args.checkpoint_every.is_some_and(|n| sim.frame % n == 0) {
             save_checkpoint(out, &sim)?;
         }
@@ -172,7 +155,7 @@ where
     if interrupted || args.checkpoint_every.is_some() {
         save_checkpoint(out, &sim)?;
     }
-    energy_plot::write(out)?;
+    recorder.finish()?;
     if let Some(message) = failure {
         return Err(message);
     }
@@ -183,12 +166,12 @@ where
         sim.state.time,
         start.elapsed().as_secs_f64(),
         out.display(),
-        series.frame_count(),
-        crate::frame_record::FILE_NAME,
+        recorder.frame_count(),
+        recorder::FRAME_RECORD,
     );
     if args.render {
         text.push('\n');
-        text.push_str(&preview::write(
+        text.push_str(&recorder::write_pictures(
             out,
             &sim.model,
             &render_options,
@@ -220,33 +203,6 @@ where
         },
     )
     .map_err(|e| format!("{}: {e}", out.join(checkpoint::FILE_NAME).display()))
-}
-
-/// Before a fresh run in a used directory: removes what an earlier run left
-/// that this one might not overwrite (frames past its own count, pictures)
-/// or that would mislead (a checkpoint of the earlier run).
-fn clear_stale_outputs(out: &Path) -> std::io::Result<()> {
-    for name in [checkpoint::FILE_NAME, "preview.png", "preview.gif"] {
-        match std::fs::remove_file(out.join(name)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
-            _ => {}
-        }
-    }
-    let Ok(entries) = std::fs::read_dir(out.join("frames")) else {
-        return Ok(());
-    };
-    for entry in entries {
-        let path = entry?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        // Only files named like our frames, `NNNNN.vtu`.
-        let is_frame = name.len() == 9
-            && name.ends_with(".vtu")
-            && name[..5].bytes().all(|b| b.is_ascii_digit());
-        if is_frame {
-            std::fs::remove_file(path)?;
-        }
-    }
-    Ok(())
 }
 
 fn write_manifest(out: &Path, scene: &Path, dimension: usize) -> Result<(), String> {

@@ -16,6 +16,7 @@ pub mod io;
 pub mod linalg;
 pub mod material;
 pub mod mesh_gen;
+pub mod recorder;
 pub mod render;
 pub mod rigid;
 pub mod scenarios;

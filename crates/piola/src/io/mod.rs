@@ -1,8 +1,10 @@
 //! Readers and writers: simulation output (VTK frames and series), volume
 //! mesh formats (Gmsh, TetGen, VTK XML and legacy, MEDIT) through one
 //! [`VolumeMesh`], and closed surfaces (OBJ, STL) for the mesher.
-//! Choosing a format by file extension is in [`mesh_file`].
+//! Choosing a format by file extension is in [`mesh_file`]; [`binary`] is
+//! the exact little-endian encoding of checkpoints and the frame record.
 
+pub mod binary;
 mod gmsh;
 mod medit;
 pub mod mesh_file;

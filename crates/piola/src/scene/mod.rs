@@ -40,7 +40,7 @@ pub use rigid::{
     AngularSpec, BallSpec, BoxShapeSpec, KindSpec, MeshShapeSpec, OrientationSpec, PlaneSpec,
     PolygonShapeSpec, RigidBodySpec, RoundSpec, ShapeSpec,
 };
-pub use run::{FrameSchedule, Run};
+pub use run::{equal_steps, FrameSchedule, Run};
 pub use settings::{ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings};
 pub use vector::VectorSpec;
 

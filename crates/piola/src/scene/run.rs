@@ -50,6 +50,14 @@ fn whole_steps(x: f64) -> usize {
     (x * (1.0 - COUNT_ROUNDING)).ceil().max(1.0) as usize
 }
 
+/// The fewest equal steps no longer than `max_step` that cover `length`:
+/// their count and their length (a ratio within `COUNT_ROUNDING` of an
+/// integer counts as that integer, so 1 s in steps of 0.01 s is 100 steps).
+pub fn equal_steps(length: f64, max_step: f64) -> (usize, f64) {
+    let count = whole_steps(length / max_step);
+    (count, length / count as f64)
+}
+
 /// A built scene being run: model, state, frame schedule and the world
 /// stepper ([`crate::Simulation`]: rigid bodies, contact, deformables).
 pub struct Run<const D: usize>
@@ -128,22 +136,31 @@ where
         &self.world
     }
 
-    /// Integrates the next frame in equal steps; returns the steps taken.
-    /// Fails on a non-finite state or a failed implicit step.
-    pub fn advance_frame(&mut self) -> Result<usize> {
-        let length = self.schedule.frame_length(self.frame + 1);
-        let dt = match (self.step, &self.world.integrator) {
+    /// The longest step the scene allows: implicit, its `dt`; explicit, the
+    /// CFL-stable step of the deformables, never above `dt`.
+    pub fn max_step(&self) -> f64 {
+        match (self.step, &self.world.integrator) {
             (StepPolicy::Stable { max_dt }, DeformableIntegrator::Explicit(integrator)) => {
                 stable_time_step(&self.model, integrator.cfl).min(max_dt)
             }
             (StepPolicy::Fixed(dt), _) => dt,
             (StepPolicy::Stable { max_dt }, _) => max_dt,
-        };
-        let steps = whole_steps(length / dt);
+        }
+    }
+
+    /// One world step of `dt`, outside the frame schedule: the frame and
+    /// step counters are left alone. A failed step leaves the state as it was.
+    pub fn step(&mut self, dt: f64) -> Result<()> {
+        self.world.step(&self.model, &mut self.state, dt)
+    }
+
+    /// Integrates the next frame in equal steps; returns the steps taken.
+    /// Fails on a non-finite state or a failed implicit step.
+    pub fn advance_frame(&mut self) -> Result<usize> {
+        let (steps, dt) = equal_steps(self.schedule.frame_length(self.frame + 1), self.max_step());
         self.max_penetration = 0.0;
         for _ in 0..steps {
-            self.world
-                .step(&self.model, &mut self.state, length / steps as f64)?;
+            self.step(dt)?;
             self.max_penetration = self.max_penetration.max(self.world.max_penetration());
         }
         self.frame += 1;

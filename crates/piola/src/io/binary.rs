@@ -3,8 +3,8 @@
 
 use std::io::{self, Read, Write};
 
-use piola::rigid::{RigidBodyState, RigidSpace};
-use piola::{Dim, Spatial, Vector};
+use crate::dim::{Dim, Spatial, Vector};
+use crate::rigid::{RigidBodyState, RigidSpace};
 
 pub fn write_u64(w: &mut impl Write, v: u64) -> io::Result<()> {
     w.write_all(&v.to_le_bytes())

@@ -1,25 +1,25 @@
 //! `frames.bin`: the node positions and element activations and the rigid
-//! body states of every output frame, exact f64 bits, for `piola render`. Rendering from it instead of
-//! re-reading the `.vtu` frames needs no VTK parser, keeps positions exact,
-//! is about a quarter of the size of the ASCII frames, and pairs with the
-//! Model rebuilt from the scene (materials and connectivity), which the
-//! renderer needs anyway for the von Mises stress.
+//! body states of every output frame, exact f64 bits, which the pictures
+//! are drawn from (at the end of a run, or later by `piola render`).
+//! Rendering from it instead of re-reading the `.vtu` frames needs no VTK
+//! parser, keeps positions exact, is about a quarter of the size of the
+//! ASCII frames, and pairs with the Model (materials and connectivity),
+//! which the renderer needs anyway for the von Mises stress.
 //!
 //! Layout (little-endian): tag `PIOLAFR2`, D, body count, per body node and
 //! element counts, rigid body count; then per frame its time, per body its
 //! positions and activations, and per rigid body its state (position,
-//! orientation, velocity, angular momentum). Every frame has the same size, so a resumed run truncates
-//! the record to the frames it keeps.
+//! orientation, velocity, angular momentum). Every frame has the same
+//! size, so a resumed run truncates the record to the frames it keeps.
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, BufReader, BufWriter, Seek, SeekFrom, Write};
 use std::path::Path;
 
-use piola::deformable::DeformableState;
-use piola::world::{Model, State};
-use piola::{Dim, Spatial, Vector};
-
-use crate::binary::*;
+use crate::deformable::DeformableState;
+use crate::dim::{Dim, Spatial, Vector};
+use crate::io::binary::*;
+use crate::world::{Model, State};
 
 const TAG: &[u8; 8] = b"PIOLAFR2";
 pub const FILE_NAME: &str = "frames.bin";

@@ -13,11 +13,10 @@ use std::fs::{self, File};
 use std::io::{self, BufReader, BufWriter, Write};
 use std::path::Path;
 
-use piola::deformable::DeformableState;
-use piola::world::{Model, State};
-use piola::{Dim, Spatial, Vector};
-
-use crate::binary::*;
+use crate::deformable::DeformableState;
+use crate::dim::{Dim, Spatial, Vector};
+use crate::io::binary::*;
+use crate::world::{Model, State};
 
 const TAG: &[u8; 8] = b"PIOLACK2";
 pub const FILE_NAME: &str = "checkpoint.bin";

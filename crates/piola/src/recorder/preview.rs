@@ -8,12 +8,11 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use piola::render::{render, scene_bounds, write_png, Camera, Image, RenderSettings, StressRange};
-use piola::scene::RenderOptions;
-use piola::world::{Model, State};
-use piola::{Dim, Spatial, Vector};
-
-use crate::frame_record;
+use super::frame_record;
+use crate::dim::{Dim, Spatial, Vector};
+use crate::render::{render, scene_bounds, write_png, Camera, Image, RenderSettings, StressRange};
+use crate::scene::RenderOptions;
+use crate::world::{Model, State};
 
 /// The automatic camera is framed for this fraction of the picture's width:
 /// the colour bar takes part of the right edge.
@@ -68,10 +67,10 @@ where
     }
     let draw = |s: &State<D>| render(model, s, &settings).map_err(|e| e.to_string());
 
-    let png = dir.join("preview.png");
+    let png = dir.join(super::PREVIEW_PNG);
     write_png(&png, &draw(last)?).map_err(|e| format!("{}: {e}", png.display()))?;
 
-    let gif_path = dir.join("preview.gif");
+    let gif_path = dir.join(super::PREVIEW_GIF);
     let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", gif_path.display());
     let (w, h) = (options.width as u16, options.height as u16);
     let file = File::create(&gif_path).map_err(|e| fail(&e))?;
