@@ -640,3 +640,107 @@ fn bad_polygons_are_errors_at_their_json_path() {
     assert_eq!(e.path, "rigid_bodies[0].shape.mesh", "{e}");
     assert!(e.message.starts_with("mesh shapes are 3D only"), "{e}");
 }
+
+#[test]
+fn an_inline_surface_is_the_same_body_as_its_file_and_angles_and_momenta_come_exactly() {
+    // scenes/meshes/octahedron.obj inline (OBJ indices are 1-based).
+    let octahedron = r#""vertices": [[0.1, 0, 0], [-0.1, 0, 0], [0, 0.1, 0], [0, -0.1, 0], [0, 0, 0.1], [0, 0, -0.1]],
+        "faces": [[0, 2, 4], [0, 5, 2], [0, 4, 3], [0, 3, 5], [1, 4, 2], [1, 2, 5], [1, 3, 4], [1, 5, 3]]"#;
+    let scene = |mesh: &str, pose: &str| {
+        format!(
+            r#"{{ "settings": {{ "dimension": 3, "duration": 1, "frame_rate": 10, "dt": 0.01,
+                  "integrator": {{ "explicit": {{}} }} }},
+                "rigid_bodies": [ {{ "name": "gem", "density": 1000, "position": [1, 2, 3], {pose}
+                  "shape": {{ "mesh": {{ {mesh}, "resolution": 0.02 }} }} }} ] }}"#
+        )
+    };
+    let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/x.json");
+    let build = |text: &str| {
+        SceneFile::parse(text, &scene_path)
+            .unwrap()
+            .build::<3>()
+            .unwrap()
+    };
+    let pose = r#""orientation": { "axis": [0, 0, 1], "radians": 0.3 }, "angular_momentum": [1e-3, -2e-3, 5e-4],"#;
+    let from_file = build(&scene(r#""file": "meshes/octahedron.obj""#, pose));
+    let inline = build(&scene(octahedron, pose));
+    let (a, b) = (
+        &from_file.model.rigid_bodies[0],
+        &inline.model.rigid_bodies[0],
+    );
+    assert_eq!(a.model, b.model);
+    assert_eq!(from_file.state, inline.state);
+    // The same collider (signed distance grid, samples, material).
+    assert!(a.collider == b.collider);
+    // The angle in radians is taken as given (from_axis_angle of exactly
+    // 0.3) and the angular momentum is the state's, bit for bit.
+    let expected = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), 0.3);
+    assert_eq!(inline.state.rigid[0].orientation, expected);
+    assert_eq!(
+        inline.state.rigid[0].angular_momentum,
+        nalgebra::Vector3::new(1e-3, -2e-3, 5e-4)
+    );
+
+    // 2D: an angle in radians and a scalar angular momentum, exactly.
+    let text = rigid_scene_2d(
+        0.01,
+        1.0,
+        r#"{ "shape": { "box": { "size": [0.2, 0.1] } }, "density": 500,
+             "orientation": { "radians": 0.1 }, "angular_momentum": -0.25 }"#,
+    );
+    let built = parse(&text).build::<2>().unwrap();
+    assert_eq!(built.state.rigid[0].orientation, 0.1);
+    assert_eq!(built.state.rigid[0].angular_momentum, -0.25);
+}
+
+#[test]
+fn inline_surfaces_angles_and_momenta_refuse_ambiguous_input_at_their_path() {
+    let error = |body: &str| {
+        parse(&rigid_scene_2d(0.01, 1.0, body).replace(r#""dimension": 2"#, r#""dimension": 3"#))
+            .build::<3>()
+            .unwrap_err()
+    };
+    let cases = [
+        (
+            r#"{ "shape": { "mesh": { "file": "x.obj", "vertices": [[0, 0, 0]], "faces": [[0, 0, 0]], "resolution": 0.01 } }, "density": 1 }"#,
+            "rigid_bodies[0].shape.mesh",
+            "give the surface as a file, or inline as vertices and faces",
+        ),
+        (
+            r#"{ "shape": { "mesh": { "vertices": [[0, 0, 0]], "resolution": 0.01 } }, "density": 1 }"#,
+            "rigid_bodies[0].shape.mesh",
+            "give the surface as a file, or inline as vertices and faces",
+        ),
+        // An open surface (one triangle) is refused by the surface checks.
+        (
+            r#"{ "shape": { "mesh": { "vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "faces": [[0, 1, 2]], "resolution": 0.01 } }, "density": 1 }"#,
+            "rigid_bodies[0].shape.mesh",
+            "",
+        ),
+        (
+            r#"{ "shape": { "ball": { "radius": 1 } }, "density": 1, "angular_velocity": [0, 0, 1], "angular_momentum": [0, 0, 1] }"#,
+            "rigid_bodies[0].angular_momentum",
+            "give angular_velocity or angular_momentum, not both",
+        ),
+        (
+            r#"{ "shape": { "ball": { "radius": 1 } }, "kind": "kinematic", "angular_momentum": [0, 0, 1] }"#,
+            "rigid_bodies[0].angular_momentum",
+            "a kinematic body turns with its angular_velocity",
+        ),
+        (
+            r#"{ "shape": { "ball": { "radius": 1 } }, "kind": "static", "angular_momentum": [0, 0, 1] }"#,
+            "rigid_bodies[0].kind",
+            "a static body never moves",
+        ),
+        (
+            r#"{ "shape": { "ball": { "radius": 1 } }, "density": 1, "orientation": { "axis": [0, 0, 1], "degrees": 10, "radians": 0.1 } }"#,
+            "rigid_bodies[0].orientation.radians",
+            "give degrees or radians, not both",
+        ),
+    ];
+    for (body, path, message) in cases {
+        let e = error(body);
+        assert_eq!(e.path, path, "{body}: {e}");
+        assert!(e.message.starts_with(message), "{body}: {e}");
+    }
+}

@@ -1,6 +1,6 @@
 //! Rigid bodies in scene files: shape (a primitive, a closed surface mesh
-//! file in 3D or a polygon in 2D), density or mass, pose, velocities, kind
-//! and contact material.
+//! in 3D, from a file or inline, or a polygon in 2D), density or mass,
+//! pose, velocities, kind and contact material.
 
 use std::path::{Path, PathBuf};
 
@@ -51,6 +51,11 @@ pub struct RigidBodySpec {
     /// kinematic body keeps it.
     #[serde(default)]
     pub angular_velocity: Option<AngularSpec>,
+    /// Dynamic bodies, instead of `angular_velocity`: the initial angular
+    /// momentum about the centre of mass in world axes (kg m^2/s; a number
+    /// in 2D, a vector in 3D), which is the body's state itself.
+    #[serde(default)]
+    pub angular_momentum: Option<AngularSpec>,
     /// A name from `contact_materials` or `{restitution, friction}`
     /// (default restitution 0, friction 0.5).
     #[serde(default)]
@@ -84,7 +89,7 @@ pub enum ShapeSpec {
     /// Half-space whose boundary passes through the body's position, solid
     /// on the side opposite `normal` (static or kinematic bodies only).
     Plane(PlaneSpec),
-    /// 3D: a closed surface from an `.obj` or `.stl` file.
+    /// 3D: a closed triangle surface, from an `.obj` or `.stl` file or inline.
     Mesh(MeshShapeSpec),
     /// 2D: a simple closed polygon, possibly non-convex.
     Polygon(PolygonShapeSpec),
@@ -120,8 +125,17 @@ pub struct PlaneSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MeshShapeSpec {
-    /// Path relative to the scene file; the file's origin is placed at `position`.
-    pub file: PathBuf,
+    /// An `.obj` or `.stl` file, path relative to the scene file; or give
+    /// `vertices` and `faces`. The surface's origin is placed at `position`.
+    #[serde(default)]
+    pub file: Option<PathBuf>,
+    /// The surface inline: its corners `[x, y, z]` in object coordinates.
+    #[serde(default)]
+    pub vertices: Option<Vec<[f64; 3]>>,
+    /// The surface inline: its triangles as three 0-based indices into
+    /// `vertices`, counter-clockwise seen from outside.
+    #[serde(default)]
+    pub faces: Option<Vec<[u32; 3]>>,
     /// Spacing (m) of the signed distance grid the collisions read.
     pub resolution: f64,
 }
@@ -139,8 +153,8 @@ pub struct PolygonShapeSpec {
     pub resolution: f64,
 }
 
-/// An orientation: `degrees` counter-clockwise in 2D; in 3D `degrees` about
-/// `axis`, or a unit `quaternion` `[w, x, y, z]`.
+/// An orientation: an angle (`degrees` or `radians`) counter-clockwise in
+/// 2D; in 3D an angle about `axis`, or a unit `quaternion` `[w, x, y, z]`.
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OrientationSpec {
@@ -148,6 +162,10 @@ pub struct OrientationSpec {
     pub axis: Option<VectorSpec>,
     #[serde(default)]
     pub degrees: Option<f64>,
+    /// The angle in radians, instead of `degrees` (taken as given, with no
+    /// conversion to round).
+    #[serde(default)]
+    pub radians: Option<f64>,
     #[serde(default)]
     pub quaternion: Option<[f64; 4]>,
 }
@@ -192,6 +210,23 @@ impl RigidBodySpec {
         let omega = match &self.angular_velocity {
             Some(w) => w.build::<D>(&format!("{path}.angular_velocity"))?,
             None => Dim::<D>::angular_zero(),
+        };
+        let momentum_path = format!("{path}.angular_momentum");
+        let angular_momentum = match &self.angular_momentum {
+            Some(_) if self.angular_velocity.is_some() => {
+                return Err(at(
+                    momentum_path,
+                    "give angular_velocity or angular_momentum, not both",
+                ))
+            }
+            Some(_) if self.kind == KindSpec::Kinematic => {
+                return Err(at(
+                    momentum_path,
+                    "a kinematic body turns with its angular_velocity; angular_momentum is for dynamic bodies",
+                ))
+            }
+            Some(l) => Some(l.build::<D>(&momentum_path)?),
+            None => None,
         };
         let dynamic = self.kind == KindSpec::Dynamic;
         let density = self.density_or_mass(dynamic, &path)?;
@@ -255,14 +290,20 @@ impl RigidBodySpec {
         match self.kind {
             KindSpec::Dynamic => {
                 state.velocity = velocity;
-                state.set_angular_velocity(&body_model, &omega);
+                match angular_momentum {
+                    Some(l) => state.angular_momentum = l,
+                    None => state.set_angular_velocity(&body_model, &omega),
+                }
             }
             KindSpec::Kinematic => state.velocity = velocity,
             KindSpec::Static => {
-                if self.velocity.is_some() || self.angular_velocity.is_some() {
+                if self.velocity.is_some()
+                    || self.angular_velocity.is_some()
+                    || angular_momentum.is_some()
+                {
                     return Err(at(
                         format!("{path}.kind"),
-                        "a static body never moves; leave velocity and angular_velocity out or make it kinematic",
+                        "a static body never moves; leave velocity, angular_velocity and angular_momentum out or make it kinematic",
                     ));
                 }
             }
@@ -416,7 +457,9 @@ where
 }
 
 impl MeshShapeSpec {
-    /// The body bounded by the file's closed triangle mesh.
+    /// The body bounded by the closed triangle mesh of the file or given
+    /// inline; the surface's errors are reported at the file, or at the
+    /// shape for an inline surface (they name the vertex or face).
     fn build(
         &self,
         density: Option<Density>,
@@ -424,9 +467,26 @@ impl MeshShapeSpec {
         scene_dir: &Path,
         path: &str,
     ) -> LocatedResult<SurfaceBody<3>> {
-        let file_path = format!("{path}.file");
-        let surface =
-            read_surface_mesh(&scene_dir.join(&self.file)).map_err(|e| engine_at(&file_path, e))?;
+        let (surface, geometry_path) = match (&self.file, &self.vertices, &self.faces) {
+            (Some(file), None, None) => {
+                let file_path = format!("{path}.file");
+                let surface = read_surface_mesh(&scene_dir.join(file))
+                    .map_err(|e| engine_at(&file_path, e))?;
+                (surface, file_path)
+            }
+            (None, Some(vertices), Some(faces)) => {
+                let vertices = vertices.iter().map(|&v| Vector::<3>::from(v)).collect();
+                let faces = faces.iter().flatten().copied().collect();
+                let surface = SurfaceMesh::new(vertices, faces).map_err(|e| engine_at(path, e))?;
+                (surface, path.to_string())
+            }
+            _ => {
+                return Err(at(
+                    path,
+                    "give the surface as a file, or inline as vertices and faces",
+                ))
+            }
+        };
         let triangles: Vec<[usize; 3]> = surface
             .faces()
             .chunks(3)
@@ -439,7 +499,7 @@ impl MeshShapeSpec {
             self.resolution,
             material,
             path,
-            &file_path,
+            &geometry_path,
         )
     }
 }
@@ -492,30 +552,38 @@ impl OrientationSpec {
     where
         Dim<D>: Spatial<D>,
     {
-        let degrees = |d: f64| -> LocatedResult<f64> {
-            if d.is_finite() {
-                Ok(d.to_radians())
-            } else {
-                Err(at(format!("{path}.degrees"), "must be finite"))
+        // The angle in radians, if one is given.
+        let angle = match (self.degrees, self.radians) {
+            (Some(_), Some(_)) => {
+                return Err(at(
+                    format!("{path}.radians"),
+                    "give degrees or radians, not both",
+                ))
             }
+            (Some(d), None) if d.is_finite() => Some(d.to_radians()),
+            (None, Some(r)) if r.is_finite() => Some(r),
+            (Some(_), None) => return Err(at(format!("{path}.degrees"), "must be finite")),
+            (None, Some(_)) => return Err(at(format!("{path}.radians"), "must be finite")),
+            (None, None) => None,
         };
         if D == 2 {
             if self.axis.is_some() || self.quaternion.is_some() {
-                return Err(at(path, "a 2D orientation is an angle: give degrees only"));
+                return Err(at(
+                    path,
+                    "a 2D orientation is an angle: give degrees or radians only",
+                ));
             }
-            let angle = degrees(
-                self.degrees
-                    .ok_or_else(|| at(path, "a 2D orientation needs degrees"))?,
-            )?;
+            let angle =
+                angle.ok_or_else(|| at(path, "a 2D orientation needs degrees or radians"))?;
             return Ok(Dim::<D>::orientation_from_fn(|_| angle));
         }
-        let q = match (&self.axis, self.degrees, &self.quaternion) {
-            (Some(axis), Some(d), None) => {
+        let q = match (&self.axis, angle, &self.quaternion) {
+            (Some(axis), Some(angle), None) => {
                 let a: Vector3<f64> = axis.to::<3>(&format!("{path}.axis"))?;
                 if a.norm() == 0.0 {
                     return Err(at(format!("{path}.axis"), "axis is zero"));
                 }
-                UnitQuaternion::from_axis_angle(&Unit::new_normalize(a), degrees(d)?)
+                UnitQuaternion::from_axis_angle(&Unit::new_normalize(a), angle)
             }
             (None, None, Some([w, x, y, z])) => {
                 let q = Quaternion::new(*w, *x, *y, *z);
@@ -529,12 +597,10 @@ impl OrientationSpec {
                 }
                 UnitQuaternion::new_normalize(q)
             }
-            _ => {
-                return Err(at(
-                    path,
-                    "a 3D orientation is axis and degrees, or a quaternion [w, x, y, z]",
-                ))
-            }
+            _ => return Err(at(
+                path,
+                "a 3D orientation is an axis and degrees or radians, or a quaternion [w, x, y, z]",
+            )),
         };
         let wxyz = [q.w, q.i, q.j, q.k];
         Ok(Dim::<D>::orientation_from_fn(|i| wxyz[i]))
