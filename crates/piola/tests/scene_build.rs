@@ -744,3 +744,21 @@ fn inline_surfaces_angles_and_momenta_refuse_ambiguous_input_at_their_path() {
         assert!(e.message.starts_with(message), "{body}: {e}");
     }
 }
+
+#[test]
+fn explicit_deformables_bound_the_step_of_rigid_bodies_without_dt() {
+    // No dt: the world steps at the deformables' CFL step; rigid bodies
+    // alone would have no bound (the corpus case rigid-without-dt.json).
+    let text = scene_2d(
+        r#"{ "material": "gel", "mesh": { "rectangle": { "size": [0.2, 0.1], "cells": [4, 2] } } } ],
+            "rigid_bodies": [ { "shape": { "ball": { "radius": 0.05 } }, "density": 500,
+                                "position": [1, 1] } "#,
+    )
+    .replace(r#""dt": 0.01,"#, "")
+    .replace(r#"{ "implicit": {} }"#, r#"{ "explicit": {} }"#);
+    let built = parse(&text).build::<2>().unwrap();
+    let stable = piola::integrator::stable_time_step(&built.model, 0.5);
+    let run = piola::scene::Run::new(built).unwrap();
+    assert_eq!(run.max_step(), stable);
+    assert!(stable.is_finite() && stable > 0.0);
+}

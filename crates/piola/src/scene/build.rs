@@ -167,10 +167,12 @@ impl SceneFile {
             };
             body.add_to::<D>(i, &name, material, &self.directory(), &mut model)?;
         }
-        if !model.rigid_bodies.is_empty() && dt.is_none() {
+        // Deformable bodies bound the world step (explicit: their CFL step;
+        // implicit: dt, required below); rigid bodies alone do not.
+        if model.deformables.is_empty() && dt.is_none() {
             return Err(at(
                 "settings.dt",
-                "a scene with rigid bodies needs a time step dt (the longest step of the world)",
+                "a scene of rigid bodies alone needs a time step dt (the longest step of the world)",
             ));
         }
         let at_rest = model.initial_state();
