@@ -15,6 +15,7 @@ where
     /// The index of deformable body `body` (an index or a name).
     pub fn body(&self, body: &Bound<'_, PyAny>) -> PyResult<usize> {
         let names: Vec<&str> = self
+            .run
             .model
             .deformables
             .iter()
@@ -25,6 +26,7 @@ where
 
     pub fn rigid(&self, body: &Bound<'_, PyAny>) -> PyResult<usize> {
         let names: Vec<&str> = self
+            .run
             .model
             .rigid_bodies
             .iter()

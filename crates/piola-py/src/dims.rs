@@ -1,7 +1,7 @@
 //! What differs between 2D and 3D at the Python boundary: orientations and
-//! angular quantities as flat lists of f64, rigid shapes from their sizes.
+//! angular quantities as flat lists of f64.
 
-use piola::dim::{Dim, Spatial, Vector};
+use piola::dim::{Dim, Spatial};
 use piola::rigid::{RigidBodyState, RigidSpace};
 
 type Orientation<const D: usize> = <Dim<D> as RigidSpace<D>>::Orientation;
@@ -78,11 +78,6 @@ impl PyDim<3> for Dim<3> {
             _ => None,
         }
     }
-}
-
-/// A vector of D components from a slice, `None` for a wrong length.
-pub fn vector<const D: usize>(values: &[f64]) -> Option<Vector<D>> {
-    (values.len() == D).then(|| Vector::<D>::from_column_slice(values))
 }
 
 /// Orientation components of a rigid state (see [`PyDim::orientation_to`]).

@@ -8,13 +8,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use piola::contact::ContactBody;
-
-use piola::scene::SceneFile;
+use piola::recorder::{write_pictures, Recorder};
+use piola::scene::{equal_steps, FrameSchedule, SceneFile};
 
 use crate::arrays::{assign_vectors, flatten, float_array, matrix, value_error};
 use crate::dims::{angular_of, orientation_of, set_angular, set_orientation};
-use crate::engine::{step_count, Engine};
-use crate::extras::Extras;
+use crate::engine::Engine;
 use crate::state_bytes;
 
 enum AnyEngine {
@@ -43,25 +42,82 @@ pub struct World {
     engine: AnyEngine,
 }
 
-/// Builds a world from scene text (parsed as if read from `origin`) plus
-/// the rigid bodies and contact of `extras`.
-fn build(text: &str, origin: &Path, extras: &Extras) -> PyResult<World> {
+/// Builds a world from scene text, parsed as if read from `origin`.
+fn build(text: &str, origin: &Path) -> PyResult<World> {
     let file = SceneFile::parse(text, origin).map_err(|e| value_error(e.to_string()))?;
-    from_file(&file, extras)
+    from_file(&file)
 }
 
-fn from_file(file: &SceneFile, extras: &Extras) -> PyResult<World> {
+fn from_file(file: &SceneFile) -> PyResult<World> {
     let engine = match file.dimension() {
         2 => {
             let built = file.build::<2>().map_err(|e| value_error(e.to_string()))?;
-            AnyEngine::D2(Box::new(Engine::new(built, extras).map_err(value_error)?))
+            AnyEngine::D2(Box::new(Engine::new(built).map_err(value_error)?))
         }
         _ => {
             let built = file.build::<3>().map_err(|e| value_error(e.to_string()))?;
-            AnyEngine::D3(Box::new(Engine::new(built, extras).map_err(value_error)?))
+            AnyEngine::D3(Box::new(Engine::new(built).map_err(value_error)?))
         }
     };
     Ok(World { engine })
+}
+
+/// `World.run` with outputs: frame 0 (the current state), then frame by
+/// frame as `piola run` steps a scene: frame k ends at `min(k / frame_rate,
+/// duration)` after the start and is integrated in the fewest equal steps
+/// no longer than `dt`. The step count and the deepest penetration of the
+/// frame's steps go into `stats.csv` as the CLI writes them. After a failed
+/// step or callback the finished frames' outputs and `energy.svg` are
+/// complete.
+fn run_recorded(
+    slf: &Bound<'_, World>,
+    schedule: FrameSchedule,
+    frames: usize,
+    dt: f64,
+    callback: Option<&Bound<'_, PyAny>>,
+    out: &Path,
+) -> PyResult<usize> {
+    let mut recorder = {
+        let w = slf.borrow();
+        dispatch!(&w.engine, e => {
+            let mut recorder = Recorder::create(out, &e.run.model).map_err(value_error)?;
+            recorder.record(&e.run.model, &e.run.state, 0, 0.0).map_err(value_error)?;
+            recorder
+        })
+    };
+    let mut steps = 0;
+    let mut record_frames = || -> PyResult<()> {
+        for k in 1..=frames {
+            let (count, h) = equal_steps(schedule.frame_length(k), dt);
+            let mut deepest = 0.0f64;
+            for _ in 0..count {
+                let penetration = {
+                    let mut w = slf.borrow_mut();
+                    dispatch!(&mut w.engine, e => e.step(h).map(|()| e.max_penetration()))
+                }
+                .map_err(|e| {
+                    value_error(format!(
+                        "frame {k}: {e} (outputs up to frame {} in {} are complete)",
+                        k - 1,
+                        out.display()
+                    ))
+                })?;
+                deepest = deepest.max(penetration);
+                steps += 1;
+                if let Some(cb) = callback {
+                    cb.call1((slf,))?;
+                }
+            }
+            let w = slf.borrow();
+            dispatch!(&w.engine, e => recorder.record(&e.run.model, &e.run.state, steps, deepest))
+                .map_err(value_error)?;
+        }
+        Ok(())
+    };
+    let result = record_frames();
+    // The energy plot of the frames written, also when a frame failed.
+    let plotted = recorder.finish().map_err(value_error);
+    result.and(plotted).map(|()| steps)
 }
 
 #[pymethods]
@@ -71,7 +127,7 @@ impl World {
     #[staticmethod]
     fn from_scene(path: PathBuf) -> PyResult<World> {
         let file = SceneFile::load(&path).map_err(|e| value_error(e.to_string()))?;
-        from_file(&file, &Extras::default())
+        from_file(&file)
     }
 
     /// Builds a scene given as a dict of the scene-file schema (serialised
@@ -84,15 +140,13 @@ impl World {
             .call_method1("dumps", (scene,))
             .map_err(|e| value_error(format!("the scene dict is not JSON: {e}")))?
             .extract()?;
-        build(&text, Path::new("<dict>"), &Extras::default())
+        build(&text, Path::new("<dict>"))
     }
 
-    /// Used by `piola.Model.build`: scene JSON plus rigid bodies and contact.
+    /// Used by `piola.Model.build`: the model's scene as JSON.
     #[staticmethod]
-    fn _from_parts(scene_json: &str, extras_json: &str) -> PyResult<World> {
-        let extras: Extras = serde_json::from_str(extras_json)
-            .map_err(|e| value_error(format!("rigid bodies / contact: {e}")))?;
-        build(scene_json, Path::new("<model>"), &extras)
+    fn _from_model(scene_json: &str) -> PyResult<World> {
+        build(scene_json, Path::new("<model>"))
     }
 
     /// 2 or 3.
@@ -107,13 +161,13 @@ impl World {
     /// Simulated time (s).
     #[getter]
     fn time(&self) -> f64 {
-        dispatch!(&self.engine, e => e.state.time)
+        dispatch!(&self.engine, e => e.run.state.time)
     }
 
     /// The scene's `settings.duration` (s), the default of `run`.
     #[getter]
     fn duration(&self) -> f64 {
-        dispatch!(&self.engine, e => e.duration)
+        dispatch!(&self.engine, e => e.run.schedule.duration)
     }
 
     /// The default step of `step` and `run` (s): the scene's `dt` with the
@@ -127,13 +181,13 @@ impl World {
     /// Names of the deformable bodies, in index order.
     #[getter]
     fn bodies(&self) -> Vec<String> {
-        dispatch!(&self.engine, e => e.model.deformables.iter().map(|b| b.name.clone()).collect())
+        dispatch!(&self.engine, e => e.run.model.deformables.iter().map(|b| b.name.clone()).collect())
     }
 
     /// Names of the rigid bodies, in index order.
     #[getter]
     fn rigid_bodies(&self) -> Vec<String> {
-        dispatch!(&self.engine, e => e.model.rigid_bodies.iter().map(|b| b.name.clone()).collect())
+        dispatch!(&self.engine, e => e.run.model.rigid_bodies.iter().map(|b| b.name.clone()).collect())
     }
 
     /// Advances the world by one step of `dt` seconds (default
@@ -150,16 +204,32 @@ impl World {
     /// Advances the world by `duration` seconds (default: the scene's) in
     /// equal steps no longer than `dt` (default `default_dt`), calling
     /// `callback(world)` after each step. Returns the number of steps.
-    #[pyo3(signature = (duration=None, dt=None, callback=None))]
+    ///
+    /// With `out`, writes the outputs of `piola run` into that directory
+    /// (`scene.pvd` + `frames/*.vtu`, `stats.csv`, `rigid.csv`,
+    /// `frames.bin`, `energy.svg`; with `render` also `preview.png` and
+    /// `preview.gif`), stepping frame by frame as `piola run` does: frame 0
+    /// is the current state, frame k ends `min(k / frame_rate, duration)`
+    /// after it, in the fewest equal steps no longer than `dt`. `frames`
+    /// stops after that many frames (`piola run --frames`).
+    #[pyo3(signature = (duration=None, dt=None, callback=None, out=None, frames=None, render=false))]
+    #[allow(clippy::too_many_arguments)]
     fn run(
         slf: &Bound<'_, Self>,
         duration: Option<f64>,
         dt: Option<f64>,
         callback: Option<Bound<'_, PyAny>>,
+        out: Option<PathBuf>,
+        frames: Option<usize>,
+        render: bool,
     ) -> PyResult<usize> {
-        let (duration, dt) = {
+        let (duration, dt, frame_rate) = {
             let w = slf.borrow();
-            dispatch!(&w.engine, e => (duration.unwrap_or(e.duration), dt.unwrap_or_else(|| e.default_dt())))
+            dispatch!(&w.engine, e => (
+                duration.unwrap_or(e.run.schedule.duration),
+                dt.unwrap_or_else(|| e.default_dt()),
+                e.run.schedule.frame_rate,
+            ))
         };
         if !(duration.is_finite() && duration > 0.0) {
             return Err(value_error(format!(
@@ -171,15 +241,40 @@ impl World {
                 "time step {dt} must be a positive finite number of seconds"
             )));
         }
-        let steps = step_count(duration, dt);
-        let h = duration / steps as f64;
-        for _ in 0..steps {
-            slf.borrow_mut().step(Some(h))?;
-            if let Some(cb) = &callback {
-                cb.call1((slf,))?;
+        let Some(out) = out else {
+            if frames.is_some() || render {
+                return Err(value_error(
+                    "frames and render belong to a run with outputs: give out, the output directory",
+                ));
             }
+            let (steps, h) = equal_steps(duration, dt);
+            for _ in 0..steps {
+                slf.borrow_mut().step(Some(h))?;
+                if let Some(cb) = &callback {
+                    cb.call1((slf,))?;
+                }
+            }
+            return Ok(steps);
+        };
+        if frames == Some(0) {
+            return Err(value_error("frames must be at least 1"));
+        }
+        let schedule = FrameSchedule::new(duration, frame_rate);
+        let total = frames.map_or(schedule.frame_count(), |n| n.min(schedule.frame_count()));
+        let steps = run_recorded(slf, schedule, total, dt, callback.as_ref(), &out)?;
+        if render {
+            let w = slf.borrow();
+            dispatch!(&w.engine, e => write_pictures(&out, &e.run.model, &e.render, frame_rate))
+                .map_err(value_error)?;
         }
         Ok(steps)
+    }
+
+    /// Output frames per second of `run(out=...)`: the scene's
+    /// `settings.frame_rate`.
+    #[getter]
+    fn frame_rate(&self) -> f64 {
+        dispatch!(&self.engine, e => e.run.schedule.frame_rate)
     }
 
     /// Current node positions of a deformable body (index or name), (n, D).
@@ -189,8 +284,8 @@ impl World {
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         dispatch!(&self.engine, e => {
-            let s = &e.state.deformables[e.body(body)?];
-            matrix(py, flatten(&s.positions), s.positions.len(), e.model.gravity.len())
+            let s = &e.run.state.deformables[e.body(body)?];
+            matrix(py, flatten(&s.positions), s.positions.len(), e.run.model.gravity.len())
         })
     }
 
@@ -201,8 +296,8 @@ impl World {
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         dispatch!(&self.engine, e => {
-            let s = &e.state.deformables[e.body(body)?];
-            matrix(py, flatten(&s.velocities), s.velocities.len(), e.model.gravity.len())
+            let s = &e.run.state.deformables[e.body(body)?];
+            matrix(py, flatten(&s.velocities), s.velocities.len(), e.run.model.gravity.len())
         })
     }
 
@@ -213,8 +308,8 @@ impl World {
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         dispatch!(&self.engine, e => {
-            let m = &e.model.deformables[e.body(body)?].mesh;
-            matrix(py, flatten(&m.positions), m.positions.len(), e.model.gravity.len())
+            let m = &e.run.model.deformables[e.body(body)?].mesh;
+            matrix(py, flatten(&m.positions), m.positions.len(), e.run.model.gravity.len())
         })
     }
 
@@ -225,10 +320,10 @@ impl World {
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<i64>>> {
         dispatch!(&self.engine, e => {
-            let m = &e.model.deformables[e.body(body)?].mesh;
+            let m = &e.run.model.deformables[e.body(body)?].mesh;
             let values: Vec<i64> = m.elements.iter().map(|&n| i64::from(n)).collect();
             let rows = m.element_count();
-            PyArray1::from_vec(py, values).reshape(vec![rows, e.model.gravity.len() + 1])
+            PyArray1::from_vec(py, values).reshape(vec![rows, e.run.model.gravity.len() + 1])
         })
     }
 
@@ -238,7 +333,7 @@ impl World {
         py: Python<'py>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        dispatch!(&self.engine, e => Ok(PyArray1::from_vec(py, e.model.deformables[e.body(body)?].mass.clone())))
+        dispatch!(&self.engine, e => Ok(PyArray1::from_vec(py, e.run.model.deformables[e.body(body)?].mass.clone())))
     }
 
     /// Muscle activation per element of a deformable body, (m,).
@@ -247,7 +342,7 @@ impl World {
         py: Python<'py>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        dispatch!(&self.engine, e => Ok(PyArray1::from_vec(py, e.state.deformables[e.body(body)?].activations.clone())))
+        dispatch!(&self.engine, e => Ok(PyArray1::from_vec(py, e.run.state.deformables[e.body(body)?].activations.clone())))
     }
 
     /// Overwrites the node positions of a deformable body, (n, D).
@@ -259,7 +354,7 @@ impl World {
     ) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
             let i = e.body(body)?;
-            assign_vectors(py, positions, &mut e.state.deformables[i].positions, "positions")
+            assign_vectors(py, positions, &mut e.run.state.deformables[i].positions, "positions")
         })
     }
 
@@ -272,7 +367,7 @@ impl World {
     ) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
             let i = e.body(body)?;
-            assign_vectors(py, velocities, &mut e.state.deformables[i].velocities, "velocities")
+            assign_vectors(py, velocities, &mut e.run.state.deformables[i].velocities, "velocities")
         })
     }
 
@@ -288,7 +383,7 @@ impl World {
         dispatch!(&mut self.engine, e => {
             let i = e.body(body)?;
             let array = float_array(py, activations, "activations")?;
-            let target = &mut e.state.deformables[i].activations;
+            let target = &mut e.run.state.deformables[i].activations;
             if array.shape() != [target.len()] {
                 return Err(value_error(format!(
                     "activations: shape {:?}, expected ({},)",
@@ -305,13 +400,19 @@ impl World {
         })
     }
 
+    /// Mass of a rigid body (kg; kg/m in 2D): infinite for static and
+    /// kinematic bodies.
+    fn rigid_mass(&self, body: &Bound<'_, PyAny>) -> PyResult<f64> {
+        dispatch!(&self.engine, e => Ok(e.run.model.rigid_bodies[e.rigid(body)?].model.mass))
+    }
+
     /// Position of a rigid body's centre of mass, (D,).
     fn rigid_position<'py>(
         &self,
         py: Python<'py>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        dispatch!(&self.engine, e => Ok(PyArray1::from_slice(py, e.state.rigid[e.rigid(body)?].position.as_slice())))
+        dispatch!(&self.engine, e => Ok(PyArray1::from_slice(py, e.run.state.rigid[e.rigid(body)?].position.as_slice())))
     }
 
     /// Orientation of a rigid body: `[angle]` (rad) in 2D, the unit
@@ -322,7 +423,7 @@ impl World {
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         dispatch!(&self.engine, e => {
-            let s = &e.state.rigid[e.rigid(body)?];
+            let s = &e.run.state.rigid[e.rigid(body)?];
             Ok(PyArray1::from_vec(py, orientation_of(s)))
         })
     }
@@ -333,7 +434,7 @@ impl World {
         py: Python<'py>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        dispatch!(&self.engine, e => Ok(PyArray1::from_slice(py, e.state.rigid[e.rigid(body)?].velocity.as_slice())))
+        dispatch!(&self.engine, e => Ok(PyArray1::from_slice(py, e.run.state.rigid[e.rigid(body)?].velocity.as_slice())))
     }
 
     /// World angular momentum of a rigid body about its centre of mass:
@@ -344,7 +445,7 @@ impl World {
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         dispatch!(&self.engine, e => {
-            let s = &e.state.rigid[e.rigid(body)?];
+            let s = &e.run.state.rigid[e.rigid(body)?];
             Ok(PyArray1::from_vec(py, angular_of(s)))
         })
     }
@@ -361,9 +462,9 @@ impl World {
     ) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
             let i = e.rigid(body)?;
-            let mut p = [e.state.rigid[i].position];
+            let mut p = [e.run.state.rigid[i].position];
             assign_vectors(py, position, &mut p, "position")?;
-            let mut next = e.state.rigid[i];
+            let mut next = e.run.state.rigid[i];
             next.position = p[0];
             if let Some(o) = orientation {
                 let values = float_array(py, o, "orientation")?;
@@ -371,7 +472,7 @@ impl World {
                     return Err(value_error("orientation: [angle] in 2D, a non-zero [w, x, y, z] in 3D"));
                 }
             }
-            e.state.rigid[i] = next;
+            e.run.state.rigid[i] = next;
             Ok(())
         })
     }
@@ -387,9 +488,9 @@ impl World {
     ) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
             let i = e.rigid(body)?;
-            let mut v = [e.state.rigid[i].velocity];
+            let mut v = [e.run.state.rigid[i].velocity];
             assign_vectors(py, velocity, &mut v, "velocity")?;
-            let mut next = e.state.rigid[i];
+            let mut next = e.run.state.rigid[i];
             next.velocity = v[0];
             if let Some(o) = angular_momentum {
                 let values = float_array(py, o, "angular_momentum")?;
@@ -397,35 +498,35 @@ impl World {
                     return Err(value_error("angular_momentum: 1 component in 2D, 3 in 3D"));
                 }
             }
-            e.state.rigid[i] = next;
+            e.run.state.rigid[i] = next;
             Ok(())
         })
     }
 
     /// Kinetic energy of every node and dynamic rigid body (J; J/m in 2D).
     fn kinetic_energy(&self) -> f64 {
-        dispatch!(&self.engine, e => e.model.kinetic_energy(&e.state))
+        dispatch!(&self.engine, e => e.run.model.kinetic_energy(&e.run.state))
     }
 
     /// Elastic (strain) energy of all deformable bodies.
     fn elastic_energy(&self) -> f64 {
-        dispatch!(&self.engine, e => e.model.elastic_energy(&e.state))
+        dispatch!(&self.engine, e => e.run.model.elastic_energy(&e.run.state))
     }
 
     /// Gravitational potential energy `-sum m g . x`.
     fn gravitational_energy(&self) -> f64 {
-        dispatch!(&self.engine, e => e.model.gravitational_energy(&e.state))
+        dispatch!(&self.engine, e => e.run.model.gravitational_energy(&e.run.state))
     }
 
     /// Total linear momentum, (D,).
     fn linear_momentum<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        dispatch!(&self.engine, e => PyArray1::from_slice(py, e.model.linear_momentum(&e.state).as_slice()))
+        dispatch!(&self.engine, e => PyArray1::from_slice(py, e.run.model.linear_momentum(&e.run.state).as_slice()))
     }
 
     /// Total angular momentum about the origin: (1,) = (L_z) in 2D,
     /// (3,) in 3D.
     fn angular_momentum<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        dispatch!(&self.engine, e => PyArray1::from_vec(py, e.model.angular_momentum(&e.state)))
+        dispatch!(&self.engine, e => PyArray1::from_vec(py, e.run.model.angular_momentum(&e.run.state)))
     }
 
     /// The contacts of the last step, one dict each: `kind` ("rigid" or
@@ -434,7 +535,7 @@ impl World {
     /// `gap` (negative: penetration) and `impulse` (on a).
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         dispatch!(&self.engine, e => {
-            e.sim.contacts().map(|c| {
+            e.run.world().contacts().map(|c| {
                 let d = PyDict::new(py);
                 match c.a {
                     ContactBody::Rigid(i) => {
@@ -465,14 +566,14 @@ impl World {
     /// The whole State (time, nodes, activations, rigid bodies) as bytes,
     /// every float exact; `restore_state` puts it back.
     fn save_state<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        let bytes = dispatch!(&self.engine, e => state_bytes::encode(&e.state));
+        let bytes = dispatch!(&self.engine, e => state_bytes::encode(&e.run.state));
         PyBytes::new(py, &bytes)
     }
 
     /// Restores a state from `save_state` of a world of the same shape.
     fn restore_state(&mut self, state: &[u8]) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
-            e.state = state_bytes::decode(&e.model, state).map_err(value_error)?;
+            e.run.state = state_bytes::decode(&e.run.model, state).map_err(value_error)?;
             Ok(())
         })
     }
@@ -480,10 +581,10 @@ impl World {
     fn __repr__(&self) -> String {
         dispatch!(&self.engine, e => format!(
             "World({}D, t = {} s, {} deformable and {} rigid bodies)",
-            e.model.gravity.len(),
-            e.state.time,
-            e.model.deformables.len(),
-            e.model.rigid_bodies.len()
+            e.run.model.gravity.len(),
+            e.run.state.time,
+            e.run.model.deformables.len(),
+            e.run.model.rigid_bodies.len()
         ))
     }
 }

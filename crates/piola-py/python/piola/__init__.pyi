@@ -36,13 +36,13 @@ def material_model(material: Any) -> dict[str, Any]:
     """The scene ``model`` object of a material instance or dict."""
 
 class Model:
-    """A world under construction; ``build()`` makes the World."""
+    """A world under construction, as a scene dict; ``build()`` makes the World."""
 
     dimension: int
     settings: dict[str, Any]
     bodies: list[dict[str, Any]]
     rigid_bodies: list[dict[str, Any]]
-    contact: list[dict[str, Any]]
+    joints: list[dict[str, Any]]
     def __init__(
         self,
         dimension: int = 3,
@@ -74,28 +74,63 @@ class Model:
         self,
         name: str,
         radius: float,
-        density: float,
+        density: float | None,
         position: Sequence[float],
         *,
+        kind: str = "dynamic",
         velocity: Sequence[float] | None = None,
         restitution: float = 0.0,
         friction: float = 0.5,
     ) -> int:
-        """Adds a dynamic sphere (disk in 2D); returns its rigid index."""
+        """Adds a sphere (disk in 2D); kind "dynamic" or "static" (no density); returns its rigid index."""
     def add_rigid_box(
         self,
         name: str,
         half_extents: Sequence[float],
-        density: float,
+        density: float | None,
         position: Sequence[float],
         *,
+        kind: str = "dynamic",
         orientation: Sequence[float] | None = None,
         velocity: Sequence[float] | None = None,
         angular_momentum: Sequence[float] | None = None,
         restitution: float = 0.0,
         friction: float = 0.5,
     ) -> int:
-        """Adds a dynamic box; returns its rigid index."""
+        """Adds a box; orientation [angle] (rad) in 2D, [w, x, y, z] in 3D; returns its rigid index."""
+    def add_rigid_mesh(
+        self,
+        name: str,
+        vertices: Any,
+        faces: Any,
+        resolution: float,
+        density: float | None = None,
+        position: Sequence[float] | None = None,
+        *,
+        kind: str = "dynamic",
+        orientation: Sequence[float] | None = None,
+        velocity: Sequence[float] | None = None,
+        angular_momentum: Sequence[float] | None = None,
+        restitution: float = 0.0,
+        friction: float = 0.5,
+    ) -> int:
+        """Adds a body bounded by a closed (n, 3) / (m, 3) triangle surface (3D); returns its rigid index."""
+    def add_rigid_polygon(
+        self,
+        name: str,
+        vertices: Any,
+        resolution: float,
+        density: float | None = None,
+        position: Sequence[float] | None = None,
+        *,
+        kind: str = "dynamic",
+        orientation: Sequence[float] | None = None,
+        velocity: Sequence[float] | None = None,
+        angular_momentum: float | None = None,
+        restitution: float = 0.0,
+        friction: float = 0.5,
+    ) -> int:
+        """Adds a body bounded by a simple counter-clockwise (n, 2) polygon (2D); returns its rigid index."""
     def add_ground(
         self,
         name: str = "ground",
@@ -105,11 +140,21 @@ class Model:
         restitution: float = 0.0,
         friction: float = 0.5,
     ) -> int:
-        """Adds the static half-space x . normal <= height."""
+        """Adds the static half-space x . n <= height (n the unit normal, default +y)."""
+    def add_joint(
+        self,
+        kind: str,
+        body_a: int | str,
+        body_b: int | str,
+        anchor: Sequence[float],
+        *,
+        axis: Sequence[float] | None = None,
+    ) -> int:
+        """Joins two rigid bodies at anchor: "ball", "weld" or "hinge" (axis in 3D); returns its index."""
     def enable_contact(self, body: int, *, restitution: float = 0.0, friction: float = 0.5) -> None:
         """Lets deformable ``body``'s surface nodes collide with rigid bodies."""
     def to_dict(self) -> dict[str, Any]:
-        """The deformable part as a scene dict."""
+        """The model as a scene dict (what World.from_dict and piola run read)."""
     def build(self) -> World:
         """The World of this model."""
 

@@ -25,7 +25,7 @@ class World:
     def from_dict(scene: dict[str, Any]) -> World:
         """Builds a scene dict (scene-file schema); relative paths resolve against the current directory."""
     @staticmethod
-    def _from_parts(scene_json: str, extras_json: str) -> World: ...
+    def _from_model(scene_json: str) -> World: ...
     @property
     def dimension(self) -> int:
         """2 or 3."""
@@ -39,6 +39,9 @@ class World:
     def default_dt(self) -> float:
         """Default step (s): the implicit dt, or the explicit CFL step (at most dt)."""
     @property
+    def frame_rate(self) -> float:
+        """Output frames per second of run(out=...): the scene's settings.frame_rate."""
+    @property
     def bodies(self) -> list[str]:
         """Deformable body names in index order."""
     @property
@@ -51,8 +54,17 @@ class World:
         duration: float | None = None,
         dt: float | None = None,
         callback: Callable[[World], object] | None = None,
+        out: str | PathLike[str] | None = None,
+        frames: int | None = None,
+        render: bool = False,
     ) -> int:
-        """Equal steps no longer than dt covering duration; callback(world) after each. Returns the step count."""
+        """Equal steps no longer than dt covering duration; callback(world) after each. Returns the step count.
+
+        With ``out``: the outputs of ``piola run`` in that directory (scene.pvd +
+        frames/*.vtu, stats.csv, rigid.csv, frames.bin, energy.svg; with ``render``
+        preview.png and preview.gif), stepped frame by frame as ``piola run`` does
+        (frame k ends min(k / frame_rate, duration) after the start); ``frames``
+        stops after that many frames."""
     def positions(self, body: Body) -> F64Array:
         """Node positions, shape (n, D)."""
     def velocities(self, body: Body) -> F64Array:
@@ -71,6 +83,8 @@ class World:
         """Overwrites node velocities, shape (n, D)."""
     def set_activations(self, body: Body, activations: npt.ArrayLike) -> None:
         """Overwrites activations, shape (m,), levels in [0, 1]."""
+    def rigid_mass(self, body: Body) -> float:
+        """Mass of a rigid body; infinite for static and kinematic bodies."""
     def rigid_position(self, body: Body) -> F64Array:
         """Centre of mass, shape (D,)."""
     def rigid_orientation(self, body: Body) -> F64Array:
