@@ -13,13 +13,10 @@ type AngularOf<T, const D: usize> = <T as RigidSpace<D>>::Angular;
 pub trait PyDim<const D: usize>: Spatial<D> {
     /// Components of an orientation: the angle (rad) in 2D, the unit
     /// quaternion (w, x, y, z) in 3D.
-    const ORIENTATION_LEN: usize;
     fn orientation_to(q: &OrientationOf<Self, D>) -> Vec<f64>;
     /// Inverse of [`PyDim::orientation_to`]; `None` for a wrong length or a
     /// zero quaternion (a 3D quaternion is normalised).
     fn orientation_from(values: &[f64]) -> Option<OrientationOf<Self, D>>;
-    /// The orientation with exactly these components (a saved state).
-    fn orientation_exact(values: &[f64]) -> Option<OrientationOf<Self, D>>;
     fn angular_to(a: &AngularOf<Self, D>) -> Vec<f64> {
         (0..Self::ANGULAR_DIM)
             .map(|k| Self::angular_component(a, k))
@@ -29,7 +26,6 @@ pub trait PyDim<const D: usize>: Spatial<D> {
 }
 
 impl PyDim<2> for Dim<2> {
-    const ORIENTATION_LEN: usize = 1;
     fn orientation_to(q: &f64) -> Vec<f64> {
         vec![*q]
     }
@@ -38,9 +34,6 @@ impl PyDim<2> for Dim<2> {
             [angle] => Some(*angle),
             _ => None,
         }
-    }
-    fn orientation_exact(values: &[f64]) -> Option<f64> {
-        Self::orientation_from(values)
     }
     fn angular_from(values: &[f64]) -> Option<f64> {
         match values {
@@ -51,7 +44,6 @@ impl PyDim<2> for Dim<2> {
 }
 
 impl PyDim<3> for Dim<3> {
-    const ORIENTATION_LEN: usize = 4;
     fn orientation_to(q: &Orientation<3>) -> Vec<f64> {
         vec![q.w, q.i, q.j, q.k]
     }
@@ -61,14 +53,6 @@ impl PyDim<3> for Dim<3> {
                 let q = nalgebra::Quaternion::new(*w, *x, *y, *z);
                 (q.norm() > 0.0).then(|| nalgebra::UnitQuaternion::from_quaternion(q))
             }
-            _ => None,
-        }
-    }
-    fn orientation_exact(values: &[f64]) -> Option<Orientation<3>> {
-        match values {
-            [w, x, y, z] => Some(nalgebra::UnitQuaternion::new_unchecked(
-                nalgebra::Quaternion::new(*w, *x, *y, *z),
-            )),
             _ => None,
         }
     }

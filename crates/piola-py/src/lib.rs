@@ -6,7 +6,6 @@ mod arrays;
 mod body_names;
 mod dims;
 mod engine;
-mod state_bytes;
 mod world;
 
 use pyo3::prelude::*;

@@ -8,13 +8,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use piola::contact::ContactBody;
+use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{write_pictures, Recorder};
 use piola::scene::{equal_steps, FrameSchedule, SceneFile};
 
 use crate::arrays::{assign_vectors, flatten, float_array, matrix, value_error};
 use crate::dims::{angular_of, orientation_of, set_angular, set_orientation};
 use crate::engine::Engine;
-use crate::state_bytes;
 
 enum AnyEngine {
     D2(Box<Engine<2>>),
@@ -563,17 +563,31 @@ impl World {
         dispatch!(&self.engine, e => e.max_penetration())
     }
 
-    /// The whole State (time, nodes, activations, rigid bodies) as bytes,
-    /// every float exact; `restore_state` puts it back.
+    /// The whole State (time, nodes, activations, rigid bodies) and the
+    /// contact warm start as bytes, every float exact: the bytes of a `piola
+    /// run` checkpoint, so `restore_state` continues bitwise identically,
+    /// in contact too.
     fn save_state<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        let bytes = dispatch!(&self.engine, e => state_bytes::encode(&e.run.state));
+        let mut bytes = Vec::new();
+        dispatch!(&self.engine, e => checkpoint::write(
+            &mut bytes,
+            &Checkpoint {
+                frame: e.run.frame,
+                steps: e.run.steps,
+                state: e.run.state.clone(),
+                warm_start: e.run.world().warm_start(),
+            },
+        ))
+        .expect("writing to memory cannot fail");
         PyBytes::new(py, &bytes)
     }
 
-    /// Restores a state from `save_state` of a world of the same shape.
+    /// Restores the bytes of `save_state` of a world of the same shape.
     fn restore_state(&mut self, state: &[u8]) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
-            e.run.state = state_bytes::decode(&e.run.model, state).map_err(value_error)?;
+            let saved = checkpoint::read(&mut &state[..], &e.run.model)
+                .map_err(|m| value_error(format!("state bytes: {m}")))?;
+            e.run.resume_at(saved.state, saved.warm_start, saved.frame, saved.steps);
             Ok(())
         })
     }

@@ -55,8 +55,8 @@ def test_bad_calls_on_a_world(scene_2d):
         world.positions("bean")
     with pytest.raises(ValueError, match="no deformable body 3: the world has 1"):
         world.positions(3)
-    with pytest.raises(ValueError, match="not a piola state"):
-        world.restore_state(b"hello")
+    with pytest.raises(ValueError, match=r"state bytes: not a piola checkpoint \(wrong file tag\)"):
+        world.restore_state(b"hello, world")
     with pytest.raises(ValueError, match="truncated"):
         world.restore_state(world.save_state()[:-8])
     # None of that changed the world.

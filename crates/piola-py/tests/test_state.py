@@ -3,6 +3,7 @@
 import numpy as np
 
 import piola
+from conftest import REPO
 
 
 def test_save_restore_is_exact(scene_2d):
@@ -53,6 +54,25 @@ def test_state_from_another_world_is_refused(scene_2d):
     try:
         smaller.restore_state(world.save_state())
     except ValueError as e:
-        assert "33 nodes of body 'beam', this world has 18" in str(e)
+        assert "body 'beam' has 33 nodes and 40 elements, the scene's 18 and 20" in str(e)
     else:
         raise AssertionError("restore_state accepted a state of another shape")
+
+
+def test_restore_in_contact_continues_bitwise():
+    # Rigid bodies resting on each other: the bytes carry the contact warm
+    # start (the impulses the next step starts from) as well as the State,
+    # so the steps after a restore repeat to the bit. Without it they
+    # differed by ~1e-17 m after 20 steps.
+    world = piola.World.from_scene(str(REPO / "scenes" / "rigid-2d.json"))
+    world.run(0.5)
+    assert world.contacts(), "the scene should be in contact by t = 0.5 s"
+    saved = world.save_state()
+    for _ in range(20):
+        world.step()
+    after_a = world.save_state()
+    world.restore_state(saved)
+    assert world.save_state() == saved
+    for _ in range(20):
+        world.step()
+    assert world.save_state() == after_a

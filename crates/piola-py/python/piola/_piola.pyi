@@ -116,6 +116,8 @@ class World:
     def max_penetration(self) -> float:
         """Deepest penetration at the start of the last step (m)."""
     def save_state(self) -> bytes:
-        """The whole State as bytes, every float exact."""
+        """The whole State and the contact warm start as bytes (a piola run
+        checkpoint), every float exact."""
     def restore_state(self, state: bytes) -> None:
-        """Restores save_state() bytes of a world of the same shape."""
+        """Restores save_state() bytes of a world of the same shape; the steps
+        that follow repeat the saved world's to the bit, in contact too."""
