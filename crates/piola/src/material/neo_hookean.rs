@@ -17,7 +17,7 @@
 use super::invertible::{
     definite_tangent, determinant_derivatives, extend_below, Jet, PrincipalEnergy,
 };
-use super::{Lame, Material, MaterialPoint};
+use super::{first_piola_by_lane, Lame, Material, MaterialPoint};
 use crate::dim::{ddot, Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
 use crate::linalg::lanes::{dot_lanes, MatrixLanes, LANES};
@@ -123,11 +123,7 @@ where
         let j = dot_lanes(&cof.0[0], &f.0[0]);
         if !j.iter().all(|&j| self.exact_volumetric(j)) {
             // Rare (collapsed, inverted or non-finite elements): lane by lane.
-            let mut p = MatrixLanes::ZERO;
-            for (l, point) in points.iter().enumerate() {
-                p.set_lane(l, &Material::<D>::first_piola(self, &f.lane(l), point));
-            }
-            return p;
+            return first_piola_by_lane(self, f, points);
         }
         let d1 = j.map(|j| self.volumetric_slope(j));
         MatrixLanes::scaled_sum(self.lame.mu, f, &d1, &cof)
