@@ -152,7 +152,10 @@ where
     }
     progress.finish();
     let interrupted = sim.frame < total && failure.is_none();
-    if interrupted || args.checkpoint_every.is_some() {
+    // After a failed frame the state is where the failing step left it,
+    // inside the frame: the last periodic checkpoint stays the one to
+    // resume from.
+    if failure.is_none() && (interrupted || args.checkpoint_every.is_some()) {
         save_checkpoint(out, &sim)?;
     }
     recorder.finish()?;

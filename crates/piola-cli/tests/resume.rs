@@ -141,3 +141,55 @@ fn ctrl_c_stops_after_a_frame_with_complete_outputs() {
     assert_eq!(stats(&out).1.len(), frames + 1);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A run that fails inside a frame keeps the checkpoint of its last whole
+/// frame: the failing step leaves the state a few steps into the next
+/// frame, which a checkpoint labelled with the last frame would misplace.
+#[test]
+fn a_failed_frame_keeps_the_last_whole_frame_checkpoint() {
+    // Frames of 0.1 s in steps of 0.01 s, no gravity: the bar rests until
+    // its pinned end jumps 5 m between t = 0.15 and 0.16, which two Newton
+    // iterations cannot follow, so frame 2 fails at its sixth step.
+    let scene_text = r#"{
+      "settings": { "dimension": 2, "duration": 0.5, "frame_rate": 10, "dt": 0.01,
+                    "gravity": [0, 0],
+                    "integrator": { "implicit": { "tolerance": 1e-6, "max_iterations": 2 } } },
+      "materials": { "sheet": { "density": 100, "plane_mode": "plane_stress",
+          "model": { "neo_hookean": { "youngs_modulus": 1e5, "poisson_ratio": 0.3 } } } },
+      "bodies": [ { "name": "bar", "material": "sheet",
+          "mesh": { "rectangle": { "size": [1.0, 0.1], "cells": [20, 2] } },
+          "constraints": [ { "region": { "box": { "min": [0, 0], "max": [0, 0.1] } },
+              "motion": { "keyframes": [[0, [0, 0]], [0.15, [0, 0]], [0.16, [0, 5]]] } } ] } ]
+    }"#;
+    let dir = fresh_dir("failed-frame");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_path = dir.join("jump.json");
+    std::fs::write(&scene_path, scene_text).unwrap();
+    let scene_arg = scene_path.to_string_lossy().into_owned();
+    let (failed, whole) = (dir.join("failed"), dir.join("whole"));
+    let output = Command::new(env!("CARGO_BIN_EXE_piola"))
+        .args(["run", &scene_arg, "--out", &failed.to_string_lossy()])
+        .args(["--checkpoint-every", "1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("frame 2:"), "{stderr}");
+    // The same run stopped after frame 1 writes the checkpoint to expect.
+    piola_ok(&[
+        "run",
+        &scene_arg,
+        "--out",
+        &whole.to_string_lossy(),
+        "--frames",
+        "1",
+        "--checkpoint-every",
+        "1",
+    ]);
+    let read = |d: &Path| std::fs::read(d.join("checkpoint.bin")).unwrap();
+    assert!(
+        read(&failed) == read(&whole),
+        "checkpoint of a failed frame"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

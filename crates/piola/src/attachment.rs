@@ -244,6 +244,7 @@ where
                         .is_viscous()
                         .then_some((b.start_gradients.as_slice(), 1.0 / dt)),
                     external: &b.zeros,
+                    planes: &[],
                 }
                 .gradient(
                     &s.positions,

@@ -6,16 +6,20 @@
 //! 1. detection at the start-of-step positions ([`ContactSolver::detect`]);
 //! 2. collision pass: restitution impulses on the rigid-rigid contacts with
 //!    the velocities of the start of the step;
-//! 3. velocity update: the rigid kick (gravity, applied forces and
+//! 3. the warm start of the node contacts with dynamic rigid bodies,
+//!    applied to both sides now so the deformable solve carries a resting
+//!    body's weight ([`ContactSolver::node_warm_start`]);
+//! 4. velocity update: the rigid kick (gravity, applied forces and
 //!    torques), the joint velocity solve, the held nodes' velocities onto
 //!    their rigid bodies' predicted poses, the deformable integrator
-//!    (explicit with CFL sub-steps, or one backward Euler solve), which also
+//!    (explicit with CFL sub-steps, or one backward Euler solve holding the
+//!    node contacts with immovable bodies as penalty planes), which also
 //!    moves the nodes, and the attachment reactions on the rigid bodies
 //!    (`attachment.rs`);
-//! 4. contact pass with the restitution ramp, then shock propagation, on
+//! 5. contact pass with the restitution ramp, then shock propagation, on
 //!    every contact (rigid-rigid and node-rigid); nodes whose velocity the
 //!    contacts changed move by `dt` times the change;
-//! 5. joint drift correction, then the rigid position update (plus the
+//! 6. joint drift correction, then the rigid position update (plus the
 //!    impact correction of bodies that bounced). A dynamic body with no
 //!    contact and no joint is in free flight under a constant force over the
 //!    step, and moves by the exact `dt v_n + dt^2 a / 2` instead of
@@ -173,6 +177,7 @@ where
         let t0 = state.time;
         self.contact.detect(model, state, dt);
         self.contact.collision_pass(model, state, dt);
+        self.contact.node_warm_start(model, state, dt);
         for (i, (body, s)) in model
             .rigid_bodies
             .iter()
@@ -200,7 +205,8 @@ where
                     integrator.advance(model, state, dt)?;
                 }
                 DeformableIntegrator::Implicit(integrator) => {
-                    integrator.step(model, state, dt)?;
+                    let planes = self.contact.node_planes(dt);
+                    integrator.step_in_contact(model, state, dt, planes)?;
                 }
             }
         }

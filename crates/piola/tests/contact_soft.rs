@@ -110,8 +110,8 @@ fn soft_cube_rests_on_ground_2d() {
 /// compresses it by m g L / (E A), plus the soft block's own weight's
 /// rho g L^2 / (2 E); the strain is 1%, where Neo-Hookean and the linear
 /// formula differ by about 1%. Returns the relative error of the block's
-/// sinking after 4 s at step `dt`.
-fn rigid_on_soft_error<const D: usize>(dt: f64) -> f64
+/// sinking after 4 s at step `dt`, and the block's final speed.
+fn rigid_on_soft<const D: usize>(dt: f64) -> (f64, f64)
 where
     Dim<D>: Spatial<D>,
 {
@@ -145,23 +145,36 @@ where
     }
     let drop = start[D - 1] - state.rigid[block].position[D - 1];
     let expected = mass * G * size / (young * area) + 1000.0 * G * size * size / (2.0 * young);
-    (drop - expected).abs() / expected
+    (
+        (drop - expected).abs() / expected,
+        state.rigid[block].velocity.norm(),
+    )
 }
 
-/// The issue asks for the static compression within 10%. The rigid block
-/// and the soft body are coupled by impulses after the soft body's
-/// implicit solve (staggered), so the block's weight enters the elastic
-/// solve one step late; with a 41 kg block on top nodes of about 5 kg the
-/// resulting over-compression is O(dt^2) with a large constant: measured
-/// 41% at dt = 1/1000 s and 10.1% at 1/2000 s (2D and 3D alike; at 1/200 s
-/// the block falls through). This test guards the convergence (error down
-/// at least 3x when dt halves, observed 4x, and below 12% at 1/2000 s);
-/// the 10% target at practical steps needs the contact in the implicit
-/// solve (see docs/contact.md, "Soft-rigid coupling").
+/// The issue asks for the static compression within 10%. The block's
+/// weight reaches the soft body's implicit solve through the warm start
+/// of the node contacts, and the ground's support through penalty planes
+/// in the same solve (docs/contact.md, "Soft-rigid coupling"). Measured
+/// at dt = 1/1000 s: 0.52% in 2D and 3D (with the weight applied after
+/// the solve it was 41%). 2% leaves room for the ~1% by which Neo-Hookean
+/// departs from the linear formula at 1% strain, and nothing for a
+/// coupling error of the staggered kind. At rest: the block's speed after
+/// 4 s below 1 mm/s (a rocking block moves at ~1 cm/s).
+fn check_rigid_on_soft<const D: usize>()
+where
+    Dim<D>: Spatial<D>,
+{
+    let (error, speed) = rigid_on_soft::<D>(1.0 / 1000.0);
+    assert!(error < 0.02, "D={D}: compression off by {error:.4}");
+    assert!(speed < 1e-3, "D={D}: block still moving at {speed:.3e} m/s");
+}
+
 #[test]
-fn rigid_block_compression_converges_with_dt_2d() {
-    let coarse = rigid_on_soft_error::<2>(1.0 / 1000.0);
-    let fine = rigid_on_soft_error::<2>(1.0 / 2000.0);
-    assert!(fine < coarse / 3.0, "errors {coarse:.3} -> {fine:.3}");
-    assert!(fine < 0.12, "error {fine:.3} at dt = 1/2000");
+fn rigid_block_compresses_soft_block_statically_2d() {
+    check_rigid_on_soft::<2>();
+}
+
+#[test]
+fn rigid_block_compresses_soft_block_statically_3d() {
+    check_rigid_on_soft::<3>();
 }

@@ -46,10 +46,31 @@ where
     pub collision_impulse: Vector<D>,
     /// Accumulated penetration-recovery (pseudo) impulse along the normal.
     pub pseudo_impulse: f64,
+    /// Normal impulse that stops the approach the pair had at the start of
+    /// the step (`max(-v_n, 0) / (n^T K n)`): the impact part of
+    /// `impulse[0]`, which the next step must not carry (see
+    /// [`Self::carried_impulse`]). Set for node contacts only.
+    pub impact_impulse: f64,
+    pub coupling: Coupling,
     pub level: u32,
     /// Which sample of `a` (0 for a node): with `a` and `b` it names the
     /// contact from one step to the next, for warm starting.
     pub feature: u32,
+}
+
+/// Where a contact's normal impulse meets the velocity update (see
+/// `ContactSolver::node_warm_start` and `ContactSolver::node_planes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Coupling {
+    /// After it, in the contact pass (rigid-rigid contacts; node contacts
+    /// with immovable bodies under the explicit integrator).
+    Staggered,
+    /// A node against a dynamic rigid body: the warm start is applied
+    /// before the velocity update, so the elastic solve carries it.
+    Carried,
+    /// A node against an immovable body under the implicit integrator: a
+    /// penalty plane of the solve provides the normal impulse.
+    Penalty,
 }
 
 /// Identity of a contact across steps: (a, b, sample of a).
@@ -126,6 +147,8 @@ where
             impulse: [0.0; D],
             collision_impulse: Vector::<D>::zeros(),
             pseudo_impulse: 0.0,
+            impact_impulse: 0.0,
+            coupling: Coupling::Staggered,
             level: u32::MAX,
             feature,
         }
@@ -147,6 +170,21 @@ where
         })
     }
 
+    /// What the next step's warm start starts from: the accumulated impulse,
+    /// less its impact part (scaled along, so it stays in the friction
+    /// cone). The warm start of a node contact acts inside the elastic
+    /// solve, where an impulse the contact pass takes back again has
+    /// already moved the rest of the body; carrying the impulse that
+    /// stopped an impact would kick the body up a second time. A resting
+    /// contact (no approach at the start of the step) carries all of it.
+    pub fn carried_impulse(&self) -> Vector<D> {
+        let normal = self.impulse[0];
+        if self.impact_impulse == 0.0 || normal <= 0.0 {
+            return self.contact_impulse();
+        }
+        self.contact_impulse() * ((normal - self.impact_impulse).max(0.0) / normal)
+    }
+
     /// Relative velocity of `a` with respect to `b` along basis direction `k`.
     #[inline]
     pub fn relative_velocity(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
@@ -154,6 +192,14 @@ where
         let row = &self.rows[k];
         self.basis[k].dot(&(a.velocity - b.velocity)) + Dim::<D>::angular_dot(&row.arm_a, &a.omega)
             - Dim::<D>::angular_dot(&row.arm_b, &b.omega)
+    }
+
+    /// Velocity along basis direction `k` of the point of `b`'s surface
+    /// at the contact.
+    #[inline]
+    pub fn surface_velocity(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
+        let b = &bodies[self.b as usize];
+        self.basis[k].dot(&b.velocity) + Dim::<D>::angular_dot(&self.rows[k].arm_b, &b.omega)
     }
 
     /// The same for the pseudo-velocities of the penetration recovery.

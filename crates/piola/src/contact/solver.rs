@@ -26,9 +26,10 @@ use super::body::{Angular, SolverBody};
 use super::broad_phase::SweepAndPrune;
 use super::detection::Candidate;
 use super::graph::{ContactGraph, UNSUPPORTED};
-use super::row::{Contact, ContactKey};
+use super::row::{Contact, ContactKey, Coupling};
 use super::settings::SolverSettings;
 use crate::geometry::{Aabb, SignedDistance};
+use crate::integrator::newton::ContactPlane;
 
 /// What the first side of a contact is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,6 +53,12 @@ pub struct ContactPoint<const D: usize> {
     /// `b` received its opposite.
     pub impulse: Vector<D>,
 }
+
+/// Stiffness of a node's contact penalty in the implicit solve, in units
+/// of its mass over dt^2: a node pressed by a force f sinks f / k =
+/// dt^2 f / (PENALTY m) into the plane, 1e-4 of the staggered error it
+/// replaces, while the Cholesky factorisation stays well conditioned.
+const PENALTY: f64 = 1e4;
 
 /// Scratch and results of the contact pipeline; reused between steps, so a
 /// step allocates nothing once the buffers have grown.
@@ -96,6 +103,14 @@ where
     /// Impact correction per rigid body, added to its position after the drift.
     displacement: Vec<Vector<D>>,
     node_velocity_before: Vec<Vector<D>>,
+    /// Per rigid body, the total normal impulse of its carried node
+    /// contacts (scratch of [`Self::node_warm_start`]).
+    support: Vec<f64>,
+    /// Per deformable body, its node contacts with immovable bodies as
+    /// penalty planes of the implicit solve, and their contact indices
+    /// (empty unless [`Self::node_planes`] was called this step).
+    planes: Vec<Vec<ContactPlane<D>>>,
+    plane_contacts: Vec<Vec<u32>>,
     max_penetration: f64,
 }
 
@@ -165,6 +180,9 @@ where
             graph: ContactGraph::default(),
             displacement: Vec::new(),
             node_velocity_before: Vec::new(),
+            support: Vec::new(),
+            planes: vec![Vec::new(); model.deformables.len()],
+            plane_contacts: vec![Vec::new(); model.deformables.len()],
             max_penetration: 0.0,
         }
     }
@@ -238,7 +256,7 @@ where
             None => self
                 .contacts
                 .iter()
-                .map(|c| (c.key(), c.contact_impulse()))
+                .map(|c| (c.key(), c.carried_impulse()))
                 .collect(),
         }
     }
@@ -258,7 +276,7 @@ where
             Some(saved) => self.previous.extend(saved),
             None => self
                 .previous
-                .extend(self.contacts.iter().map(|c| (c.key(), c.contact_impulse()))),
+                .extend(self.contacts.iter().map(|c| (c.key(), c.carried_impulse()))),
         }
         self.previous.sort_unstable_by_key(|p| p.0);
         self.load_bodies(model, state, dt);
@@ -288,6 +306,15 @@ where
                     bodies, c.a, c.b, c.point, c.normal, c.gap, c.material, c.feature,
                 )
             }));
+        for c in self.contacts.iter_mut() {
+            if c.a as usize >= self.rigid_count && self.bodies[c.b as usize].inv_mass > 0.0 {
+                c.coupling = Coupling::Carried;
+            }
+        }
+        for (planes, contacts) in self.planes.iter_mut().zip(self.plane_contacts.iter_mut()) {
+            planes.clear();
+            contacts.clear();
+        }
         self.max_penetration = self.contacts.iter().map(|c| -c.gap).fold(0.0, f64::max);
         let groups = 1 + self.rigid_count + model.deformables.len();
         self.graph.assign(&mut self.contacts, &self.bodies, groups);
@@ -409,7 +436,7 @@ where
     /// corrected velocity.
     pub fn contact_pass(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
         self.reload_velocities(model, state);
-        self.warm_start();
+        self.warm_start(state, dt);
         let settings = model.solver;
         let n = settings.contact_iterations.max(1);
         for sweep in 0..n {
@@ -432,34 +459,174 @@ where
         }
     }
 
-    /// Applies the impulse each contact carried at the end of the last step,
-    /// decomposed on its new basis and clamped to the cone, as the starting
-    /// point of the sweeps: resting contacts then converge over steps instead
-    /// of restarting from zero every step (which lets a box creep down an
-    /// incline it should stick to).
-    fn warm_start(&mut self) {
+    /// Applies the warm start of the contacts between deformable nodes and
+    /// dynamic rigid bodies before the velocity update, and writes the
+    /// velocities back to `state`, so the deformable integrator sees the
+    /// weight of a rigid body resting on it. In backward Euler, adding
+    /// `lambda / m` to a node's `v_n` shifts `x_hat = x_n + dt v_n` by
+    /// `dt lambda / m`, which changes the incremental potential exactly as
+    /// a dead load `lambda / dt` would; the contact pass then starts from
+    /// this accumulated impulse and only corrects it. Applied after the
+    /// velocity update instead (staggered), the elastic solve lags the load
+    /// by a step and a heavy block over-compresses its soft support by
+    /// O(dt^2): 41% at dt = 1/1000 s.
+    ///
+    /// An impulse the contact pass takes back from a node has already
+    /// moved the rest of its body inside the elastic solve, so what is
+    /// carried is kept to what the support must at least provide: the
+    /// resting part of last step's impulse (not the part that stopped an
+    /// approach, [`Contact::carried_impulse`]), and per rigid body a total
+    /// normal impulse no larger than the body's weight over the step (its
+    /// support when it rests on level ground; nothing without gravity).
+    /// (Carrying the contacts with the ground too, bounded by the weight of
+    /// the soft body, let a soft cube rock on the ground for good: a corner
+    /// unloading keeps getting more than it needs. Those contacts are
+    /// penalties in the implicit solve instead, [`Self::node_planes`].)
+    pub fn node_warm_start(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
+        if self.node_refs.is_empty() {
+            return;
+        }
+        let g = model.gravity.norm();
+        self.support.clear();
+        self.support.resize(self.rigid_count, 0.0);
         for k in 0..self.contacts.len() {
             let c = &self.contacts[k];
-            let key = c.key();
-            let mut impulse = [0.0; D];
-            if let Ok(p) = self.previous.binary_search_by(|p| p.0.cmp(&key)) {
-                let j = self.previous[p].1;
-                impulse = std::array::from_fn(|d| c.basis[d].dot(&j));
-                impulse[0] = impulse[0].max(0.0);
-                let limit = c.material.friction * impulse[0];
-                let tangent2: f64 = impulse[1..].iter().map(|t| t * t).sum();
-                if tangent2 > limit * limit {
-                    let scale = limit / tangent2.sqrt();
-                    impulse[1..].iter_mut().for_each(|t| *t *= scale);
+            if c.coupling != Coupling::Carried {
+                continue;
+            }
+            let kn = c.inverse_mass(&self.bodies, 0);
+            let vn = c.relative_velocity(&self.bodies, 0);
+            let impact = if kn > 0.0 && vn < 0.0 { -vn / kn } else { 0.0 };
+            let impulse = self.warm_start_guess(c);
+            let c = &mut self.contacts[k];
+            c.impact_impulse = impact;
+            c.impulse = impulse;
+            self.support[c.b as usize] += impulse[0];
+        }
+        for k in 0..self.contacts.len() {
+            let c = &self.contacts[k];
+            if c.coupling != Coupling::Carried {
+                continue;
+            }
+            let weight = g * dt / self.bodies[c.b as usize].inv_mass;
+            let support = self.support[c.b as usize];
+            let mut impulse = c.impulse;
+            if support > weight {
+                // Without gravity (weight 0) nothing is carried.
+                impulse.iter_mut().for_each(|j| *j *= weight / support);
+            }
+            self.apply_warm_start(k, impulse);
+        }
+        self.store_rigid(model, state);
+        for (slot, &(body, node)) in self.node_refs.iter().enumerate() {
+            let sb = &self.bodies[self.rigid_count + slot];
+            state.deformables[body as usize].velocities[node as usize] = sb.velocity;
+        }
+    }
+
+    /// The contacts of deformable nodes with immovable bodies as penalty
+    /// planes for the implicit solve, per deformable body: the plane
+    /// through the surface point with the contact normal (moving with a
+    /// kinematic body over the step), stiffness `PENALTY m / dt^2`. The
+    /// ground's support is then part of the elastic equilibrium; applied
+    /// after the solve instead (staggered), the whole soft body settles
+    /// lower by about `dt^2 f / m` of its bottom nodes (for a 0.2 m block
+    /// under a 41 kg rigid block: 20% of its compression at dt = 1/1000 s).
+    /// The contact pass takes the planes' force at the solution, times dt,
+    /// as the normal impulse the node already has, and adds friction and
+    /// any correction on top.
+    pub(crate) fn node_planes(&mut self, dt: f64) -> &[Vec<ContactPlane<D>>] {
+        let rigid = self.rigid_count;
+        for k in 0..self.contacts.len() {
+            let c = &self.contacts[k];
+            let a = c.a as usize;
+            if a < rigid
+                || self.bodies[c.b as usize].inv_mass > 0.0
+                || self.bodies[a].inv_mass == 0.0
+            {
+                continue;
+            }
+            let (body, node) = self.node_refs[a - rigid];
+            let n = c.normal();
+            let surface = c.surface_velocity(&self.bodies, 0);
+            self.planes[body as usize].push(ContactPlane {
+                node,
+                normal: n,
+                offset: n.dot(&self.bodies[a].position) - c.gap + dt * surface,
+                stiffness: PENALTY / (self.bodies[a].inv_mass * dt * dt),
+            });
+            self.contacts[k].coupling = Coupling::Penalty;
+            self.plane_contacts[body as usize].push(k as u32);
+        }
+        &self.planes
+    }
+
+    /// Applies the impulse each contact carried at the end of the last step
+    /// as the starting point of the sweeps: resting contacts then converge
+    /// over steps instead of restarting from zero every step (which lets a
+    /// box creep down an incline it should stick to). The contacts carried
+    /// into the elastic solve (the node contacts) already have theirs.
+    fn warm_start(&mut self, state: &State<D>, dt: f64) {
+        for (body, planes) in self.planes.iter().enumerate() {
+            for (plane, &k) in planes.iter().zip(&self.plane_contacts[body]) {
+                let x = state.deformables[body].positions[plane.node as usize];
+                self.contacts[k as usize].impulse[0] = plane.stiffness * plane.depth(&x) * dt;
+            }
+        }
+        for k in 0..self.contacts.len() {
+            let c = &self.contacts[k];
+            match c.coupling {
+                Coupling::Staggered => {
+                    let impulse = self.warm_start_guess(c);
+                    self.apply_warm_start(k, impulse);
                 }
-                for (d, lambda) in impulse.iter().enumerate() {
-                    if *lambda != 0.0 {
-                        c.apply(&mut self.bodies, d, *lambda);
+                Coupling::Carried => {}
+                Coupling::Penalty => {
+                    // The normal impulse is in the node's velocity already;
+                    // friction starts from last step's, within the new cone.
+                    let normal = c.impulse[0];
+                    let mut impulse = self.warm_start_guess(c);
+                    let limit = c.material.friction * normal;
+                    let tangent2: f64 = impulse[1..].iter().map(|t| t * t).sum();
+                    if tangent2 > limit * limit {
+                        let scale = limit / tangent2.sqrt();
+                        impulse[1..].iter_mut().for_each(|t| *t *= scale);
                     }
+                    impulse[0] = 0.0;
+                    self.apply_warm_start(k, impulse);
+                    self.contacts[k].impulse[0] = normal;
                 }
             }
-            self.contacts[k].impulse = impulse;
         }
+    }
+
+    /// Last step's impulse of the contact with the same key, decomposed on
+    /// this contact's basis and clamped to its cone (zero for a new contact).
+    fn warm_start_guess(&self, c: &Contact<D>) -> [f64; D] {
+        let key = c.key();
+        let Ok(p) = self.previous.binary_search_by(|p| p.0.cmp(&key)) else {
+            return [0.0; D];
+        };
+        let j = self.previous[p].1;
+        let mut impulse: [f64; D] = std::array::from_fn(|d| c.basis[d].dot(&j));
+        impulse[0] = impulse[0].max(0.0);
+        let limit = c.material.friction * impulse[0];
+        let tangent2: f64 = impulse[1..].iter().map(|t| t * t).sum();
+        if tangent2 > limit * limit {
+            let scale = limit / tangent2.sqrt();
+            impulse[1..].iter_mut().for_each(|t| *t *= scale);
+        }
+        impulse
+    }
+
+    fn apply_warm_start(&mut self, k: usize, impulse: [f64; D]) {
+        let c = &self.contacts[k];
+        for (d, lambda) in impulse.iter().enumerate() {
+            if *lambda != 0.0 {
+                c.apply(&mut self.bodies, d, *lambda);
+            }
+        }
+        self.contacts[k].impulse = impulse;
     }
 
     fn solve_contact(&mut self, k: usize, relaxation: f64, dt: f64) {

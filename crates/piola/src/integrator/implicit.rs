@@ -5,7 +5,7 @@
 //! at `x_n` (a follower load lagged by one step).
 
 use super::explicit::apply_constraints;
-use super::newton::{NewtonReport, NewtonSettings, NewtonSolver, Potential};
+use super::newton::{ContactPlane, NewtonReport, NewtonSettings, NewtonSolver, Potential};
 use crate::deformable::{DeformableModel, DeformableState};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
@@ -71,9 +71,21 @@ where
         state: &mut State<D>,
         dt: f64,
     ) -> Result<Vec<NewtonReport>> {
+        self.step_in_contact(model, state, dt, &[])
+    }
+
+    /// [`Self::step`] with contact penalties: `planes[i]` on the nodes of
+    /// deformable body `i` (missing entries: none).
+    pub(crate) fn step_in_contact(
+        &mut self,
+        model: &Model<D>,
+        state: &mut State<D>,
+        dt: f64,
+        planes: &[Vec<ContactPlane<D>>],
+    ) -> Result<Vec<NewtonReport>> {
         super::check_time_step(dt)?;
         self.backup.clone_from(state);
-        let result = self.try_step(model, state, dt);
+        let result = self.try_step(model, state, dt, planes);
         if result.is_err() {
             state.clone_from(&self.backup);
         }
@@ -85,6 +97,7 @@ where
         model: &Model<D>,
         state: &mut State<D>,
         dt: f64,
+        planes: &[Vec<ContactPlane<D>>],
     ) -> Result<Vec<NewtonReport>> {
         let t0 = state.time;
         let mut reports = Vec::with_capacity(model.deformables.len());
@@ -103,6 +116,7 @@ where
                 &mut self.solvers[i],
                 &mut self.scratch[i],
                 &self.settings,
+                planes.get(i).map_or(&[], Vec::as_slice),
             )?;
             if !report.converged {
                 return Err(PiolaError::NotConverged {
@@ -131,6 +145,7 @@ fn step_body<const D: usize>(
     solver: &mut NewtonSolver<D>,
     scratch: &mut StepScratch<D>,
     settings: &NewtonSettings,
+    planes: &[ContactPlane<D>],
 ) -> Result<NewtonReport>
 where
     Dim<D>: Spatial<D>,
@@ -173,6 +188,7 @@ where
             .is_viscous()
             .then_some((scratch.f_n.as_slice(), 1.0 / dt)),
         external: &scratch.external,
+        planes,
     };
     let mut x = std::mem::take(&mut s.positions);
     let report = solver.minimise(&potential, &mut x, settings);

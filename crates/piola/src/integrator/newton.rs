@@ -49,6 +49,27 @@ pub struct NewtonReport {
     pub converged: bool,
 }
 
+/// A one-sided penalty on a node against the plane `n . x = offset` (the
+/// linearised surface of an immovable body it touches):
+/// `k/2 max(0, offset - n . x)^2`, so the support of the ground is part of
+/// the implicit solve. Its force at the solution, times dt, is the contact's
+/// normal impulse (see `ContactSolver::node_planes`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ContactPlane<const D: usize> {
+    pub node: u32,
+    pub normal: Vector<D>,
+    pub offset: f64,
+    pub stiffness: f64,
+}
+
+impl<const D: usize> ContactPlane<D> {
+    /// How far `x` is behind the plane (zero in front of it).
+    #[inline]
+    pub fn depth(&self, x: &Vector<D>) -> f64 {
+        (self.offset - self.normal.dot(x)).max(0.0)
+    }
+}
+
 /// The terms of the potential besides elasticity.
 pub(crate) struct Potential<'a, const D: usize> {
     pub body: &'a DeformableModel<D>,
@@ -63,6 +84,8 @@ pub(crate) struct Potential<'a, const D: usize> {
     pub viscous: Option<(&'a [Matrix<D>], f64)>,
     /// Dead external node forces (gravity, traction, ...).
     pub external: &'a [Vector<D>],
+    /// Contact penalties on nodes (no prescribed axes among their nodes).
+    pub planes: &'a [ContactPlane<D>],
 }
 
 impl<const D: usize> Potential<'_, D>
@@ -121,7 +144,12 @@ where
         let body = self.body;
         let elements = chunked_sum(body.element_count(), |e| self.element_energy(e, x));
         let nodes = chunked_sum(body.node_count(), |n| self.node_energy(n, &x[n]));
-        elements + nodes
+        let planes: f64 = self
+            .planes
+            .iter()
+            .map(|p| 0.5 * p.stiffness * p.depth(&x[p.node as usize]).powi(2))
+            .sum();
+        elements + nodes + planes
     }
 
     /// grad E(x) into `grad` (per node); `forces` receives the internal forces.
@@ -154,6 +182,10 @@ where
             }
             *g = v;
         });
+        for p in self.planes {
+            let n = p.node as usize;
+            grad[n] -= p.normal * (p.stiffness * p.depth(&x[n]));
+        }
     }
 
     /// Element Hessian (row (a, i), column (b, k)), `(D+1) D` square, row-major.
@@ -413,6 +445,22 @@ impl LinearSystem {
                 diagonal_mass(n, inertia);
             }
         }
+        for p in potential.planes {
+            let n = p.node as usize;
+            if p.depth(&x[n]) == 0.0 {
+                continue;
+            }
+            for i in 0..D {
+                for j in 0..=i {
+                    let (r, c) = (self.dof[n * D + i], self.dof[n * D + j]);
+                    if r != u32::MAX && c != u32::MAX {
+                        let (r, c) = (r.max(c) as usize, r.min(c) as usize);
+                        let slot = self.matrix.entry(r, c);
+                        self.matrix.values[slot] += p.stiffness * p.normal[i] * p.normal[j];
+                    }
+                }
+            }
+        }
     }
 
     fn minimise<const D: usize>(
@@ -590,6 +638,7 @@ mod tests {
             mass_damping: Some((&x_hat, 5.0)),
             viscous: Some((&f_n, 10.0)),
             external: &ext,
+            planes: &[],
         };
         let mut h = vec![0.0; 144];
         pot.element_hessian(0, &x, &mut h);

@@ -52,6 +52,7 @@ where
                 mass_damping: None,
                 viscous: None,
                 external: &external,
+                planes: &[],
             };
             let r = solver.minimise(&potential, &mut s.positions, settings)?;
             if !r.converged {
