@@ -39,6 +39,10 @@ pub trait Spatial<const D: usize>: crate::rigid::RigidSpace<D> + Send + Sync + '
     /// [`Spatial::cofactor`] of every lane, bitwise equal to it lane by lane.
     fn cofactor_lanes(m: &MatrixLanes<D>) -> MatrixLanes<D>;
 
+    /// Nearest point to `x` of the surface face (segment in 2D, triangle in
+    /// 3D) with corners `c`, and the feature it lies on.
+    fn nearest_on_face(x: &Vector<D>, c: &[Vector<D>]) -> (Vector<D>, crate::geometry::Feature);
+
     /// Derivative of the cofactor in direction `dm` (Jacobi's formula, polynomial).
     fn cofactor_differential(m: &Matrix<D>, dm: &Matrix<D>) -> Matrix<D>;
 
@@ -94,6 +98,10 @@ fn unflatten_tangent<const D: usize, const N: usize>(m: &SMatrix<f64, N, N>) -> 
 }
 
 impl Spatial<2> for Dim<2> {
+    fn nearest_on_face(x: &Vector<2>, c: &[Vector<2>]) -> (Vector<2>, crate::geometry::Feature) {
+        crate::geometry::face::nearest_on_segment(x, c)
+    }
+
     const SIMPLEX_FACTOR: f64 = 0.5;
 
     #[inline(always)]
@@ -143,6 +151,10 @@ impl Spatial<2> for Dim<2> {
 }
 
 impl Spatial<3> for Dim<3> {
+    fn nearest_on_face(x: &Vector<3>, c: &[Vector<3>]) -> (Vector<3>, crate::geometry::Feature) {
+        crate::geometry::face::nearest_on_triangle(x, c)
+    }
+
     const SIMPLEX_FACTOR: f64 = 1.0 / 6.0;
 
     #[inline(always)]

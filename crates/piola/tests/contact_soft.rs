@@ -178,3 +178,93 @@ fn rigid_block_compresses_soft_block_statically_2d() {
 fn rigid_block_compresses_soft_block_statically_3d() {
     check_rigid_on_soft::<3>();
 }
+
+/// A rigid box smaller than the soft mesh's spacing, dropped corner first
+/// onto the middle of a surface face of a coarse soft block: no soft node
+/// is inside it, so only the rigid samples against the deformed faces can
+/// hold it. After 2 s it must rest on the face, not in the block: its
+/// lowest corner no deeper than 1% of its edge below the lowest node of the
+/// block's top, the contacts' penetration under 1% of its edge (the issue's
+/// tolerance for a soft body on the ground, applied to the rigid one), and
+/// at rest.
+fn check_corner_on_soft_face<const D: usize>(orientation: <Dim<D> as RigidSpace<D>>::Orientation)
+where
+    Dim<D>: Spatial<D>,
+{
+    let (size, edge) = (0.4, 0.08);
+    let mut model = Model::<D>::new(up::<D>() * -G);
+    ground(&mut model, ContactMaterial::new(0.0, 0.8).unwrap());
+    let soft = soft_block(&mut model, size, 2, 0.0, 2e5, 0.3);
+    // Above the interior of a top face (nodes every 0.2 m), corner down.
+    let mut start = Vector::<D>::repeat(0.07);
+    start[0] = 0.1;
+    let rotation = Dim::<D>::rotation_matrix(&orientation);
+    let half = Vector::<D>::repeat(0.5 * edge);
+    let corners: Vec<Vector<D>> = (0..1 << D)
+        .map(|k| {
+            rotation * Vector::<D>::from_fn(|d, _| if k >> d & 1 == 1 { half[d] } else { -half[d] })
+        })
+        .collect();
+    let below = corners.iter().map(|c| -c[D - 1]).fold(0.0, f64::max);
+    start[D - 1] = size + below + 0.02;
+    let block = model
+        .add_dynamic_shape(
+            "small box",
+            Shape::Box { half_extents: half },
+            500.0,
+            ContactMaterial::new(0.0, 0.8).unwrap(),
+            RigidBodyState::at_rest(start, orientation),
+        )
+        .unwrap();
+    let mut state = model.initial_state();
+    let mut sim = Simulation::implicit(&model, NewtonSettings::default()).unwrap();
+    let dt = 1.0 / 500.0;
+    for _ in 0..1000 {
+        sim.step(&model, &mut state, dt).unwrap();
+    }
+    let body = &state.rigid[block];
+    let rotation = Dim::<D>::rotation_matrix(&body.orientation);
+    let lowest_corner = corners
+        .iter()
+        .map(|c| {
+            (body.position + rotation * (Dim::<D>::rotation_matrix(&orientation).transpose() * c))
+                [D - 1]
+        })
+        .fold(f64::INFINITY, f64::min);
+    let top_nodes_lowest = state.deformables[soft]
+        .positions
+        .iter()
+        .zip(&model.deformables[soft].mesh.positions)
+        .filter(|(_, rest)| rest[D - 1] > size - 1e-9)
+        .map(|(x, _)| x[D - 1])
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest_corner > top_nodes_lowest - 0.01 * edge,
+        "D={D}: the box's lowest corner is at {lowest_corner}, the block's top at {top_nodes_lowest}"
+    );
+    let touching = sim.contacts().filter(|c| c.b == block).count();
+    assert!(touching > 0, "D={D}: the box touches nothing");
+    assert!(
+        sim.max_penetration() < 0.01 * edge,
+        "D={D}: penetration {}",
+        sim.max_penetration()
+    );
+    let speed = body.velocity.norm();
+    assert!(speed < 1e-3, "D={D}: the box still moves at {speed} m/s");
+}
+
+#[test]
+fn small_rigid_box_rests_on_a_soft_face_3d() {
+    // The body diagonal (1, 1, 1) turned to point straight down.
+    let q = nalgebra::UnitQuaternion::rotation_between(
+        &nalgebra::Vector3::new(1.0, 1.0, 1.0),
+        &nalgebra::Vector3::new(0.0, -1.0, 0.0),
+    )
+    .unwrap();
+    check_corner_on_soft_face::<3>(q);
+}
+
+#[test]
+fn small_rigid_box_rests_on_a_soft_face_2d() {
+    check_corner_on_soft_face::<2>(std::f64::consts::FRAC_PI_4);
+}

@@ -21,7 +21,7 @@ const SLOP: f64 = 1e-4;
 /// inflation radius) a sample may be and still be dropped: against a flat
 /// face the gap is linear along the span, so this only absorbs rounding
 /// and a slightly curved face (1% of a 0.5 m cube's 5 mm rounding is 0.05 mm).
-const SPAN_TOLERANCE: f64 = 0.01;
+pub(super) const SPAN_TOLERANCE: f64 = 0.01;
 
 /// A contact found by the narrow phase, before its solver rows are built:
 /// small, so sorting the candidates deepest first moves little memory and
@@ -124,6 +124,13 @@ where
             self.boxes.push(Aabb::around_ball(&b.position, b.reach));
             self.box_owner.push(i as u32);
         }
+        // Soft surface faces after the bodies: owner `face_base + face`.
+        let face_base = self.bodies.len() as u32;
+        for f in 0..self.faces.len() {
+            let face_box = self.face_box(f);
+            self.boxes.push(face_box);
+            self.box_owner.push(face_base + f as u32);
+        }
         self.pairs.clear();
         let rigid_count = self.rigid_count as u32;
         let owner = &self.box_owner;
@@ -135,10 +142,36 @@ where
             let (body, n) = node_refs[(node - rigid_count) as usize];
             held_by[body as usize][n as usize] == rigid
         };
+        // A face is not tested against a rigid body without a collider,
+        // one that holds any of its nodes, or one that, like all of its
+        // nodes, cannot move.
+        let faces = &self.faces;
+        let face_excluded = |face: u32, rigid: u32| {
+            if rigid >= rigid_count || model.rigid_bodies[rigid as usize].collider.is_none() {
+                return true;
+            }
+            let mut any_movable = movable(rigid);
+            for &slot in &faces[(face - face_base) as usize].slots {
+                let (body, n) = node_refs[slot as usize];
+                if held_by[body as usize][n as usize] == rigid {
+                    return true;
+                }
+                any_movable |= movable(rigid_count + slot);
+            }
+            !any_movable
+        };
         self.sweep.overlapping_pairs(
             &self.boxes,
             |p, q| {
                 let (i, j) = (owner[p as usize], owner[q as usize]);
+                // A face pairs with rigid bodies only (faces and nodes of
+                // soft bodies against each other would be self-contact).
+                match (i >= face_base, j >= face_base) {
+                    (true, true) => return false,
+                    (true, false) => return !face_excluded(i, j),
+                    (false, true) => return !face_excluded(j, i),
+                    (false, false) => {}
+                }
                 // Node-node pairs would be self-contact (not yet handled);
                 // pairs of immovable bodies exchange no impulse; a node held
                 // to a rigid body does not collide with it, nor do two rigid
@@ -156,7 +189,7 @@ where
             *pair = (owner[pair.0 as usize], owner[pair.1 as usize]);
         }
         for &u in &self.unbounded {
-            for &o in owner.iter() {
+            for &o in owner.iter().filter(|&&o| o < face_base) {
                 let excluded = if o >= rigid_count {
                     held(o, u)
                 } else {
@@ -169,7 +202,7 @@ where
         }
     }
 
-    fn collider<'m>(&self, model: &'m Model<D>, i: u32) -> Option<&'m Collider<D>> {
+    fn collider_of<'m>(&self, model: &'m Model<D>, i: u32) -> Option<&'m Collider<D>> {
         model
             .rigid_bodies
             .get(i as usize)
@@ -181,7 +214,7 @@ where
             point: Vector::<D>::zeros(),
             radius: 0.0,
         }];
-        match (self.collider(model, i), self.collider(model, j)) {
+        match (self.collider_of(model, i), self.collider_of(model, j)) {
             (Some(ci), Some(cj)) => {
                 let material = ci.material.combine(&cj.material);
                 // A half-space has no samples; a ball's single sample is

@@ -12,6 +12,7 @@ mod graph;
 mod material;
 mod row;
 mod settings;
+mod soft_surface;
 mod solver;
 
 pub use broad_phase::SweepAndPrune;

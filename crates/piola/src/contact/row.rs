@@ -65,8 +65,9 @@ pub(super) enum Coupling {
     /// After it, in the contact pass (rigid-rigid contacts; node contacts
     /// with immovable bodies under the explicit integrator).
     Staggered,
-    /// A node against a dynamic rigid body: the warm start is applied
-    /// before the velocity update, so the elastic solve carries it.
+    /// A node against a dynamic rigid body, or a dynamic rigid body's sample
+    /// against a soft face: the warm start is applied before the velocity
+    /// update, so the elastic solve carries it.
     Carried,
     /// A node against an immovable body under the implicit integrator: a
     /// penalty plane of the solve provides the normal impulse.
@@ -192,6 +193,17 @@ where
         let row = &self.rows[k];
         self.basis[k].dot(&(a.velocity - b.velocity)) + Dim::<D>::angular_dot(&row.arm_a, &a.omega)
             - Dim::<D>::angular_dot(&row.arm_b, &b.omega)
+    }
+
+    /// The rigid body of a contact between a rigid body and a deformable
+    /// node (`a` for a rigid sample against a soft face, else `b`).
+    #[inline]
+    pub fn rigid_side(&self, rigid_count: usize) -> usize {
+        if (self.a as usize) < rigid_count {
+            self.a as usize
+        } else {
+            self.b as usize
+        }
     }
 
     /// Velocity along basis direction `k` of the point of `b`'s surface

@@ -28,6 +28,7 @@ use super::detection::Candidate;
 use super::graph::{ContactGraph, UNSUPPORTED};
 use super::row::{Contact, ContactKey, Coupling};
 use super::settings::SolverSettings;
+use super::soft_surface::{soft_faces, SoftFace};
 use crate::geometry::{Aabb, SignedDistance};
 use crate::integrator::newton::ContactPlane;
 
@@ -69,6 +70,9 @@ where
 {
     /// Surface nodes of each deformable body (empty when it does not collide).
     pub(super) surface_nodes: Vec<Vec<u32>>,
+    /// Boundary facets of the colliding deformable bodies, tested against
+    /// rigid samples (`soft_surface.rs`).
+    pub(super) faces: Vec<SoftFace<D>>,
     /// Per deformable body and node, the rigid body it is attached to
     /// (`u32::MAX`: none); a held node does not collide with its own body.
     pub(super) held_by: Vec<Vec<u32>>,
@@ -119,7 +123,7 @@ where
     Dim<D>: Spatial<D>,
 {
     pub fn new(model: &Model<D>) -> Self {
-        let surface_nodes = model
+        let surface_nodes: Vec<Vec<u32>> = model
             .deformables
             .iter()
             .zip(&model.deformable_contact)
@@ -159,6 +163,7 @@ where
         jointed_pairs.sort_unstable();
         jointed_pairs.dedup();
         Self {
+            faces: soft_faces(model, &surface_nodes),
             surface_nodes,
             held_by,
             jointed_pairs,
@@ -198,14 +203,31 @@ where
     }
 
     /// The contacts of the last step with their total impulses.
+    /// A rigid sample against a soft face (`a` rigid, `b` a node) is
+    /// reported from the node's side, like every node contact: `a` the
+    /// node, `b` the rigid body, the normal and impulse reversed.
     pub fn contacts(&self) -> impl Iterator<Item = ContactPoint<D>> + '_ {
-        self.contacts.iter().map(|c| ContactPoint {
-            a: self.contact_body(c.a),
-            b: c.b as usize,
-            point: c.point,
-            normal: c.normal(),
-            gap: c.gap,
-            impulse: c.collision_impulse + c.contact_impulse(),
+        self.contacts.iter().map(|c| {
+            let impulse = c.collision_impulse + c.contact_impulse();
+            if c.b as usize >= self.rigid_count {
+                ContactPoint {
+                    a: self.contact_body(c.b),
+                    b: c.a as usize,
+                    point: c.point,
+                    normal: -c.normal(),
+                    gap: c.gap,
+                    impulse: -impulse,
+                }
+            } else {
+                ContactPoint {
+                    a: self.contact_body(c.a),
+                    b: c.b as usize,
+                    point: c.point,
+                    normal: c.normal(),
+                    gap: c.gap,
+                    impulse,
+                }
+            }
         })
     }
 
@@ -282,9 +304,14 @@ where
         self.load_bodies(model, state, dt);
         self.find_pairs(model);
         self.candidates.clear();
+        let face_base = self.bodies.len() as u32;
         for k in 0..self.pairs.len() {
-            let (i, j) = self.pairs[k];
-            self.narrow_phase(model, i, j);
+            match self.pairs[k] {
+                (f, rigid) | (rigid, f) if f >= face_base => {
+                    self.face_contacts(model, rigid, (f - face_base) as usize);
+                }
+                (i, j) => self.narrow_phase(model, i, j),
+            }
         }
         // Deepest first (creation order breaks ties): sort small keys, then
         // build each contact in its place.
@@ -307,7 +334,11 @@ where
                 )
             }));
         for c in self.contacts.iter_mut() {
-            if c.a as usize >= self.rigid_count && self.bodies[c.b as usize].inv_mass > 0.0 {
+            let (a_node, b_node) = (
+                c.a as usize >= self.rigid_count,
+                c.b as usize >= self.rigid_count,
+            );
+            if a_node != b_node && self.bodies[c.rigid_side(self.rigid_count)].inv_mass > 0.0 {
                 c.coupling = Coupling::Carried;
             }
         }
@@ -460,7 +491,8 @@ where
     }
 
     /// Applies the warm start of the contacts between deformable nodes and
-    /// dynamic rigid bodies before the velocity update, and writes the
+    /// dynamic rigid bodies (a node against the rigid body's surface, or a
+    /// rigid sample against a soft face) before the velocity update, and writes the
     /// velocities back to `state`, so the deformable integrator sees the
     /// weight of a rigid body resting on it. In backward Euler, adding
     /// `lambda / m` to a node's `v_n` shifts `x_hat = x_n + dt v_n` by
@@ -501,15 +533,16 @@ where
             let c = &mut self.contacts[k];
             c.impact_impulse = impact;
             c.impulse = impulse;
-            self.support[c.b as usize] += impulse[0];
+            self.support[c.rigid_side(self.rigid_count)] += impulse[0];
         }
         for k in 0..self.contacts.len() {
             let c = &self.contacts[k];
             if c.coupling != Coupling::Carried {
                 continue;
             }
-            let weight = g * dt / self.bodies[c.b as usize].inv_mass;
-            let support = self.support[c.b as usize];
+            let holder = c.rigid_side(self.rigid_count);
+            let weight = g * dt / self.bodies[holder].inv_mass;
+            let support = self.support[holder];
             let mut impulse = c.impulse;
             if support > weight {
                 // Without gravity (weight 0) nothing is carried.

@@ -1,8 +1,9 @@
 //! The faces of a closed surface, per dimension: a face is a triangle in 3D
-//! and a segment in 2D. What depends on the dimension — the nearest point
-//! on a face and which feature (corner, edge, interior) it lies on, whether
-//! two faces intersect, the corner angle that weights a vertex's
-//! pseudo-normal — lives in the two [`SurfaceSpatial`] implementations.
+//! and a segment in 2D. What depends on the dimension — whether two faces
+//! intersect, the corner angle that weights a vertex's pseudo-normal —
+//! lives in the two [`SurfaceSpatial`] implementations; the nearest point
+//! on a face and its feature (corner, edge, interior), which contact
+//! detection needs too, in `Spatial::nearest_on_face`.
 
 use crate::dim::{Dim, Spatial, Vector};
 
@@ -20,9 +21,6 @@ pub enum Feature {
 
 /// Dimension-specific geometry of surface faces (D corners per face).
 pub trait SurfaceSpatial<const D: usize>: Spatial<D> {
-    /// Nearest point of the face with corners `c` to `x`, and its feature.
-    fn nearest_on_face(x: &Vector<D>, c: &[Vector<D>]) -> (Vector<D>, Feature);
-
     /// Whether two faces intersect anywhere except at the corners they
     /// share (`shared` lists pairs of equal corner indices `(k_a, k_b)`).
     fn faces_intersect(a: &[Vector<D>], b: &[Vector<D>], shared: &[(usize, usize)]) -> bool;
@@ -66,19 +64,21 @@ fn segments_intersect(p: &Vector<2>, q: &Vector<2>, r: &Vector<2>, s: &Vector<2>
     on(r, s, p, d1) || on(r, s, q, d2) || on(p, q, r, d3) || on(p, q, s, d4)
 }
 
-impl SurfaceSpatial<2> for Dim<2> {
-    fn nearest_on_face(x: &Vector<2>, c: &[Vector<2>]) -> (Vector<2>, Feature) {
-        let e = c[1] - c[0];
-        let t = (x - c[0]).dot(&e) / e.norm_squared();
-        if t <= 0.0 {
-            (c[0], Feature::Vertex(0))
-        } else if t >= 1.0 {
-            (c[1], Feature::Vertex(1))
-        } else {
-            (c[0] + t * e, Feature::Face)
-        }
+/// Nearest point of the segment `c[0] c[1]` to `x`, and its feature
+/// (`Spatial::nearest_on_face` in 2D).
+pub(crate) fn nearest_on_segment(x: &Vector<2>, c: &[Vector<2>]) -> (Vector<2>, Feature) {
+    let e = c[1] - c[0];
+    let t = (x - c[0]).dot(&e) / e.norm_squared();
+    if t <= 0.0 {
+        (c[0], Feature::Vertex(0))
+    } else if t >= 1.0 {
+        (c[1], Feature::Vertex(1))
+    } else {
+        (c[0] + t * e, Feature::Face)
     }
+}
 
+impl SurfaceSpatial<2> for Dim<2> {
     fn faces_intersect(a: &[Vector<2>], b: &[Vector<2>], shared: &[(usize, usize)]) -> bool {
         match shared {
             [] => segments_intersect(&a[0], &a[1], &b[0], &b[1]),
@@ -146,44 +146,46 @@ fn segment_triangle(p: &Vector<3>, q: &Vector<3>, t: &[Vector<3>]) -> bool {
     s.iter().all(|&v| v >= 0.0) || s.iter().all(|&v| v <= 0.0)
 }
 
-impl SurfaceSpatial<3> for Dim<3> {
-    fn nearest_on_face(x: &Vector<3>, c: &[Vector<3>]) -> (Vector<3>, Feature) {
-        // Voronoi regions of the triangle's features, decided from the
-        // projections of x onto the two edges at each corner.
-        let (a, b, cc) = (c[0], c[1], c[2]);
-        let (ab, ac) = (b - a, cc - a);
-        let ap = x - a;
-        let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
-        if d1 <= 0.0 && d2 <= 0.0 {
-            return (a, Feature::Vertex(0));
-        }
-        let bp = x - b;
-        let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
-        if d3 >= 0.0 && d4 <= d3 {
-            return (b, Feature::Vertex(1));
-        }
-        let vc = d1 * d4 - d3 * d2;
-        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-            return (a + ab * (d1 / (d1 - d3)), Feature::Edge(0));
-        }
-        let cp = x - cc;
-        let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
-        if d6 >= 0.0 && d5 <= d6 {
-            return (cc, Feature::Vertex(2));
-        }
-        let vb = d5 * d2 - d1 * d6;
-        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-            return (a + ac * (d2 / (d2 - d6)), Feature::Edge(2));
-        }
-        let va = d3 * d6 - d5 * d4;
-        if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-            let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-            return (b + (cc - b) * w, Feature::Edge(1));
-        }
-        let denom = 1.0 / (va + vb + vc);
-        (a + ab * (vb * denom) + ac * (vc * denom), Feature::Face)
+/// Nearest point of the triangle `c` to `x`, and its feature
+/// (`Spatial::nearest_on_face` in 3D).
+pub(crate) fn nearest_on_triangle(x: &Vector<3>, c: &[Vector<3>]) -> (Vector<3>, Feature) {
+    // Voronoi regions of the triangle's features, decided from the
+    // projections of x onto the two edges at each corner.
+    let (a, b, cc) = (c[0], c[1], c[2]);
+    let (ab, ac) = (b - a, cc - a);
+    let ap = x - a;
+    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, Feature::Vertex(0));
     }
+    let bp = x - b;
+    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (a + ab * (d1 / (d1 - d3)), Feature::Edge(0));
+    }
+    let cp = x - cc;
+    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (cc, Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (a + ac * (d2 / (d2 - d6)), Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (cc - b) * w, Feature::Edge(1));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (a + ab * (vb * denom) + ac * (vc * denom), Feature::Face)
+}
 
+impl SurfaceSpatial<3> for Dim<3> {
     fn faces_intersect(a: &[Vector<3>], b: &[Vector<3>], shared: &[(usize, usize)]) -> bool {
         let edge_hits = |s: &[Vector<3>], t: &[Vector<3>]| {
             (0..3).any(|k| segment_triangle(&s[k], &s[(k + 1) % 3], t))

@@ -8,7 +8,7 @@
 //! sampling either ([`SdfGrid`]) answer the same `signed_distance(x)`.
 
 mod bvh;
-mod face;
+pub(crate) mod face;
 mod sdf;
 mod sdf_grid;
 mod surface_mesh;

@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use super::bvh::{Aabb, Bvh};
 use super::face::{Feature, SurfaceSpatial};
 use super::sdf::SignedDistance;
-use crate::dim::{Dim, Vector};
+use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 
 /// A validated closed surface: closed, manifold, consistently and outward
