@@ -51,6 +51,9 @@ where
     /// `impulse[0]`, which the next step must not carry (see
     /// [`Self::carried_impulse`]). Set for node contacts only.
     pub impact_impulse: f64,
+    /// Normal impulse carried into this step's elastic solve (node
+    /// contacts with dynamic rigid bodies, see [`Self::carried_impulse`]).
+    pub carried_normal: f64,
     pub coupling: Coupling,
     pub level: u32,
     /// Which sample of `a` (0 for a node): with `a` and `b` it names the
@@ -149,6 +152,7 @@ where
             collision_impulse: Vector::<D>::zeros(),
             pseudo_impulse: 0.0,
             impact_impulse: 0.0,
+            carried_normal: 0.0,
             coupling: Coupling::Staggered,
             level: u32::MAX,
             feature,
@@ -178,12 +182,23 @@ where
     /// already moved the rest of the body; carrying the impulse that
     /// stopped an impact would kick the body up a second time. A resting
     /// contact (no approach at the start of the step) carries all of it.
+    ///
+    /// Nor does it carry an overshoot: when the contact pass ended below
+    /// what this step carried (the contact unloads), the next step carries
+    /// the final impulse less twice the excess. Once would be the linear
+    /// extrapolation of the unloading (this step's carry standing in for
+    /// the last step's impulse); twice errs below, where a carry only lags,
+    /// like the staggered coupling. Measured on a 41 kg block on a soft
+    /// block at dt = 1/500 s (2D): carrying the overshoot, it kept rocking
+    /// at 5 cm/s; taking it off once, it moved at 5 mm/s after 4 s;
+    /// twice, at 0.45 mm/s, 0.53% off the static compression.
     pub fn carried_impulse(&self) -> Vector<D> {
         let normal = self.impulse[0];
-        if self.impact_impulse == 0.0 || normal <= 0.0 {
+        let withheld = self.impact_impulse + 2.0 * (self.carried_normal - normal).max(0.0);
+        if withheld == 0.0 || normal <= 0.0 {
             return self.contact_impulse();
         }
-        self.contact_impulse() * ((normal - self.impact_impulse).max(0.0) / normal)
+        self.contact_impulse() * ((normal - withheld).max(0.0) / normal)
     }
 
     /// Relative velocity of `a` with respect to `b` along basis direction `k`.

@@ -549,6 +549,7 @@ where
                 impulse.iter_mut().for_each(|j| *j *= weight / support);
             }
             self.apply_warm_start(k, impulse);
+            self.contacts[k].carried_normal = impulse[0];
         }
         self.store_rigid(model, state);
         for (slot, &(body, node)) in self.node_refs.iter().enumerate() {
