@@ -142,23 +142,27 @@ where
             let (body, n) = node_refs[(node - rigid_count) as usize];
             held_by[body as usize][n as usize] == rigid
         };
-        // A face is not tested against a rigid body without a collider,
-        // one that holds any of its nodes, or one that, like all of its
-        // nodes, cannot move.
+        // A face is tested against dynamic rigid bodies with a collider
+        // that hold none of its nodes. Immovable bodies (the ground, a
+        // static bowl) meet soft bodies through the node contacts only: their
+        // large boxes overlap every face near them, and testing each face
+        // against all of their samples made the demo's ball in its bowl
+        // several times slower.
         let faces = &self.faces;
         let face_excluded = |face: u32, rigid: u32| {
-            if rigid >= rigid_count || model.rigid_bodies[rigid as usize].collider.is_none() {
+            if rigid >= rigid_count
+                || !movable(rigid)
+                || model.rigid_bodies[rigid as usize].collider.is_none()
+            {
                 return true;
             }
-            let mut any_movable = movable(rigid);
-            for &slot in &faces[(face - face_base) as usize].slots {
-                let (body, n) = node_refs[slot as usize];
-                if held_by[body as usize][n as usize] == rigid {
-                    return true;
-                }
-                any_movable |= movable(rigid_count + slot);
-            }
-            !any_movable
+            faces[(face - face_base) as usize]
+                .slots
+                .iter()
+                .any(|&slot| {
+                    let (body, n) = node_refs[slot as usize];
+                    held_by[body as usize][n as usize] == rigid
+                })
         };
         self.sweep.overlapping_pairs(
             &self.boxes,

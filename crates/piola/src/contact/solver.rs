@@ -598,8 +598,10 @@ where
     /// Applies the impulse each contact carried at the end of the last step
     /// as the starting point of the sweeps: resting contacts then converge
     /// over steps instead of restarting from zero every step (which lets a
-    /// box creep down an incline it should stick to). The contacts carried
-    /// into the elastic solve (the node contacts) already have theirs.
+    /// box creep down an incline it should stick to). Carried contacts
+    /// already have theirs ([`Self::node_warm_start`]); a penalty contact
+    /// takes its normal impulse from its plane's force at the solution and
+    /// only its friction from last step.
     fn warm_start(&mut self, state: &State<D>, dt: f64) {
         for (body, planes) in self.planes.iter().enumerate() {
             for (plane, &k) in planes.iter().zip(&self.plane_contacts[body]) {
@@ -620,12 +622,8 @@ where
                     // friction starts from last step's, within the new cone.
                     let normal = c.impulse[0];
                     let mut impulse = self.warm_start_guess(c);
-                    let limit = c.material.friction * normal;
-                    let tangent2: f64 = impulse[1..].iter().map(|t| t * t).sum();
-                    if tangent2 > limit * limit {
-                        let scale = limit / tangent2.sqrt();
-                        impulse[1..].iter_mut().for_each(|t| *t *= scale);
-                    }
+                    impulse[0] = normal;
+                    clamp_to_cone(&mut impulse, c.material.friction);
                     impulse[0] = 0.0;
                     self.apply_warm_start(k, impulse);
                     self.contacts[k].impulse[0] = normal;
@@ -644,12 +642,7 @@ where
         let j = self.previous[p].1;
         let mut impulse: [f64; D] = std::array::from_fn(|d| c.basis[d].dot(&j));
         impulse[0] = impulse[0].max(0.0);
-        let limit = c.material.friction * impulse[0];
-        let tangent2: f64 = impulse[1..].iter().map(|t| t * t).sum();
-        if tangent2 > limit * limit {
-            let scale = limit / tangent2.sqrt();
-            impulse[1..].iter_mut().for_each(|t| *t *= scale);
-        }
+        clamp_to_cone(&mut impulse, c.material.friction);
         impulse
     }
 
@@ -788,5 +781,16 @@ where
             s.angular_momentum += sb.angular_impulse;
             sb.angular_impulse = Dim::<D>::angular_zero();
         }
+    }
+}
+
+/// Scales the tangent components of a contact impulse (basis components,
+/// normal first) into the Coulomb cone of its normal component.
+fn clamp_to_cone<const D: usize>(impulse: &mut [f64; D], friction: f64) {
+    let limit = friction * impulse[0];
+    let tangent2: f64 = impulse[1..].iter().map(|t| t * t).sum();
+    if tangent2 > limit * limit {
+        let scale = limit / tangent2.sqrt();
+        impulse[1..].iter_mut().for_each(|t| *t *= scale);
     }
 }
