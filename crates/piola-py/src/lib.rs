@@ -6,6 +6,7 @@ mod arrays;
 mod body_names;
 mod dims;
 mod engine;
+mod views;
 mod world;
 
 use pyo3::prelude::*;

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
@@ -15,6 +15,7 @@ use piola::scene::{equal_steps, FrameSchedule, SceneFile};
 use crate::arrays::{assign_vectors, flatten, float_array, matrix, value_error};
 use crate::dims::{angular_of, orientation_of, set_angular, set_orientation};
 use crate::engine::Engine;
+use crate::views::{element_view, node_view, ViewedBuffers};
 
 enum AnyEngine {
     D2(Box<Engine<2>>),
@@ -36,10 +37,13 @@ macro_rules! dispatch {
 ///
 /// Build one with `World.from_scene(path)`, `World.from_dict(scene)` or
 /// `piola.Model(...).build()`. Arrays returned are fresh float64 copies of
-/// the engine state; `set_*` methods copy the given arrays in.
+/// the engine state, except the `*_view` methods' read-only live views;
+/// `set_*` methods copy the given arrays in.
 #[pyclass(module = "piola._piola", name = "World", unsendable)]
 pub struct World {
     engine: AnyEngine,
+    /// Where the buffers NumPy views alias are (see `views`).
+    views: ViewedBuffers,
 }
 
 /// Builds a world from scene text, parsed as if read from `origin`.
@@ -59,7 +63,10 @@ fn from_file(file: &SceneFile) -> PyResult<World> {
             AnyEngine::D3(Box::new(Engine::new(built).map_err(value_error)?))
         }
     };
-    Ok(World { engine })
+    Ok(World {
+        engine,
+        views: ViewedBuffers::default(),
+    })
 }
 
 /// `World.run` with outputs: frame 0 (the current state), then frame by
@@ -93,7 +100,10 @@ fn run_recorded(
             for _ in 0..count {
                 let penetration = {
                     let mut w = slf.borrow_mut();
-                    dispatch!(&mut w.engine, e => e.step(h).map(|()| e.max_penetration()))
+                    let result =
+                        dispatch!(&mut w.engine, e => e.step(h).map(|()| e.max_penetration()));
+                    w.check_views();
+                    result
                 }
                 .map_err(|e| {
                     value_error(format!(
@@ -118,6 +128,13 @@ fn run_recorded(
     // The energy plot of the frames written, also when a frame failed.
     let plotted = recorder.finish().map_err(value_error);
     result.and(plotted).map(|()| steps)
+}
+
+impl World {
+    /// Aborts if a call moved a buffer that views alias (see `views`).
+    fn check_views(&self) {
+        dispatch!(&self.engine, e => self.views.check(&e.run.state));
+    }
 }
 
 #[pymethods]
@@ -195,10 +212,12 @@ impl World {
     /// ValueError.
     #[pyo3(signature = (dt=None))]
     fn step(&mut self, dt: Option<f64>) -> PyResult<()> {
-        dispatch!(&mut self.engine, e => {
+        let result = dispatch!(&mut self.engine, e => {
             let dt = dt.unwrap_or_else(|| e.default_dt());
             e.step(dt).map_err(value_error)
-        })
+        });
+        self.check_views();
+        result
     }
 
     /// Advances the world by `duration` seconds (default: the scene's) in
@@ -286,6 +305,53 @@ impl World {
         dispatch!(&self.engine, e => {
             let s = &e.run.state.deformables[e.body(body)?];
             matrix(py, flatten(&s.positions), s.positions.len(), e.run.model.gravity.len())
+        })
+    }
+
+    /// A read-only view of the node positions of a deformable body, (n, D):
+    /// the engine's own memory, no copy, showing the current state after
+    /// every step (`numpy.array(view)` keeps a snapshot). It keeps the world
+    /// alive.
+    fn positions_view<'py>(
+        slf: &Bound<'py, Self>,
+        body: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut w = slf.borrow_mut();
+        let w = &mut *w;
+        dispatch!(&w.engine, e => {
+            w.views.record(&e.run.state);
+            let s = &e.run.state.deformables[e.body(body)?];
+            Ok(node_view(&s.positions, slf.clone().into_any()))
+        })
+    }
+
+    /// A read-only view of the node velocities of a deformable body, (n,
+    /// D), as `positions_view`.
+    fn velocities_view<'py>(
+        slf: &Bound<'py, Self>,
+        body: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut w = slf.borrow_mut();
+        let w = &mut *w;
+        dispatch!(&w.engine, e => {
+            w.views.record(&e.run.state);
+            let s = &e.run.state.deformables[e.body(body)?];
+            Ok(node_view(&s.velocities, slf.clone().into_any()))
+        })
+    }
+
+    /// A read-only view of the activation per element of a deformable
+    /// body, (m,), as `positions_view`.
+    fn activations_view<'py>(
+        slf: &Bound<'py, Self>,
+        body: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut w = slf.borrow_mut();
+        let w = &mut *w;
+        dispatch!(&w.engine, e => {
+            w.views.record(&e.run.state);
+            let s = &e.run.state.deformables[e.body(body)?];
+            Ok(element_view(&s.activations, slf.clone().into_any()))
         })
     }
 
@@ -588,8 +654,10 @@ impl World {
             let saved = checkpoint::read(&mut &state[..], &e.run.model)
                 .map_err(|m| value_error(format!("state bytes: {m}")))?;
             e.run.resume_at(saved.state, saved.warm_start, saved.frame, saved.steps);
-            Ok(())
-        })
+            Ok::<(), PyErr>(())
+        })?;
+        self.check_views();
+        Ok(())
     }
 
     fn __repr__(&self) -> String {

@@ -1,6 +1,7 @@
 """piola.ensemble: serial results equal direct runs and Ray runs, bitwise."""
 
 import importlib.util
+import os
 
 import pytest
 
@@ -8,6 +9,8 @@ import piola
 from conftest import cantilever_2d
 
 HAVE_RAY = importlib.util.find_spec("ray") is not None
+# `.ci/run` installs Ray and sets this, so there the Ray test cannot skip.
+REQUIRE_RAY = os.environ.get("PIOLA_REQUIRE_RAY") == "1"
 OUTPUTS = ["positions", "velocities", "time", "kinetic_energy", "linear_momentum", "state"]
 
 
@@ -55,7 +58,7 @@ def test_bad_variant_and_output():
         piola.ensemble([cantilever_2d()], outputs=["tip"], backend="serial")
 
 
-@pytest.mark.skipif(not HAVE_RAY, reason="ray is not installed (pip install ./crates/piola-py[ray])")
+@pytest.mark.skipif(not (HAVE_RAY or REQUIRE_RAY), reason="ray is not installed (pip install ./crates/piola-py[ray])")
 def test_ray_ensemble_equals_serial_bitwise():
     import ray
 

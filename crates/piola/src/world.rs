@@ -47,7 +47,7 @@ where
 }
 
 /// Everything that evolves.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct State<const D: usize>
 where
     Dim<D>: Spatial<D>,
@@ -55,6 +55,29 @@ where
     pub time: f64,
     pub deformables: Vec<DeformableState<D>>,
     pub rigid: Vec<RigidBodyState<D>>,
+}
+
+/// `clone_from` copies field by field into the existing buffers: the step's
+/// backup and its rollback then allocate nothing, and a State's node arrays
+/// keep their addresses for as long as the body counts and node counts stay
+/// the same (the Python bindings hand out NumPy views of them).
+impl<const D: usize> Clone for State<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    fn clone(&self) -> Self {
+        Self {
+            time: self.time,
+            deformables: self.deformables.clone(),
+            rigid: self.rigid.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.time = source.time;
+        self.deformables.clone_from(&source.deformables);
+        self.rigid.clone_from(&source.rigid);
+    }
 }
 
 impl<const D: usize> Model<D>

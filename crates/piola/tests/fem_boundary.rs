@@ -318,6 +318,11 @@ fn a_failed_implicit_step_leaves_the_state_unchanged() {
         *v = rng.vector::<3>() * 5.0;
     }
     let before = state.clone();
+    let buffers = |s: &piola::world::State<3>| {
+        let d = &s.deformables[0];
+        [d.positions.as_ptr(), d.velocities.as_ptr()]
+    };
+    let addresses = buffers(&state);
     let mut integrator = ImplicitIntegrator::new(
         &model,
         NewtonSettings {
@@ -329,4 +334,7 @@ fn a_failed_implicit_step_leaves_the_state_unchanged() {
     let err = integrator.step(&model, &mut state, 0.05).unwrap_err();
     assert!(matches!(err, PiolaError::NotConverged { .. }), "{err}");
     assert_eq!(state, before);
+    // Rolled back into the same buffers (`State::clone_from`), which the
+    // Python bindings' NumPy views alias.
+    assert_eq!(buffers(&state), addresses);
 }

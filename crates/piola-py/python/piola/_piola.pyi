@@ -69,6 +69,14 @@ class World:
         """Node positions, shape (n, D)."""
     def velocities(self, body: Body) -> F64Array:
         """Node velocities, shape (n, D)."""
+    def positions_view(self, body: Body) -> F64Array:
+        """Read-only live view of the node positions, shape (n, D): the
+        engine's memory, no copy; it shows the state after every step and
+        keeps the world alive. ``numpy.array(view)`` takes a snapshot."""
+    def velocities_view(self, body: Body) -> F64Array:
+        """Read-only live view of the node velocities, shape (n, D)."""
+    def activations_view(self, body: Body) -> F64Array:
+        """Read-only live view of the activation per element, shape (m,)."""
     def rest_positions(self, body: Body) -> F64Array:
         """Rest positions of the placed mesh, shape (n, D)."""
     def elements(self, body: Body) -> npt.NDArray[np.int64]:

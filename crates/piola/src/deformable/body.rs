@@ -428,12 +428,29 @@ where
 }
 
 /// The evolving part of a deformable body.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct DeformableState<const D: usize> {
     pub positions: Vec<Vector<D>>,
     pub velocities: Vec<Vector<D>>,
     /// Muscle activation per element.
     pub activations: Vec<f64>,
+}
+
+/// `clone_from` copies into the existing buffers (see [`crate::State`]).
+impl<const D: usize> Clone for DeformableState<D> {
+    fn clone(&self) -> Self {
+        Self {
+            positions: self.positions.clone(),
+            velocities: self.velocities.clone(),
+            activations: self.activations.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.positions.clone_from(&source.positions);
+        self.velocities.clone_from(&source.velocities);
+        self.activations.clone_from(&source.activations);
+    }
 }
 
 impl<const D: usize> DeformableState<D>

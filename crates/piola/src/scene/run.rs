@@ -126,7 +126,8 @@ where
         steps: usize,
     ) {
         self.world.set_warm_start(warm_start);
-        self.state = state;
+        // In place: the node arrays keep their addresses (see `State`).
+        self.state.clone_from(&state);
         self.frame = frame;
         self.steps = steps;
     }
