@@ -211,13 +211,13 @@ fn incline_friction_2d() {
 
 /// Largest displacement of any box of a stack of cubes of edge `size`
 /// resting exactly on each other on the ground, one per orientation (bottom
-/// first), during `duration`.
+/// first), during `duration`, and the contact count of the last step.
 fn stack_drift<const D: usize>(
     orientations: &[<Dim<D> as RigidSpace<D>>::Orientation],
     size: f64,
     dt: f64,
     duration: f64,
-) -> f64
+) -> (f64, usize)
 where
     Dim<D>: Spatial<D>,
 {
@@ -250,36 +250,48 @@ where
             worst = worst.max((state.rigid[k + 1].position - start).norm());
         }
     }
-    worst
+    (worst, sim.contact_count())
 }
 
 /// A stack of 10 boxes rests for 10 s with every box within 1% of its size
 /// of where it started (the tolerance), at dt = 1/60 s. Measured:
-/// 0.39 mm in 3D (0.08% of the size), 0.30 mm in 2D. With corner-only box
+/// 1.8 mm in 3D (0.36% of the size), 1.4 mm in 2D, most of it a sway while
+/// the stack settles (after 10 s every box is within 0.45 mm of its
+/// start); keeping the coincident contacts (8 per interface) it was 0.40
+/// and 0.26 mm, the doubled rows acting as over-relaxation. With corner-only box
 /// samples and 2 shock-propagation sweeps per level instead of the default
 /// 4 the 3D stack toppled: the test guards that default.
+///
+/// Each box rests on its corners only, one contact per corner (4 on the
+/// ground, 4 per box on the box below: 40): the corners of two equal boxes
+/// stacked face to face coincide, and the coincident contact of the lower
+/// box's sample is dropped (with it, 76).
 #[test]
 fn stack_of_ten_rests_3d() {
-    let drift = stack_drift::<3>(
+    let (drift, contacts) = stack_drift::<3>(
         &[Dim::<3>::identity_orientation(); 10],
         0.5,
         1.0 / 60.0,
         10.0,
     );
-    eprintln!("max drift {drift:.3e} m");
+    eprintln!("max drift {drift:.3e} m, {contacts} contacts");
     assert!(drift < 0.01 * 0.5, "drift {drift}");
+    assert_eq!(contacts, 40);
 }
 
+/// The 2D stack: 2 corner contacts per box (20; 38 without dropping the
+/// coincident ones).
 #[test]
 fn stack_of_ten_rests_2d() {
-    let drift = stack_drift::<2>(
+    let (drift, contacts) = stack_drift::<2>(
         &[Dim::<2>::identity_orientation(); 10],
         0.5,
         1.0 / 60.0,
         10.0,
     );
-    eprintln!("max drift {drift:.3e} m");
+    eprintln!("max drift {drift:.3e} m, {contacts} contacts");
     assert!(drift < 0.01 * 0.5, "drift {drift}");
+    assert_eq!(contacts, 20);
 }
 
 /// Equal cubes stacked with each turned about the vertical by a different
@@ -298,7 +310,7 @@ fn turned_cubes_stack_3d() {
             )
         })
         .collect();
-    let drift = stack_drift::<3>(&turns, 0.5, 1.0 / 60.0, 5.0);
+    let (drift, _) = stack_drift::<3>(&turns, 0.5, 1.0 / 60.0, 5.0);
     eprintln!("max drift {drift:.3e} m");
     assert!(drift < 0.01 * 0.5, "drift {drift}");
 }

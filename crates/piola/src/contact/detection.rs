@@ -192,14 +192,35 @@ where
         for pair in self.pairs.iter_mut() {
             *pair = (owner[pair.0 as usize], owner[pair.1 as usize]);
         }
+        let rotations = &self.rotations;
         for &u in &self.unbounded {
+            let Some(half_space) = &model.rigid_bodies[u as usize].collider else {
+                continue;
+            };
+            let (position_u, rotation_u) = (bodies[u as usize].position, rotations[u as usize]);
             for &o in owner.iter().filter(|&&o| o < face_base) {
                 let excluded = if o >= rigid_count {
                     held(o, u)
                 } else {
                     joined(o, u)
                 };
-                if movable(o) && !excluded {
+                if !movable(o) || excluded {
+                    continue;
+                }
+                // Every sample of `o` lies within its bounding radius of its
+                // centre and the half-space's distance is exact (1-Lipschitz):
+                // a centre farther than that radius plus the margin has no
+                // sample within the margin (most of a pile, high above the
+                // ground).
+                let body = &bodies[o as usize];
+                let radius = model
+                    .rigid_bodies
+                    .get(o as usize)
+                    .and_then(|b| b.collider.as_ref())
+                    .map_or(0.0, |c| c.bounding_radius);
+                let q = rotation_u.tr_mul(&(body.position - position_u));
+                let margin = body.reach + bodies[u as usize].reach;
+                if half_space.signed_distance(&q).distance - radius < margin {
                     self.pairs.push((o, u));
                 }
             }
@@ -232,11 +253,16 @@ where
                 } else {
                     (true, true)
                 };
+                let start = self.candidates.len();
                 if i_in_j {
                     self.sample_contacts(i, &ci.samples, &ci.spans, j, cj, material);
                 }
+                let middle = self.candidates.len();
                 if j_in_i {
                     self.sample_contacts(j, &cj.samples, &cj.spans, i, ci, material);
+                }
+                if i_in_j && j_in_i {
+                    self.drop_coincident(start, middle, cj);
                 }
             }
             // A surface node (no collider) against a rigid body.
@@ -250,6 +276,38 @@ where
             }
             (None, None) => {}
         }
+    }
+
+    /// Drops the contacts of `j`'s samples (candidates `middle..`) that
+    /// coincide with a contact of `i`'s samples (`start..middle`): opposite
+    /// normals (`1 + n_i.n_j` at most [`SPAN_TOLERANCE`] squared, an angle
+    /// of 0.8 degrees), the same gap
+    /// (within [`SPAN_TOLERANCE`] of the sample's radius) and, across the
+    /// normal, closer than the sample's radius, the rounding below which
+    /// the collider resolves no shape. They constrain the same relative
+    /// velocity at the same place, so the second adds a row to every sweep
+    /// and nothing to the solution: two equal boxes stacked face to face
+    /// have each corner of one on a corner of the other, 8 contacts for 4
+    /// points. (Samples without rounding drop only exact coincidences.)
+    fn drop_coincident(&mut self, start: usize, middle: usize, collider_j: &Collider<D>) {
+        let mut kept = middle;
+        for k in middle..self.candidates.len() {
+            let c = self.candidates[k];
+            let radius = collider_j.samples[c.feature as usize].radius;
+            let coincident = self.candidates[start..middle].iter().any(|o| {
+                // The two points sit on the two surfaces, `gap` apart along
+                // the normal: compare them across it.
+                let d = o.point - c.point;
+                (d - c.normal * c.normal.dot(&d)).norm_squared() <= radius * radius
+                    && (o.gap - c.gap).abs() <= SPAN_TOLERANCE * radius
+                    && o.normal.dot(&c.normal) <= -(1.0 - SPAN_TOLERANCE * SPAN_TOLERANCE)
+            });
+            if !coincident {
+                self.candidates[kept] = c;
+                kept += 1;
+            }
+        }
+        self.candidates.truncate(kept);
     }
 
     fn node_material(&self, model: &Model<D>, index: u32) -> ContactMaterial {
@@ -285,15 +343,17 @@ where
         };
         let rotation_b = self.rotations[bi];
         let cull = collider_b.bounding_radius;
+        // A sample's point in b's frame: R_b^T (x_a + R_a s - x_b).
+        let a_in_b = rotation_b.tr_mul(&rotation_a);
+        let offset = rotation_b.tr_mul(&(position_a - position_b));
         self.sample_hits.clear();
         for s in samples {
-            let centre = position_a + rotation_a * s.point;
-            let q = rotation_b.tr_mul(&(centre - position_b));
+            let q = offset + a_in_b * s.point;
             let hit = if q.norm_squared() > (cull + s.radius + margin).powi(2) {
                 None
             } else {
                 let sd = collider_b.signed_distance(&q);
-                (sd.distance - s.radius < margin).then_some((centre, sd))
+                (sd.distance - s.radius < margin).then(|| (position_a + rotation_a * s.point, sd))
             };
             self.sample_hits.push(hit);
         }

@@ -1,31 +1,17 @@
 //! A contact prepared for the iterative solvers: an orthonormal basis
-//! (normal first, then the tangents) and, per basis direction `d` and per
-//! side, the precomputed `r x d`, `I^-1 (r x d)` and `d^T K d`
-//! (notes 2.2.2: `K = m^-1 delta + r*^T I^-1 r*`). The relative velocity
-//! along `d` is then `d.(v_a - v_b) + (r_a x d).w_a - (r_b x d).w_b`, and an
-//! impulse `lambda d` changes it with no matrix product, which is what
-//! makes a sweep over thousands of contacts cheap.
+//! (normal first, then the tangents), the lever arms `r` of both sides and,
+//! per basis direction `d` and side, the precomputed share
+//! `m^-1 + (r x d).I^-1 (r x d)` of `d^T K d` (notes 2.2.2: `K = m^-1 delta +
+//! r*^T I^-1 r*`). The relative velocity of the contact point is
+//! `v_a + w_a x r_a - v_b - w_b x r_b`, read once per update; an update
+//! solves the normal and the friction directions together and applies
+//! their impulse to each side once.
 
 use crate::dim::{Dim, Spatial, Vector};
 use crate::rigid::RigidSpace;
 
-use super::body::{Angular, SolverBody};
+use super::body::SolverBody;
 use super::material::ContactMaterial;
-
-/// Per basis direction and per side: `r x d`, `I^-1 (r x d)`, and the
-/// side's share `m^-1 + (r x d).I^-1 (r x d)` of `d^T K d`.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Row<const D: usize>
-where
-    Dim<D>: Spatial<D>,
-{
-    arm_a: Angular<D>,
-    arm_b: Angular<D>,
-    turn_a: Angular<D>,
-    turn_b: Angular<D>,
-    k_a: f64,
-    k_b: f64,
-}
 
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Contact<const D: usize>
@@ -37,7 +23,21 @@ where
     pub point: Vector<D>,
     /// `basis[0]` is the normal (outward of `b`); the rest span the tangent plane.
     pub basis: [Vector<D>; D],
-    rows: [Row<D>; D],
+    /// Lever arms `point - x` of `a` and `b`.
+    arm_a: Vector<D>,
+    arm_b: Vector<D>,
+    /// Per basis direction `d`, the effective mass `1 / (d^T K d)` with
+    /// both sides responding, with only `a`, and with only `b` (frozen sides
+    /// are infinitely massive; 0 where nothing responds), from each side's
+    /// `m^-1 + (r x d).I^-1 (r x d)`: the reciprocals are taken once here,
+    /// so a sweep divides nothing.
+    mass: [[f64; D]; 3],
+    /// Per tangent `t` (index 0 unused), each side's `(r x t).I^-1 (r x
+    /// n)`: the change of the tangent relative velocity per unit normal
+    /// impulse, so the friction of an update sees its normal impulse
+    /// without reading the bodies again.
+    couple_a: [f64; D],
+    couple_b: [f64; D],
     /// Signed distance at the start of the step (negative: penetrating).
     pub gap: f64,
     pub material: ContactMaterial,
@@ -123,29 +123,43 @@ where
         feature: u32,
     ) -> Self {
         let (body_a, body_b) = (&bodies[a as usize], &bodies[b as usize]);
-        let (r_a, r_b) = (point - body_a.position, point - body_b.position);
+        let (arm_a, arm_b) = (point - body_a.position, point - body_b.position);
         let basis = orthonormal_basis(&normal);
-        let rows = std::array::from_fn(|k| {
-            let d = &basis[k];
-            let arm_a = Dim::<D>::cross(&r_a, d);
-            let arm_b = Dim::<D>::cross(&r_b, d);
-            let turn_a = body_a.inv_inertia * arm_a;
-            let turn_b = body_b.inv_inertia * arm_b;
-            Row {
-                arm_a,
-                arm_b,
-                turn_a,
-                turn_b,
-                k_a: body_a.inv_mass + Dim::<D>::angular_dot(&arm_a, &turn_a),
-                k_b: body_b.inv_mass + Dim::<D>::angular_dot(&arm_b, &turn_b),
-            }
-        });
+        // Per side: the moments r x d of every direction, their effective
+        // masses and the tangents' coupling to the normal.
+        let side = |body: &SolverBody<D>, r: &Vector<D>| {
+            let moments: [_; D] = std::array::from_fn(|k| Dim::<D>::cross(r, &basis[k]));
+            let k = std::array::from_fn(|k| {
+                body.inv_mass + Dim::<D>::angular_dot(&moments[k], &(body.inv_inertia * moments[k]))
+            });
+            let turn_n = body.inv_inertia * moments[0];
+            let couple = std::array::from_fn(|k| {
+                if k == 0 {
+                    0.0
+                } else {
+                    Dim::<D>::angular_dot(&moments[k], &turn_n)
+                }
+            });
+            (k, couple)
+        };
+        let (k_a, couple_a): ([f64; D], _) = side(body_a, &arm_a);
+        let (k_b, couple_b): ([f64; D], _) = side(body_b, &arm_b);
+        let reciprocal = |k: f64| if k > 0.0 { 1.0 / k } else { 0.0 };
+        let mass = [
+            std::array::from_fn(|d| reciprocal(k_a[d] + k_b[d])),
+            k_a.map(reciprocal),
+            k_b.map(reciprocal),
+        ];
         Self {
             a,
             b,
             point,
             basis,
-            rows,
+            arm_a,
+            arm_b,
+            mass,
+            couple_a,
+            couple_b,
             gap,
             material,
             impulse: [0.0; D],
@@ -201,13 +215,19 @@ where
         self.contact_impulse() * ((normal - withheld).max(0.0) / normal)
     }
 
+    /// Velocity of `a`'s point of the contact relative to `b`'s.
+    #[inline]
+    pub fn point_velocity(&self, bodies: &[SolverBody<D>]) -> Vector<D> {
+        let (a, b) = (&bodies[self.a as usize], &bodies[self.b as usize]);
+        a.velocity + Dim::<D>::angular_cross(&a.omega, &self.arm_a)
+            - b.velocity
+            - Dim::<D>::angular_cross(&b.omega, &self.arm_b)
+    }
+
     /// Relative velocity of `a` with respect to `b` along basis direction `k`.
     #[inline]
     pub fn relative_velocity(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
-        let (a, b) = (&bodies[self.a as usize], &bodies[self.b as usize]);
-        let row = &self.rows[k];
-        self.basis[k].dot(&(a.velocity - b.velocity)) + Dim::<D>::angular_dot(&row.arm_a, &a.omega)
-            - Dim::<D>::angular_dot(&row.arm_b, &b.omega)
+        self.basis[k].dot(&self.point_velocity(bodies))
     }
 
     /// The rigid body of a contact between a rigid body and a deformable
@@ -226,110 +246,138 @@ where
     #[inline]
     pub fn surface_velocity(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
         let b = &bodies[self.b as usize];
-        self.basis[k].dot(&b.velocity) + Dim::<D>::angular_dot(&self.rows[k].arm_b, &b.omega)
+        self.basis[k].dot(&(b.velocity + Dim::<D>::angular_cross(&b.omega, &self.arm_b)))
     }
 
-    /// The same for the pseudo-velocities of the penetration recovery.
+    /// [`Self::relative_velocity`] along the normal for the
+    /// pseudo-velocities of the penetration recovery.
     #[inline]
-    pub fn relative_pseudo_velocity(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
+    pub fn relative_pseudo_velocity(&self, bodies: &[SolverBody<D>]) -> f64 {
         let (a, b) = (&bodies[self.a as usize], &bodies[self.b as usize]);
-        let row = &self.rows[k];
-        self.basis[k].dot(&(a.pseudo_velocity - b.pseudo_velocity))
-            + Dim::<D>::angular_dot(&row.arm_a, &a.pseudo_omega)
-            - Dim::<D>::angular_dot(&row.arm_b, &b.pseudo_omega)
+        self.basis[0].dot(
+            &(a.pseudo_velocity + Dim::<D>::angular_cross(&a.pseudo_omega, &self.arm_a)
+                - b.pseudo_velocity
+                - Dim::<D>::angular_cross(&b.pseudo_omega, &self.arm_b)),
+        )
     }
 
-    /// `d^T (K_a + K_b) d` along direction `k`, counting only the sides
-    /// that respond in the current phase (frozen sides are infinitely massive).
+    /// Which sides respond in the current phase (frozen sides are
+    /// infinitely massive).
     #[inline]
-    pub fn inverse_mass(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
-        let row = &self.rows[k];
-        let ka = if bodies[self.a as usize].active() {
-            row.k_a
-        } else {
-            0.0
-        };
-        let kb = if bodies[self.b as usize].active() {
-            row.k_b
-        } else {
-            0.0
-        };
-        ka + kb
+    fn active(&self, bodies: &[SolverBody<D>]) -> (bool, bool) {
+        (
+            bodies[self.a as usize].active(),
+            bodies[self.b as usize].active(),
+        )
     }
 
-    /// Applies `lambda d_k` to `a` and `-lambda d_k` to `b` (momentum-conserving pair).
+    /// `1 / (d^T (K_a + K_b) d)` along direction `k`, counting only the
+    /// sides that respond in the current phase (0 when neither does).
     #[inline]
-    pub fn apply(&self, bodies: &mut [SolverBody<D>], k: usize, lambda: f64) {
-        let row = &self.rows[k];
-        let d = self.basis[k];
-        let a = &mut bodies[self.a as usize];
-        if a.active() {
-            a.velocity += d * (lambda * a.inv_mass);
-            a.omega += row.turn_a * lambda;
-            a.angular_impulse += row.arm_a * lambda;
+    pub fn effective_mass(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
+        let (a, b) = self.active(bodies);
+        self.mass_of(a, b)[k]
+    }
+
+    #[inline]
+    fn mass_of(&self, active_a: bool, active_b: bool) -> [f64; D] {
+        match (active_a, active_b) {
+            (true, true) => self.mass[0],
+            (true, false) => self.mass[1],
+            (false, true) => self.mass[2],
+            (false, false) => [0.0; D],
         }
-        let b = &mut bodies[self.b as usize];
-        if b.active() {
-            b.velocity -= d * (lambda * b.inv_mass);
-            b.omega -= row.turn_b * lambda;
-            b.angular_impulse -= row.arm_b * lambda;
+    }
+
+    /// Applies the world impulse `j` to `a` and `-j` to `b` at the contact
+    /// point (momentum-conserving pair), to the sides that respond.
+    #[inline]
+    pub fn apply_world(&self, bodies: &mut [SolverBody<D>], j: &Vector<D>) {
+        for (index, arm, sign) in [(self.a, &self.arm_a, 1.0), (self.b, &self.arm_b, -1.0)] {
+            let body = &mut bodies[index as usize];
+            if body.active() {
+                let moment = Dim::<D>::cross(arm, j) * sign;
+                body.velocity += j * (sign * body.inv_mass);
+                body.omega += body.inv_inertia * moment;
+                body.angular_impulse += moment;
+            }
         }
     }
 
     /// Pseudo-impulse `lambda n` for the penetration recovery.
     #[inline]
     pub fn apply_pseudo(&self, bodies: &mut [SolverBody<D>], lambda: f64) {
-        let row = &self.rows[0];
-        let n = self.basis[0];
-        let a = &mut bodies[self.a as usize];
-        if a.active() {
-            a.pseudo_velocity += n * (lambda * a.inv_mass);
-            a.pseudo_omega += row.turn_a * lambda;
-        }
-        let b = &mut bodies[self.b as usize];
-        if b.active() {
-            b.pseudo_velocity -= n * (lambda * b.inv_mass);
-            b.pseudo_omega -= row.turn_b * lambda;
+        let n = self.basis[0] * lambda;
+        for (index, arm, sign) in [(self.a, &self.arm_a, 1.0), (self.b, &self.arm_b, -1.0)] {
+            let body = &mut bodies[index as usize];
+            if body.active() {
+                body.pseudo_velocity += n * (sign * body.inv_mass);
+                body.pseudo_omega += body.inv_inertia * (Dim::<D>::cross(arm, &n) * sign);
+            }
         }
     }
 
-    /// Friction: the impulses along the tangents that would stop the slip,
-    /// added to `accumulated` (scaled by `relaxation`), the sum clamped to
-    /// the disk of radius `limit` (the Coulomb cone at the current normal
-    /// impulse), the difference applied. Each tangent is solved with its own
-    /// effective mass; the sweeps resolve their coupling. Returns the applied
-    /// tangent impulse components.
-    pub fn friction(
+    /// One update of the contact from the accumulated impulse `accumulated`
+    /// (basis components): the normal component becomes `normal(v_n, m_n)`
+    /// (`v_n` the relative normal velocity, `m_n = 1 / (n^T K n) > 0` the
+    /// effective mass); friction
+    /// then adds to each tangent component the impulse that would stop the
+    /// slip left after the normal change, scaled by `relaxation`, each with
+    /// its own effective mass (the updates resolve their coupling), and
+    /// scales the tangent part into the disk of radius `friction` times the
+    /// normal component (the Coulomb cone). The change is applied to both
+    /// sides at once; returns the new total and the effective masses it was
+    /// solved with, or `None` (nothing applied) when neither side responds
+    /// along the normal.
+    #[inline]
+    pub fn solve(
         &self,
         bodies: &mut [SolverBody<D>],
         accumulated: &[f64; D],
         relaxation: f64,
-        limit: f64,
-    ) -> [f64; D] {
-        let mut total = *accumulated;
-        let mut norm2 = 0.0;
-        for (k, t) in total.iter_mut().enumerate().skip(1) {
-            let kt = self.inverse_mass(bodies, k);
-            if kt > 0.0 {
-                *t -= relaxation * self.relative_velocity(bodies, k) / kt;
-            }
-            norm2 += *t * *t;
+        friction: f64,
+        normal: impl FnOnce(f64, f64) -> f64,
+    ) -> Option<([f64; D], [f64; D])> {
+        let (active_a, active_b) = self.active(bodies);
+        let mass = self.mass_of(active_a, active_b);
+        if mass[0] == 0.0 {
+            return None;
         }
-        let limit = limit.max(0.0);
+        let u = self.point_velocity(bodies);
+        let mut total = *accumulated;
+        total[0] = normal(self.basis[0].dot(&u), mass[0]);
+        let dn = total[0] - accumulated[0];
+        let mut norm2 = 0.0;
+        for k in 1..D {
+            // The slip along t once the normal change `dn` is applied.
+            let coupling = share(active_a, self.couple_a[k]) + share(active_b, self.couple_b[k]);
+            let vt = self.basis[k].dot(&u) + dn * coupling;
+            total[k] -= relaxation * vt * mass[k];
+            norm2 += total[k] * total[k];
+        }
+        let limit = (friction * total[0]).max(0.0);
         if norm2 > limit * limit {
             let scale = limit / norm2.sqrt();
             for t in total.iter_mut().skip(1) {
                 *t *= scale;
             }
         }
-        let mut applied = [0.0; D];
+        let mut j = self.basis[0] * dn;
         for k in 1..D {
-            applied[k] = total[k] - accumulated[k];
-            if applied[k] != 0.0 {
-                self.apply(bodies, k, applied[k]);
-            }
+            j += self.basis[k] * (total[k] - accumulated[k]);
         }
-        applied
+        self.apply_world(bodies, &j);
+        Some((total, mass))
+    }
+}
+
+/// A side's share of an effective mass, when the side responds.
+#[inline(always)]
+fn share(active: bool, k: f64) -> f64 {
+    if active {
+        k
+    } else {
+        0.0
     }
 }
 

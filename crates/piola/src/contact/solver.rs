@@ -18,6 +18,8 @@
 //! rotate little within a step the two agree to first order, and detection
 //! runs once instead of once per pass.
 
+use rustc_hash::FxHashMap;
+
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::rigid::RigidSpace;
 use crate::world::{Model, State};
@@ -61,6 +63,11 @@ pub struct ContactPoint<const D: usize> {
 /// replaces, while the Cholesky factorisation stays well conditioned.
 const PENALTY: f64 = 1e4;
 
+/// Velocity change, as a fraction of `recovery_slop / dt`, below which an
+/// iteration of shock propagation ends its level (see
+/// `ContactSolver::shock_propagation`).
+const SHOCK_TOLERANCE: f64 = 1e-5;
+
 /// Scratch and results of the contact pipeline; reused between steps, so a
 /// step allocates nothing once the buffers have grown.
 #[derive(Debug, Clone)]
@@ -96,10 +103,14 @@ where
     /// of the narrow phase, kept to avoid allocating in the step).
     pub(super) sample_hits: Vec<Option<(Vector<D>, SignedDistance<D>)>>,
     pub(super) candidates: Vec<Candidate<D>>,
-    sort_keys: Vec<(f64, u32)>,
-    /// World contact-pass impulses of the last step, sorted by key: the
-    /// starting guess of this step's contact pass (warm start).
+    /// Deepest-first sort keys of the candidates (see [`depth_order_key`]).
+    sort_keys: Vec<u128>,
+    /// World contact-pass impulses of the last step: the starting guess of
+    /// this step's contact pass (warm start), found through `previous_index`
+    /// (packed key to position; a hash map, as a sorted array's binary
+    /// searches cost a pile of 4,000 contacts 0.3 ms a step).
     previous: Vec<(ContactKey, Vector<D>)>,
+    previous_index: FxHashMap<u128, u32>,
     /// A warm start restored from a checkpoint, used by the next detection
     /// instead of the (then empty) contacts of the last step.
     restored: Option<Vec<(ContactKey, Vector<D>)>>,
@@ -181,6 +192,7 @@ where
             candidates: Vec::new(),
             sort_keys: Vec::new(),
             previous: Vec::new(),
+            previous_index: FxHashMap::default(),
             restored: None,
             graph: ContactGraph::default(),
             displacement: Vec::new(),
@@ -300,7 +312,13 @@ where
                 .previous
                 .extend(self.contacts.iter().map(|c| (c.key(), c.carried_impulse()))),
         }
-        self.previous.sort_unstable_by_key(|p| p.0);
+        self.previous_index.clear();
+        self.previous_index.extend(
+            self.previous
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (packed_key(p.0), i as u32)),
+        );
         self.load_bodies(model, state, dt);
         self.find_pairs(model);
         self.candidates.clear();
@@ -320,19 +338,17 @@ where
             self.candidates
                 .iter()
                 .enumerate()
-                .map(|(k, c)| (c.gap, k as u32)),
+                .map(|(k, c)| depth_order_key(c.gap, k as u32)),
         );
-        self.sort_keys
-            .sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+        self.sort_keys.sort_unstable();
         self.contacts.clear();
         let (bodies, candidates) = (&self.bodies, &self.candidates);
-        self.contacts
-            .extend(self.sort_keys.iter().map(|&(_, order)| {
-                let c = &candidates[order as usize];
-                Contact::new(
-                    bodies, c.a, c.b, c.point, c.normal, c.gap, c.material, c.feature,
-                )
-            }));
+        self.contacts.extend(self.sort_keys.iter().map(|&key| {
+            let c = &candidates[key as u32 as usize];
+            Contact::new(
+                bodies, c.a, c.b, c.point, c.normal, c.gap, c.material, c.feature,
+            )
+        }));
         for c in self.contacts.iter_mut() {
             let (a_node, b_node) = (
                 c.a as usize >= self.rigid_count,
@@ -386,19 +402,17 @@ where
                 if vn >= 0.0 || c.gap + dt * (vn + dt * an) >= 0.0 {
                     continue;
                 }
-                let kn = c.inverse_mass(&self.bodies, 0);
-                if kn <= 0.0 {
-                    continue;
-                }
                 let e = c.material.restitution;
-                let jn = -(1.0 + e) * vn / kn;
-                c.apply(&mut self.bodies, 0, jn);
-                let tangent =
-                    c.friction(&mut self.bodies, &[0.0; D], 1.0, c.material.friction * jn);
-                let mut j = c.normal() * jn;
-                for (t, jt) in tangent.iter().enumerate().skip(1) {
-                    j += c.basis[t] * *jt;
-                }
+                let Some((impulse, _)) = c.solve(
+                    &mut self.bodies,
+                    &[0.0; D],
+                    1.0,
+                    c.material.friction,
+                    |vn, mass| -(1.0 + e) * vn * mass,
+                ) else {
+                    continue;
+                };
+                let j = (0..D).fold(Vector::<D>::zeros(), |j, t| j + c.basis[t] * impulse[t]);
                 let (gap, normal) = (c.gap, c.normal());
                 let (ia, ib) = (c.a as usize, c.b as usize);
                 self.contacts[k].collision_impulse += j;
@@ -473,11 +487,11 @@ where
         for sweep in 0..n {
             let relaxation = (sweep + 1) as f64 / n as f64;
             for k in 0..self.contacts.len() {
-                self.solve_contact(k, relaxation, dt);
+                self.solve_contact(k, relaxation, dt, 0.0);
             }
         }
         if settings.shock_propagation {
-            self.shock_propagation(settings.shock_iterations, dt);
+            self.shock_propagation(settings.shock_iterations, dt, settings.recovery_slop);
         }
         self.penetration_recovery(&settings, dt);
         self.store_rigid(model, state);
@@ -526,9 +540,9 @@ where
             if c.coupling != Coupling::Carried {
                 continue;
             }
-            let kn = c.inverse_mass(&self.bodies, 0);
+            let mass = c.effective_mass(&self.bodies, 0);
             let vn = c.relative_velocity(&self.bodies, 0);
-            let impact = if kn > 0.0 && vn < 0.0 { -vn / kn } else { 0.0 };
+            let impact = if vn < 0.0 { -vn * mass } else { 0.0 };
             let impulse = self.warm_start_guess(c);
             let c = &mut self.contacts[k];
             c.impact_impulse = impact;
@@ -636,10 +650,10 @@ where
     /// this contact's basis and clamped to its cone (zero for a new contact).
     fn warm_start_guess(&self, c: &Contact<D>) -> [f64; D] {
         let key = c.key();
-        let Ok(p) = self.previous.binary_search_by(|p| p.0.cmp(&key)) else {
+        let Some(&p) = self.previous_index.get(&packed_key(key)) else {
             return [0.0; D];
         };
-        let j = self.previous[p].1;
+        let j = self.previous[p as usize].1;
         let mut impulse: [f64; D] = std::array::from_fn(|d| c.basis[d].dot(&j));
         impulse[0] = impulse[0].max(0.0);
         clamp_to_cone(&mut impulse, c.material.friction);
@@ -648,49 +662,58 @@ where
 
     fn apply_warm_start(&mut self, k: usize, impulse: [f64; D]) {
         let c = &self.contacts[k];
-        for (d, lambda) in impulse.iter().enumerate() {
-            if *lambda != 0.0 {
-                c.apply(&mut self.bodies, d, *lambda);
-            }
+        if impulse.iter().any(|&lambda| lambda != 0.0) {
+            let j = (0..D).fold(Vector::<D>::zeros(), |j, d| j + c.basis[d] * impulse[d]);
+            c.apply_world(&mut self.bodies, &j);
         }
         self.contacts[k].impulse = impulse;
     }
 
-    fn solve_contact(&mut self, k: usize, relaxation: f64, dt: f64) {
+    /// Updates contact `k`; whether it changed the relative velocity of its
+    /// bodies by more than `tolerance` along some direction (any change at
+    /// all for a zero tolerance).
+    fn solve_contact(&mut self, k: usize, relaxation: f64, dt: f64, tolerance: f64) -> bool {
         let c = &self.contacts[k];
-        let kn = c.inverse_mass(&self.bodies, 0);
-        if kn <= 0.0 {
-            return;
-        }
-        let vn = c.relative_velocity(&self.bodies, 0);
         let target = (-c.gap / dt).min(0.0);
         let accumulated = c.impulse;
-        let normal = (accumulated[0] + relaxation * (target - vn) / kn).max(0.0);
-        if normal != accumulated[0] {
-            c.apply(&mut self.bodies, 0, normal - accumulated[0]);
-        }
-        let applied = c.friction(
+        let solved = c.solve(
             &mut self.bodies,
             &accumulated,
             relaxation,
-            c.material.friction * normal,
+            c.material.friction,
+            |vn, mass| (accumulated[0] + relaxation * (target - vn) * mass).max(0.0),
         );
-        let slot = &mut self.contacts[k].impulse;
-        slot[0] = normal;
-        for d in 1..D {
-            slot[d] += applied[d];
-        }
+        let Some((impulse, mass)) = solved else {
+            return false;
+        };
+        self.contacts[k].impulse = impulse;
+        // A change of impulse `dl` changes the velocity by `dl / mass`.
+        (0..D).any(|d| {
+            let change = (impulse[d] - accumulated[d]).abs();
+            change > 0.0 && change >= tolerance * mass[d]
+        })
     }
 
     /// One sweep up the levels of the contact graph: the contacts of level
     /// `L` are solved with every body of a lower level frozen (infinitely
     /// massive), then level `L` is frozen.
-    fn shock_propagation(&mut self, iterations: usize, dt: f64) {
+    ///
+    /// A level stops iterating early once an iteration changes no relative
+    /// velocity by more than [`SHOCK_TOLERANCE`] of `slop / dt`: what is left
+    /// would move its contacts by less than that fraction of the recovery
+    /// slop over the step (and with no slop, once an iteration changes
+    /// nothing, when the next ones could not either).
+    fn shock_propagation(&mut self, iterations: usize, dt: f64, slop: f64) {
+        let tolerance = SHOCK_TOLERANCE * slop / dt;
         for level in 1..=self.graph.top() {
             for _ in 0..iterations {
+                let mut changed = false;
                 for i in 0..self.graph.level(level).len() {
                     let k = self.graph.level(level)[i] as usize;
-                    self.solve_contact(k, 1.0, dt);
+                    changed |= self.solve_contact(k, 1.0, dt, tolerance);
+                }
+                if !changed {
+                    break;
                 }
             }
             self.graph.freeze(&mut self.bodies, level as u32);
@@ -725,9 +748,15 @@ where
         }
         for level in 1..=self.graph.top() {
             for _ in 0..settings.recovery_iterations {
+                let mut changed = false;
                 for i in 0..self.graph.level(level).len() {
                     let k = self.graph.level(level)[i] as usize;
-                    self.recover_contact(k, settings, dt);
+                    changed |= self.recover_contact(k, settings, dt);
+                }
+                // An iteration that changed nothing leaves the next ones
+                // the same input: they would change nothing either.
+                if !changed {
+                    break;
                 }
             }
             self.graph.freeze(&mut self.bodies, level as u32);
@@ -735,20 +764,25 @@ where
         self.bodies.iter_mut().for_each(|b| b.frozen = false);
     }
 
-    fn recover_contact(&mut self, k: usize, settings: &SolverSettings, dt: f64) {
+    /// Updates the pseudo-impulse of contact `k`; whether it changed.
+    fn recover_contact(&mut self, k: usize, settings: &SolverSettings, dt: f64) -> bool {
         let c = &self.contacts[k];
         debug_assert!(c.level != UNSUPPORTED);
-        let kn = c.inverse_mass(&self.bodies, 0);
-        if kn <= 0.0 {
-            return;
+        let mass = c.effective_mass(&self.bodies, 0);
+        if mass == 0.0 {
+            return false;
         }
         let real = c.relative_velocity(&self.bodies, 0);
         let depth = -(c.gap + dt * real) - settings.recovery_slop;
         let target = settings.recovery_rate * depth.max(0.0) / dt;
-        let pseudo = c.relative_pseudo_velocity(&self.bodies, 0);
-        let total = (c.pseudo_impulse + (target - pseudo) / kn).max(0.0);
+        let pseudo = c.relative_pseudo_velocity(&self.bodies);
+        let total = (c.pseudo_impulse + (target - pseudo) * mass).max(0.0);
+        if total == c.pseudo_impulse {
+            return false;
+        }
         c.apply_pseudo(&mut self.bodies, total - c.pseudo_impulse);
         self.contacts[k].pseudo_impulse = total;
+        true
     }
 
     fn reload_velocities(&mut self, model: &Model<D>, state: &State<D>) {
@@ -782,6 +816,26 @@ where
             sb.angular_impulse = Dim::<D>::angular_zero();
         }
     }
+}
+
+/// A contact key as one integer.
+#[inline]
+fn packed_key((a, b, feature): ContactKey) -> u128 {
+    (u128::from(a) << 64) | (u128::from(b) << 32) | u128::from(feature)
+}
+
+/// A sort key ordering candidates by gap (IEEE total order, deepest
+/// first), then by index: the gap's bits mapped to an unsigned integer of
+/// the same order, above the index.
+#[inline]
+fn depth_order_key(gap: f64, index: u32) -> u128 {
+    let bits = gap.to_bits();
+    let ordered = if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | (1 << 63)
+    };
+    (u128::from(ordered) << 32) | u128::from(index)
 }
 
 /// Scales the tangent components of a contact impulse (basis components,
