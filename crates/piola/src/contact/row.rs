@@ -127,17 +127,21 @@ where
         let basis = orthonormal_basis(&normal);
         // Per side: the moments r x d of every direction, their effective
         // masses and the tangents' coupling to the normal.
+        // An immovable side (zero inverse mass and inertia) has none.
         let side = |body: &SolverBody<D>, r: &Vector<D>| {
+            if body.inv_mass == 0.0 {
+                return ([0.0; D], [0.0; D]);
+            }
             let moments: [_; D] = std::array::from_fn(|k| Dim::<D>::cross(r, &basis[k]));
+            let turns: [_; D] = std::array::from_fn(|k| body.inv_inertia * moments[k]);
             let k = std::array::from_fn(|k| {
-                body.inv_mass + Dim::<D>::angular_dot(&moments[k], &(body.inv_inertia * moments[k]))
+                body.inv_mass + Dim::<D>::angular_dot(&moments[k], &turns[k])
             });
-            let turn_n = body.inv_inertia * moments[0];
             let couple = std::array::from_fn(|k| {
                 if k == 0 {
                     0.0
                 } else {
-                    Dim::<D>::angular_dot(&moments[k], &turn_n)
+                    Dim::<D>::angular_dot(&moments[k], &turns[0])
                 }
             });
             (k, couple)
