@@ -1,8 +1,8 @@
 //! A contact prepared for the iterative solvers: an orthonormal basis
 //! (normal first, then the tangents), the lever arms `r` of both sides and,
-//! per basis direction `d` and side, the precomputed share
-//! `m^-1 + (r x d).I^-1 (r x d)` of `d^T K d` (notes 2.2.2: `K = m^-1 delta +
-//! r*^T I^-1 r*`). The relative velocity of the contact point is
+//! per basis direction `d`, the effective masses `1 / (d^T K d)` built from
+//! each side's share `m^-1 + (r x d).I^-1 (r x d)` (notes 2.2.2: `K = m^-1
+//! delta + r*^T I^-1 r*`). The relative velocity of the contact point is
 //! `v_a + w_a x r_a - v_b - w_b x r_b`, read once per update; an update
 //! solves the normal and the friction directions together and applies
 //! their impulse to each side once.
