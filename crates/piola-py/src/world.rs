@@ -32,6 +32,23 @@ macro_rules! dispatch {
     };
 }
 
+/// The part every `*_view` method shares: borrow the world, record where
+/// its buffers are (see `views`), look up the deformable body `$s`, and
+/// hand `$world` (the owner the view keeps alive) to the view built by
+/// `$view`.
+macro_rules! deformable_view {
+    ($slf:expr, $body:expr, |$s:ident, $world:ident| $view:expr) => {{
+        let mut w = $slf.borrow_mut();
+        let w = &mut *w;
+        dispatch!(&w.engine, e => {
+            w.views.record(&e.run.state);
+            let $s = &e.run.state.deformables[e.body($body)?];
+            let $world = $slf.clone().into_any();
+            Ok($view)
+        })
+    }};
+}
+
 /// A simulated world: deformable bodies (finite elements), rigid bodies and
 /// contact, stepped by the coupled world step of the engine.
 ///
@@ -316,13 +333,7 @@ impl World {
         slf: &Bound<'py, Self>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let mut w = slf.borrow_mut();
-        let w = &mut *w;
-        dispatch!(&w.engine, e => {
-            w.views.record(&e.run.state);
-            let s = &e.run.state.deformables[e.body(body)?];
-            Ok(node_view(&s.positions, slf.clone().into_any()))
-        })
+        deformable_view!(slf, body, |s, world| node_view(&s.positions, world))
     }
 
     /// A read-only view of the node velocities of a deformable body, (n,
@@ -331,13 +342,7 @@ impl World {
         slf: &Bound<'py, Self>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let mut w = slf.borrow_mut();
-        let w = &mut *w;
-        dispatch!(&w.engine, e => {
-            w.views.record(&e.run.state);
-            let s = &e.run.state.deformables[e.body(body)?];
-            Ok(node_view(&s.velocities, slf.clone().into_any()))
-        })
+        deformable_view!(slf, body, |s, world| node_view(&s.velocities, world))
     }
 
     /// A read-only view of the activation per element of a deformable
@@ -346,13 +351,7 @@ impl World {
         slf: &Bound<'py, Self>,
         body: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let mut w = slf.borrow_mut();
-        let w = &mut *w;
-        dispatch!(&w.engine, e => {
-            w.views.record(&e.run.state);
-            let s = &e.run.state.deformables[e.body(body)?];
-            Ok(element_view(&s.activations, slf.clone().into_any()))
-        })
+        deformable_view!(slf, body, |s, world| element_view(&s.activations, world))
     }
 
     /// Node velocities of a deformable body, (n, D).

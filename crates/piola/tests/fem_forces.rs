@@ -7,9 +7,10 @@ mod common;
 
 use common::Rng;
 use piola::deformable::forces::{
-    elastic_force_differential, element_node_forces, internal_forces, ForceScratch,
+    elastic_force_differential, element_node_forces, internal_forces, internal_forces_on,
+    ForceScratch, InstructionSet,
 };
-use piola::deformable::{DeformableDesc, DeformableModel, SimplexMesh};
+use piola::deformable::{Damping, DeformableDesc, DeformableModel, SimplexMesh};
 use piola::material::{
     Corotated, Lame, LinearIsotropic, MaterialModel, Muscle, NeoHookean, StVenantKirchhoff,
     StableNeoHookean,
@@ -152,4 +153,59 @@ fn forces_are_energy_gradients_with_zero_net_force_and_torque_3d() {
 #[test]
 fn forces_are_energy_gradients_with_zero_net_force_and_torque_2d() {
     check_mesh(common::grid2([0.3, 0.2], [3, 2]), 22);
+}
+
+/// The force loop runs on the widest instructions the CPU has (AVX2 on
+/// most x86-64 machines) and on the build's baseline otherwise: both must
+/// give bitwise the same forces, for every model, with damping, and with
+/// inverted elements taking the lane-by-lane path. (On a CPU without AVX2
+/// both runs take the baseline and the test checks nothing more than
+/// determinism.)
+fn check_instruction_sets<const D: usize>(mesh: SimplexMesh<D>, seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut rng = Rng::new(seed);
+    for (name, material, _) in models() {
+        let mut desc = DeformableDesc::new(name, mesh.clone(), material, 1.0);
+        desc.fibers = Some(
+            (0..mesh.element_count())
+                .map(|_| rng.vector::<D>())
+                .collect(),
+        );
+        desc.damping =
+            Damping::stiffness_proportional(1e-3, Lame::from_young_poisson(1e4, 0.35).unwrap());
+        let body = DeformableModel::new(desc).unwrap();
+        let acts: Vec<f64> = (0..body.element_count()).map(|_| rng.uniform()).collect();
+        let v: Vec<Vector<D>> = (0..body.node_count()).map(|_| rng.vector::<D>()).collect();
+        // Mildly deformed (the vectorised fast path), then scrambled (many
+        // inverted and collapsed elements).
+        for amount in [0.005, 0.3] {
+            let x = perturbed(&body, &mut rng, amount);
+            let mut scratch = ForceScratch::new(&body);
+            let mut forces = |instructions| {
+                let mut f = vec![Vector::<D>::zeros(); x.len()];
+                internal_forces_on(instructions, &body, &x, &v, &acts, &mut scratch, &mut f);
+                f
+            };
+            let baseline = forces(InstructionSet::Baseline);
+            assert!(baseline.iter().any(|f| f.norm() > 0.0), "{name}: no force");
+            assert_eq!(
+                baseline,
+                forces(InstructionSet::Best),
+                "{name} D={D} amount {amount}"
+            );
+        }
+    }
+}
+
+#[test]
+fn forces_are_bitwise_the_same_on_every_instruction_set_3d() {
+    // 5 x 4 x 3 cells: 360 tets, several groups of four and a short last one.
+    check_instruction_sets(common::grid3([0.5, 0.4, 0.3], [5, 4, 3]), 23);
+}
+
+#[test]
+fn forces_are_bitwise_the_same_on_every_instruction_set_2d() {
+    check_instruction_sets(common::grid2([0.5, 0.4], [5, 3]), 24);
 }

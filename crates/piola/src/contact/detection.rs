@@ -213,11 +213,7 @@ where
                 // sample within the margin (most of a pile, high above the
                 // ground).
                 let body = &bodies[o as usize];
-                let radius = model
-                    .rigid_bodies
-                    .get(o as usize)
-                    .and_then(|b| b.collider.as_ref())
-                    .map_or(0.0, |c| c.bounding_radius);
+                let radius = Self::collider_of(model, o).map_or(0.0, |c| c.bounding_radius);
                 let q = rotation_u.tr_mul(&(body.position - position_u));
                 let margin = body.reach + bodies[u as usize].reach;
                 if half_space.signed_distance(&q).distance - radius < margin {
@@ -227,7 +223,7 @@ where
         }
     }
 
-    fn collider_of<'m>(&self, model: &'m Model<D>, i: u32) -> Option<&'m Collider<D>> {
+    fn collider_of(model: &Model<D>, i: u32) -> Option<&Collider<D>> {
         model
             .rigid_bodies
             .get(i as usize)
@@ -239,7 +235,7 @@ where
             point: Vector::<D>::zeros(),
             radius: 0.0,
         }];
-        match (self.collider_of(model, i), self.collider_of(model, j)) {
+        match (Self::collider_of(model, i), Self::collider_of(model, j)) {
             (Some(ci), Some(cj)) => {
                 let material = ci.material.combine(&cj.material);
                 // A half-space has no samples; a ball's single sample is

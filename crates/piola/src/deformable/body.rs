@@ -436,7 +436,7 @@ pub struct DeformableState<const D: usize> {
     pub activations: Vec<f64>,
 }
 
-/// `clone_from` copies into the existing buffers (see [`crate::State`]).
+/// `clone_from` copies into the existing buffers (see [`crate::world::State`]).
 impl<const D: usize> Clone for DeformableState<D> {
     fn clone(&self) -> Self {
         Self {

@@ -8,6 +8,7 @@
 //! on the mesh alone, so every float sum happens in the same order whatever
 //! the number of threads, and the result is bitwise reproducible.
 
+use pulp::WithSimd;
 use rayon::prelude::*;
 
 use super::body::{edge_matrix, DeformableModel, ElementBlock};
@@ -58,35 +59,53 @@ pub fn accumulate_forces<const D: usize, S>(
     Dim<D>: Spatial<D>,
     S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync,
 {
+    accumulate_forces_on(InstructionSet::Best, model, x, scratch, out, stress);
+}
+
+/// Which instructions the element loop of [`accumulate_forces`] runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InstructionSet {
+    /// The build's baseline (SSE2 on x86-64).
+    Baseline,
+    /// The widest this CPU offers that `pulp` (the SIMD dispatch faer
+    /// uses) knows: AVX2 on x86-64 machines that have it.
+    Best,
+}
+
+/// [`accumulate_forces`] with the element loop on the given instructions.
+///
+/// The loop is compiled once per instruction set and chosen at run time,
+/// so one portable binary uses AVX2 where the CPU has it (four lanes per
+/// instruction instead of two). The lanes do the same IEEE operations on
+/// every set and Rust never fuses `a * b + c` into an FMA on its own, so
+/// the forces are bitwise the same whichever runs (a test checks it).
+pub fn accumulate_forces_on<const D: usize, S>(
+    instructions: InstructionSet,
+    model: &DeformableModel<D>,
+    x: &[Vector<D>],
+    scratch: &mut ForceScratch<D>,
+    out: &mut [Vector<D>],
+    stress: S,
+) where
+    Dim<D>: Spatial<D>,
+    S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync,
+{
     let blocks = &model.blocks;
     scratch
         .buffers
         .par_iter_mut()
         .zip(blocks.par_iter())
         .for_each(|(buffer, block)| {
-            buffer.fill(Vector::<D>::zeros());
-            let lo = block.nodes.0;
-            let (start, end) = (block.elements.0 as usize, block.elements.1 as usize);
-            for e0 in (start..end).step_by(LANES) {
-                let count = LANES.min(end - e0);
-                let connectivity = &model.mesh.elements[e0 * (D + 1)..(e0 + count) * (D + 1)];
-                let rest = &model.rest_lanes[e0 / LANES];
-                let mut ds = MatrixLanes::<D>::identity();
-                for (l, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
-                    ds.set_lane(l, &edge_matrix::<D>(nodes, x));
-                }
-                let p = stress(e0, count, &ds.mul(&rest.dm_inv));
-                // G = P B, B = -V Dm^-T; its columns are the forces on nodes 1..D.
-                let g = p.mul(&rest.b);
-                for (l, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
-                    let mut sum = Vector::<D>::zeros();
-                    for a in 0..D {
-                        let col = Vector::<D>::from_fn(|i, _| g.0[a][i][l]);
-                        sum += col;
-                        buffer[(nodes[a + 1] - lo) as usize] += col;
-                    }
-                    buffer[(nodes[0] - lo) as usize] -= sum;
-                }
+            let block_loop = BlockForces {
+                model,
+                x,
+                block,
+                buffer,
+                stress: &stress,
+            };
+            match instructions {
+                InstructionSet::Baseline => block_loop.with_simd(pulp::Scalar),
+                InstructionSet::Best => pulp::Arch::new().dispatch(block_loop),
             }
         });
     let buffers = &scratch.buffers;
@@ -107,12 +126,68 @@ pub fn accumulate_forces<const D: usize, S>(
 pub fn per_element<const D: usize>(
     stress: impl Fn(usize, &Matrix<D>) -> Matrix<D> + Sync,
 ) -> impl Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync {
+    #[inline(always)]
     move |e0, count, f| {
         let mut p = MatrixLanes::ZERO;
         for l in 0..count {
             p.set_lane(l, &stress(e0 + l, &f.lane(l)));
         }
         p
+    }
+}
+
+/// The element loop of one block, as a `pulp` operation: `dispatch` runs
+/// it compiled with the widest instructions the CPU has (the `simd` token
+/// itself is not used: the lane loops vectorise on their own once those
+/// instructions are enabled, provided everything is inlined into it).
+struct BlockForces<'a, const D: usize, S> {
+    model: &'a DeformableModel<D>,
+    x: &'a [Vector<D>],
+    block: &'a ElementBlock,
+    buffer: &'a mut [Vector<D>],
+    stress: &'a S,
+}
+
+impl<const D: usize, S> pulp::WithSimd for BlockForces<'_, D, S>
+where
+    Dim<D>: Spatial<D>,
+    S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D>,
+{
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<Simd: pulp::Simd>(self, _: Simd) {
+        let Self {
+            model,
+            x,
+            block,
+            buffer,
+            stress,
+        } = self;
+        buffer.fill(Vector::<D>::zeros());
+        let lo = block.nodes.0;
+        let (start, end) = (block.elements.0 as usize, block.elements.1 as usize);
+        for e0 in (start..end).step_by(LANES) {
+            let count = LANES.min(end - e0);
+            let connectivity = &model.mesh.elements[e0 * (D + 1)..(e0 + count) * (D + 1)];
+            let rest = &model.rest_lanes[e0 / LANES];
+            let mut ds = MatrixLanes::<D>::identity();
+            for (l, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
+                ds.set_lane(l, &edge_matrix::<D>(nodes, x));
+            }
+            let p = stress(e0, count, &ds.mul(&rest.dm_inv));
+            // G = P B, B = -V Dm^-T; its columns are the forces on nodes 1..D.
+            let g = p.mul(&rest.b);
+            for (l, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
+                let mut sum = Vector::<D>::zeros();
+                for a in 0..D {
+                    let col = Vector::<D>::from_fn(|i, _| g.0[a][i][l]);
+                    sum += col;
+                    buffer[(nodes[a + 1] - lo) as usize] += col;
+                }
+                buffer[(nodes[0] - lo) as usize] -= sum;
+            }
+        }
     }
 }
 
@@ -146,7 +221,23 @@ pub fn internal_forces<const D: usize>(
 ) where
     Dim<D>: Spatial<D>,
 {
+    internal_forces_on(InstructionSet::Best, model, x, v, activations, scratch, out);
+}
+
+/// [`internal_forces`] with the element loop on the given instructions.
+pub fn internal_forces_on<const D: usize>(
+    instructions: InstructionSet,
+    model: &DeformableModel<D>,
+    x: &[Vector<D>],
+    v: &[Vector<D>],
+    activations: &[f64],
+    scratch: &mut ForceScratch<D>,
+    out: &mut [Vector<D>],
+) where
+    Dim<D>: Spatial<D>,
+{
     model.material.visit(InternalForces {
+        instructions,
         model,
         x,
         v,
@@ -158,6 +249,7 @@ pub fn internal_forces<const D: usize>(
 
 /// The explicit force pass, monomorphised per material model.
 struct InternalForces<'a, const D: usize> {
+    instructions: InstructionSet,
     model: &'a DeformableModel<D>,
     x: &'a [Vector<D>],
     v: &'a [Vector<D>],
@@ -174,6 +266,7 @@ where
 
     fn visit<M: Material<D>>(self, material: &M) {
         let Self {
+            instructions,
             model,
             x,
             v,
@@ -182,34 +275,67 @@ where
             out,
         } = self;
         let damping = model.damping;
-        let points = |e0: usize, count: usize| {
-            std::array::from_fn(|l| {
-                if material.uses_material_point() && l < count {
-                    MaterialPoint {
-                        fiber: model.fibers[e0 + l],
-                        activation: activations[e0 + l],
-                    }
-                } else {
-                    MaterialPoint::default()
-                }
-            })
-        };
         if damping.is_viscous() {
-            accumulate_forces(model, x, scratch, out, |e0, count, f| {
-                let mut p = material.first_piola_lanes(f, &points(e0, count));
-                for l in 0..count {
-                    let e = e0 + l;
-                    let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
-                    p.set_lane(l, &(p.lane(l) + damping.first_piola(&f.lane(l), &f_dot)));
-                }
-                p
-            });
+            // `inline(always)`: only code inlined into the loop of
+            // `accumulate_forces_on` gets its wider instructions.
+            accumulate_forces_on(
+                instructions,
+                model,
+                x,
+                scratch,
+                out,
+                #[inline(always)]
+                |e0, count, f| {
+                    let points = material_points(material, model, activations, e0, count);
+                    let mut p = material.first_piola_lanes(f, &points);
+                    for l in 0..count {
+                        let e = e0 + l;
+                        let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
+                        p.set_lane(l, &(p.lane(l) + damping.first_piola(&f.lane(l), &f_dot)));
+                    }
+                    p
+                },
+            );
         } else {
-            accumulate_forces(model, x, scratch, out, |e0, count, f| {
-                material.first_piola_lanes(f, &points(e0, count))
-            });
+            accumulate_forces_on(
+                instructions,
+                model,
+                x,
+                scratch,
+                out,
+                #[inline(always)]
+                |e0, count, f| {
+                    let points = material_points(material, model, activations, e0, count);
+                    material.first_piola_lanes(f, &points)
+                },
+            );
         }
     }
+}
+
+/// The material points of elements `e0 .. e0 + count` (defaults in the
+/// unused lanes, and everywhere for models that ignore them).
+#[inline(always)]
+fn material_points<const D: usize, M: Material<D>>(
+    material: &M,
+    model: &DeformableModel<D>,
+    activations: &[f64],
+    e0: usize,
+    count: usize,
+) -> [MaterialPoint<D>; LANES]
+where
+    Dim<D>: Spatial<D>,
+{
+    std::array::from_fn(|l| {
+        if material.uses_material_point() && l < count {
+            MaterialPoint {
+                fiber: model.fibers[e0 + l],
+                activation: activations[e0 + l],
+            }
+        } else {
+            MaterialPoint::default()
+        }
+    })
 }
 
 /// The D + 1 node forces of one element (elastic only), node order as in the mesh.
