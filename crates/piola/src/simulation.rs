@@ -116,6 +116,12 @@ where
         self.contact.contact_count()
     }
 
+    /// Rigid pairs whose contacts the last step carried over from an
+    /// earlier narrow phase (see [`ContactSolver::reused_pairs`]).
+    pub fn reused_contact_pairs(&self) -> usize {
+        self.contact.reused_pairs()
+    }
+
     /// The contact impulses the next step starts from (see
     /// [`ContactSolver::saved_warm_start`]); with the State, all a resumed run needs.
     pub fn warm_start(&self) -> Vec<((u32, u32, u32), crate::dim::Vector<D>)> {

@@ -420,3 +420,92 @@ fn free_collisions_conserve_3d() {
 fn free_collisions_conserve_2d() {
     check_free_collisions::<2>();
 }
+
+/// Contacts of rigid pairs carried over from earlier steps (the narrow-phase
+/// memory) are the contacts a fresh narrow phase finds: two identical runs
+/// of a resting stack of three boxes, one then stepped with its memory and
+/// the other with it emptied (a saved warm start empties it), find the same
+/// contacts, with points, normals and gaps within 1e-14 m (the boxes'
+/// faces are flat, where carrying a contact along is exact: what is left is
+/// the rounding of two rigid transforms of O(1 m) coordinates, measured
+/// 2e-16), and end the step within 1e-14 m and 1e-12 m/s (measured 5e-19
+/// and 3e-17).
+fn check_memory<const D: usize>()
+where
+    Dim<D>: Spatial<D>,
+{
+    let material = ContactMaterial::new(0.0, 0.6).unwrap();
+    let mut model = Model::<D>::new(up::<D>() * -G);
+    ground(&mut model, material);
+    for k in 0..3 {
+        model
+            .add_dynamic_shape(
+                &format!("box{k}"),
+                Shape::Box {
+                    half_extents: Vector::<D>::repeat(0.25),
+                },
+                1000.0,
+                material,
+                RigidBodyState::at_rest(
+                    up::<D>() * (0.5 * k as f64 + 0.25),
+                    Dim::<D>::identity_orientation(),
+                ),
+            )
+            .unwrap();
+    }
+    let dt = 1.0 / 60.0;
+    let run = || {
+        let mut state = model.initial_state();
+        let mut sim = Simulation::explicit(&model);
+        for _ in 0..120 {
+            sim.step(&model, &mut state, dt).unwrap();
+        }
+        (sim, state)
+    };
+    let ((mut remembering, mut a), (mut fresh, mut b)) = (run(), run());
+    assert!(
+        remembering.reused_contact_pairs() > 0,
+        "the resting stack reuses its contacts"
+    );
+    fresh.warm_start();
+    remembering.step(&model, &mut a, dt).unwrap();
+    fresh.step(&model, &mut b, dt).unwrap();
+    assert_eq!(
+        remembering.reused_contact_pairs(),
+        3,
+        "box-ground and two box-box pairs"
+    );
+    assert_eq!(fresh.reused_contact_pairs(), 0);
+    let (ca, cb): (Vec<_>, Vec<_>) = (remembering.contacts().collect(), fresh.contacts().collect());
+    assert_eq!(ca.len(), cb.len());
+    for (p, q) in ca.iter().zip(&cb) {
+        assert_eq!((p.a, p.b), (q.a, q.b));
+        assert!(
+            (p.point - q.point).norm() < 1e-14,
+            "{:?} {:?}",
+            p.point,
+            q.point
+        );
+        assert!((p.normal - q.normal).norm() < 1e-14);
+        assert!(
+            (p.gap - q.gap).abs() < 1e-14,
+            "gap {} against {}",
+            p.gap,
+            q.gap
+        );
+    }
+    for (x, y) in a.rigid.iter().zip(&b.rigid) {
+        assert!((x.position - y.position).norm() < 1e-14);
+        assert!((x.velocity - y.velocity).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn remembered_contacts_equal_fresh_ones_3d() {
+    check_memory::<3>();
+}
+
+#[test]
+fn remembered_contacts_equal_fresh_ones_2d() {
+    check_memory::<2>();
+}

@@ -22,6 +22,9 @@ struct Run {
     steps: usize,
     /// Contacts in the last step.
     contacts: usize,
+    /// Rigid pairs whose contacts the last step carried over from an
+    /// earlier narrow phase.
+    reused_pairs: usize,
     state: State<3>,
 }
 
@@ -94,6 +97,7 @@ fn simulate(
         max_drift,
         steps,
         contacts: sim.contact_count(),
+        reused_pairs: sim.reused_contact_pairs(),
         state,
     })
 }
@@ -108,6 +112,7 @@ fn report(name: &str, run: &Run, bodies: usize) -> JsonLine {
         .number("mean_speed", run.mean_speed)
         .number("max_drift", run.max_drift)
         .integer("contacts", run.contacts as i64)
+        .integer("reused_pairs", run.reused_pairs as i64)
 }
 
 /// 1000 cubes of edge 0.5 m, density 1, in a 10x10x10 grid at a 0.6 m

@@ -223,14 +223,16 @@ where
         }
     }
 
-    fn collider_of(model: &Model<D>, i: u32) -> Option<&Collider<D>> {
+    pub(super) fn collider_of(model: &Model<D>, i: u32) -> Option<&Collider<D>> {
         model
             .rigid_bodies
             .get(i as usize)
             .and_then(|b| b.collider.as_ref())
     }
 
-    pub(super) fn narrow_phase(&mut self, model: &Model<D>, i: u32, j: u32) {
+    /// The contacts of bodies `i` and `j`, sought within the margin of the
+    /// step plus `slack`.
+    pub(super) fn narrow_phase(&mut self, model: &Model<D>, i: u32, j: u32, slack: f64) {
         let node = [CollisionSample {
             point: Vector::<D>::zeros(),
             radius: 0.0,
@@ -251,11 +253,11 @@ where
                 };
                 let start = self.candidates.len();
                 if i_in_j {
-                    self.sample_contacts(i, &ci.samples, &ci.spans, j, cj, material);
+                    self.sample_contacts(i, &ci.samples, &ci.spans, j, cj, material, slack);
                 }
                 let middle = self.candidates.len();
                 if j_in_i {
-                    self.sample_contacts(j, &cj.samples, &cj.spans, i, ci, material);
+                    self.sample_contacts(j, &cj.samples, &cj.spans, i, ci, material, slack);
                 }
                 if i_in_j && j_in_i {
                     self.drop_coincident(start, middle, cj);
@@ -264,11 +266,11 @@ where
             // A surface node (no collider) against a rigid body.
             (None, Some(c)) => {
                 let material = self.node_material(model, i).combine(&c.material);
-                self.sample_contacts(i, &node, &SampleSpans::default(), j, c, material);
+                self.sample_contacts(i, &node, &SampleSpans::default(), j, c, material, slack);
             }
             (Some(c), None) => {
                 let material = self.node_material(model, j).combine(&c.material);
-                self.sample_contacts(j, &node, &SampleSpans::default(), i, c, material);
+                self.sample_contacts(j, &node, &SampleSpans::default(), i, c, material, slack);
             }
             (None, None) => {}
         }
@@ -320,6 +322,7 @@ where
     /// implied by them, so a box resting on a face keeps only its corners,
     /// while an edge crossing a turned box, or a ridge under a face, keeps
     /// the samples in between.
+    #[allow(clippy::too_many_arguments)]
     fn sample_contacts(
         &mut self,
         a: u32,
@@ -328,10 +331,11 @@ where
         b: u32,
         collider_b: &Collider<D>,
         material: ContactMaterial,
+        slack: f64,
     ) {
         let (ai, bi) = (a as usize, b as usize);
         let (position_a, position_b) = (self.bodies[ai].position, self.bodies[bi].position);
-        let margin = self.bodies[ai].reach + self.bodies[bi].reach;
+        let margin = self.bodies[ai].reach + self.bodies[bi].reach + slack;
         let rotation_a = if ai < self.rigid_count {
             self.rotations[ai]
         } else {

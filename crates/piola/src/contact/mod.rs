@@ -10,6 +10,7 @@ mod collider;
 mod detection;
 mod graph;
 mod material;
+mod memory;
 mod row;
 mod settings;
 mod soft_surface;

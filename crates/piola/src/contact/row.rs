@@ -80,29 +80,25 @@ pub(super) enum Coupling {
 /// Identity of a contact across steps: (a, b, sample of a).
 pub(super) type ContactKey = (u32, u32, u32);
 
-/// An orthonormal basis whose first vector is the unit vector `n`:
-/// Gram-Schmidt on the coordinate axes, least aligned with `n` first
-/// (deterministic, and well conditioned for every `n`).
+/// A right-handed orthonormal basis whose first vector is the unit vector
+/// `n`: in 2D the perpendicular `(-n_y, n_x)`; in 3D the branch-free
+/// construction of Duff et al. 2017 ("Building an Orthonormal Basis,
+/// Revisited", JCGT 6(1)), one division and no square root, accurate to
+/// rounding for every `n` (the sign of `n_z` picks the well-conditioned
+/// half; Gram-Schmidt on sorted axes cost a sort, two square roots and six
+/// divisions per contact).
 pub(super) fn orthonormal_basis<const D: usize>(n: &Vector<D>) -> [Vector<D>; D] {
-    let mut basis = [Vector::<D>::zeros(); D];
-    basis[0] = *n;
-    let mut axes: [usize; D] = std::array::from_fn(|i| i);
-    axes.sort_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()).then(i.cmp(&j)));
-    let mut count = 1;
-    for &axis in &axes {
-        if count == D {
-            break;
-        }
-        let mut v = Vector::<D>::zeros();
-        v[axis] = 1.0;
-        for b in &basis[..count] {
-            v -= b * b.dot(&v);
-        }
-        let length = v.norm();
-        if length > 1e-6 {
-            basis[count] = v / length;
-            count += 1;
-        }
+    let mut basis = [*n; D];
+    if D == 2 {
+        basis[1] = Vector::<D>::from_fn(|i, _| if i == 0 { -n[1] } else { n[0] });
+    } else {
+        let s = 1f64.copysign(n[2]);
+        let a = -1.0 / (s + n[2]);
+        let b = n[0] * n[1] * a;
+        let t1 = [1.0 + s * n[0] * n[0] * a, s * b, -s * n[0]];
+        let t2 = [b, s + n[1] * n[1] * a, -n[1]];
+        basis[1] = Vector::<D>::from_fn(|i, _| t1[i]);
+        basis[2] = Vector::<D>::from_fn(|i, _| t2[i]);
     }
     basis
 }
@@ -391,20 +387,34 @@ mod tests {
 
     #[test]
     fn basis_is_orthonormal_and_starts_with_the_normal() {
-        for n in [
+        let mut normals = vec![
             Vector::<3>::new(0.0, 0.0, 1.0),
+            Vector::<3>::new(0.0, 0.0, -1.0),
+            Vector::<3>::new(1.0, 0.0, -0.0),
             Vector::<3>::new(0.6, 0.0, 0.8),
             Vector::<3>::new(1.0, 1.0, 1.0).normalize(),
             Vector::<3>::new(-0.2, 0.9, 0.1).normalize(),
-        ] {
+            // Next to the pole the construction divides by `s + n_z`.
+            Vector::<3>::new(1e-9, -2e-9, -1.0).normalize(),
+        ];
+        for k in 0..200 {
+            let t = k as f64 * 0.7;
+            normals.push(
+                Vector::<3>::new(t.sin() * t.cos(), (1.3 * t).cos(), (0.9 * t).sin()).normalize(),
+            );
+        }
+        for n in normals {
             let b = orthonormal_basis(&n);
             assert_eq!(b[0], n);
             for i in 0..3 {
                 for j in 0..3 {
                     let expected = if i == j { 1.0 } else { 0.0 };
-                    assert!((b[i].dot(&b[j]) - expected).abs() < 1e-14);
+                    // A few roundings of O(1) terms.
+                    assert!((b[i].dot(&b[j]) - expected).abs() < 1e-14, "{n:?}");
                 }
             }
+            // Right-handed: n x t1 = t2.
+            assert!((n.cross(&b[1]) - b[2]).norm() < 1e-14, "{n:?}");
         }
         let b = orthonormal_basis(&Vector::<2>::new(0.6, 0.8));
         assert!(b[0].dot(&b[1]).abs() < 1e-15 && (b[1].norm() - 1.0).abs() < 1e-15);

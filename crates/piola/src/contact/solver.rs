@@ -28,6 +28,7 @@ use super::body::{Angular, SolverBody};
 use super::broad_phase::SweepAndPrune;
 use super::detection::Candidate;
 use super::graph::{ContactGraph, UNSUPPORTED};
+use super::memory::NarrowPhaseMemory;
 use super::row::{Contact, ContactKey, Coupling};
 use super::settings::SolverSettings;
 use super::soft_surface::{soft_faces, SoftFace};
@@ -102,6 +103,8 @@ where
     /// other body's signed distance there, when within the margin (scratch
     /// of the narrow phase, kept to avoid allocating in the step).
     pub(super) sample_hits: Vec<Option<(Vector<D>, SignedDistance<D>)>>,
+    /// Contacts of rigid pairs kept from step to step (`memory.rs`).
+    pub(super) memory: NarrowPhaseMemory<D>,
     pub(super) candidates: Vec<Candidate<D>>,
     /// Deepest-first sort keys of the candidates (see [`depth_order_key`]).
     sort_keys: Vec<u128>,
@@ -189,6 +192,7 @@ where
             pairs: Vec::new(),
             contacts: Vec::new(),
             sample_hits: Vec::new(),
+            memory: NarrowPhaseMemory::default(),
             candidates: Vec::new(),
             sort_keys: Vec::new(),
             previous: Vec::new(),
@@ -208,6 +212,13 @@ where
     /// the last step (0 when nothing penetrates).
     pub fn max_penetration(&self) -> f64 {
         self.max_penetration
+    }
+
+    /// Pairs of rigid bodies whose contacts the last step carried over from
+    /// an earlier step's narrow phase instead of seeking them again
+    /// (`memory.rs`).
+    pub fn reused_pairs(&self) -> usize {
+        self.memory.reused
     }
 
     pub fn contact_count(&self) -> usize {
@@ -285,6 +296,9 @@ where
     /// State and restoring it with [`Self::set_warm_start`] makes a resumed
     /// run continue bitwise identically.
     pub fn saved_warm_start(&self) -> Vec<((u32, u32, u32), Vector<D>)> {
+        // The memory of past narrow phases is not saved: this run too
+        // seeks its next step's contacts afresh (see `memory.rs`).
+        self.memory.forget();
         match &self.restored {
             Some(saved) => saved.clone(),
             None => self
@@ -297,6 +311,7 @@ where
 
     /// Replaces the warm start of the next step (see [`Self::saved_warm_start`]).
     pub fn set_warm_start(&mut self, impulses: Vec<((u32, u32, u32), Vector<D>)>) {
+        self.memory.forget();
         self.restored = Some(impulses);
     }
 
@@ -323,12 +338,15 @@ where
         self.find_pairs(model);
         self.candidates.clear();
         let face_base = self.bodies.len() as u32;
+        self.begin_narrow_phase();
+        let rigid = self.rigid_count as u32;
         for k in 0..self.pairs.len() {
             match self.pairs[k] {
                 (f, rigid) | (rigid, f) if f >= face_base => {
                     self.face_contacts(model, rigid, (f - face_base) as usize);
                 }
-                (i, j) => self.narrow_phase(model, i, j),
+                (i, j) if i < rigid && j < rigid => self.rigid_pair_contacts(model, i, j),
+                (i, j) => self.narrow_phase(model, i, j, 0.0),
             }
         }
         // Deepest first (creation order breaks ties): sort small keys, then
