@@ -65,19 +65,33 @@ fn perturbed<const D: usize>(
         .collect()
 }
 
+/// A body of `mesh` with a random fiber direction per element (used by the
+/// muscle model, ignored by the others).
+fn desc_with_fibers<const D: usize>(
+    name: &str,
+    mesh: &SimplexMesh<D>,
+    material: MaterialModel,
+    rng: &mut Rng,
+) -> DeformableDesc<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut desc = DeformableDesc::new(name, mesh.clone(), material, 1.0);
+    desc.fibers = Some(
+        (0..mesh.element_count())
+            .map(|_| rng.vector::<D>())
+            .collect(),
+    );
+    desc
+}
+
 fn check_mesh<const D: usize>(mesh: SimplexMesh<D>, seed: u64)
 where
     Dim<D>: Spatial<D>,
 {
     let mut rng = Rng::new(seed);
     for (name, material, rotation_invariant) in models() {
-        let mut desc = DeformableDesc::new(name, mesh.clone(), material, 1.0);
-        desc.fibers = Some(
-            (0..mesh.element_count())
-                .map(|_| rng.vector::<D>())
-                .collect(),
-        );
-        let body = DeformableModel::new(desc).unwrap();
+        let body = DeformableModel::new(desc_with_fibers(name, &mesh, material, &mut rng)).unwrap();
         let acts: Vec<f64> = (0..body.element_count())
             .map(|_| 0.5 + 0.5 * rng.uniform())
             .collect();
@@ -167,12 +181,7 @@ where
 {
     let mut rng = Rng::new(seed);
     for (name, material, _) in models() {
-        let mut desc = DeformableDesc::new(name, mesh.clone(), material, 1.0);
-        desc.fibers = Some(
-            (0..mesh.element_count())
-                .map(|_| rng.vector::<D>())
-                .collect(),
-        );
+        let mut desc = desc_with_fibers(name, &mesh, material, &mut rng);
         desc.damping =
             Damping::stiffness_proportional(1e-3, Lame::from_young_poisson(1e4, 0.35).unwrap());
         let body = DeformableModel::new(desc).unwrap();
