@@ -124,6 +124,8 @@ where
 
     /// The contact impulses the next step starts from (see
     /// [`ContactSolver::saved_warm_start`]); with the State, all a resumed run needs.
+    /// Taking it also empties the narrow-phase memory, so this run's next
+    /// step seeks its contacts afresh, as a run resumed from the save does.
     pub fn warm_start(&self) -> Vec<((u32, u32, u32), crate::dim::Vector<D>)> {
         self.contact.saved_warm_start()
     }

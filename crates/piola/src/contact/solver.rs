@@ -294,10 +294,10 @@ where
     /// last step its identity (body a, body b, sample of a) and world
     /// contact-pass impulse, in the contacts' order. Saving it with the
     /// State and restoring it with [`Self::set_warm_start`] makes a resumed
-    /// run continue bitwise identically.
+    /// run continue bitwise identically. The memory of past narrow phases
+    /// is not saved, so taking the warm start empties it: this run too
+    /// seeks its next step's contacts afresh (see `memory.rs`).
     pub fn saved_warm_start(&self) -> Vec<((u32, u32, u32), Vector<D>)> {
-        // The memory of past narrow phases is not saved: this run too
-        // seeks its next step's contacts afresh (see `memory.rs`).
         self.memory.forget();
         match &self.restored {
             Some(saved) => saved.clone(),
