@@ -6,7 +6,7 @@ use super::loads::Load;
 use super::mesh::SimplexMesh;
 use crate::dim::{inverse, Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
-use crate::linalg::lanes::{MatrixLanes, LANES};
+use crate::linalg::lanes::{Lanes, MatrixLanes, LANES};
 use crate::material::{Material, MaterialModel, MaterialPoint};
 
 /// Viscous damping. The damping stress acts on the Green strain rate
@@ -361,14 +361,16 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
     ds
 }
 
-/// `Dm^-1` and `B = -V Dm^-T` of elements `LANES g .. LANES g + LANES`,
-/// lane by lane (a short last group is padded with `Dm^-1 = I`, `B = 0`).
-/// Blocks start at multiples of [`LANES`], so the force loop reads a
-/// block's groups in order, with vector loads.
+/// `Dm^-1` and `-V` of elements `LANES g .. LANES g + LANES`, lane by lane
+/// (a short last group is padded with `Dm^-1 = I`, `V = 0`). Blocks start at
+/// multiples of [`LANES`], so the force loop reads a block's groups in order,
+/// with vector loads. `B = -V Dm^-T` is not stored: the loop forms `G = P B`
+/// as `-V (P Dm^-T)`, nine more products per element in exchange for 72
+/// fewer bytes streamed per element (the loop is bound by that stream).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RestLanes<const D: usize> {
     pub dm_inv: MatrixLanes<D>,
-    pub b: MatrixLanes<D>,
+    pub neg_volume: Lanes,
 }
 
 impl<const D: usize> DeformableModel<D>
@@ -380,12 +382,12 @@ where
             .map(|g| {
                 let mut group = RestLanes {
                     dm_inv: MatrixLanes::identity(),
-                    b: MatrixLanes::ZERO,
+                    neg_volume: [0.0; LANES],
                 };
                 for (l, e) in (LANES * g..(LANES * g + LANES).min(self.element_count())).enumerate()
                 {
                     group.dm_inv.set_lane(l, &self.dm_inv[e]);
-                    group.b.set_lane(l, &self.b(e));
+                    group.neg_volume[l] = -self.rest_measure[e];
                 }
                 group
             })

@@ -97,7 +97,8 @@ mod tests {
 
     #[test]
     fn lanes_equal_the_scalar_function_bitwise() {
-        let x = [0.25, 1.0 - 1e-12, 3.0, 1e200];
+        let samples = [0.25, 1.0 - 1e-12, 3.0, 1e200, 0.5, 1.0, 1.0 + 1e-15, 7e-300];
+        let x: Lanes = std::array::from_fn(|l| samples[l % samples.len()]);
         let lanes = ln_normal_lanes(&x);
         for l in 0..LANES {
             assert_eq!(lanes[l].to_bits(), ln_normal(x[l]).to_bits());
