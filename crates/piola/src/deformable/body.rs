@@ -366,7 +366,8 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
 /// multiples of [`LANES`], so the force loop reads a block's groups in order,
 /// with vector loads. `B = -V Dm^-T` is not stored: the loop forms `G = P B`
 /// as `-V (P Dm^-T)`, nine more products per element in exchange for 72
-/// fewer bytes streamed per element (the loop is bound by that stream).
+/// fewer bytes streamed per element (measured equally fast on one thread;
+/// two threads share the memory bandwidth).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RestLanes<const D: usize> {
     pub dm_inv: MatrixLanes<D>,

@@ -207,8 +207,8 @@ where
 /// stress pass reads it a whole vector at a time, and a vector load that
 /// overlaps several pending scalar stores cannot be forwarded from them and
 /// stalls until they reach the cache; a stage of 32 elements gives them time
-/// to. Measured on the standard beam: 4.6e7 against 4.3e7 tet-evals/s
-/// unstaged (LANES = 8), and 2.5 KB of stage stays in L1.
+/// to. Measured on the standard beam (paired runs, LANES = 8): 4.39e7
+/// against 4.18e7 tet-evals/s unstaged; the 2.3 KB of stage stays in L1.
 const STAGE_GROUPS: usize = 4;
 
 /// Adds the part of a block buffer that falls in nodes `[first, last)`.

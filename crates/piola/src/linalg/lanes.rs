@@ -18,9 +18,10 @@ use crate::dim::Matrix;
 /// ones) per operation. Two independent vectors per operation matter more
 /// than register pressure: the Neo-Hookean stress is one long dependency
 /// chain (cofactor, J, a logarithm with a division, P) that one vector per
-/// operation leaves the core waiting on. Measured on the standard beam,
-/// with the staged loop of `accumulate_forces`: 4.6e7 tet-evals/s with 8
-/// lanes, 4.1e7 with 4, 4.0e7 with 16 (spills).
+/// operation leaves the core waiting on. Measured on the standard beam
+/// (paired runs): 4.26e7 tet-evals/s with 8 lanes against 4.14e7 with 4
+/// (before the loop was staged), and with the staged loop 4.86e7 against
+/// 3.99e7 with 16 (spills).
 pub const LANES: usize = 8;
 
 /// One scalar per lane.

@@ -68,7 +68,8 @@ impl NeoHookean {
 
     /// `h'(J) = (lambda ln J - mu) / J` on the exact branch, as a product
     /// with `1/J`: that division runs alongside the logarithm instead of
-    /// after it, off the stress's dependency chain (+5% on the beam).
+    /// after it, off the stress's dependency chain (together with the vector
+    /// lane check of `first_piola_lanes`, +5% on the beam).
     #[inline(always)]
     fn volumetric_slope(&self, j: f64) -> f64 {
         (self.lame.lambda * ln_normal(j) - self.lame.mu) * (1.0 / j)
