@@ -20,10 +20,16 @@ use crate::material::{Material, MaterialPoint, MaterialVisitor};
 /// standard beam (4,961 nodes) splits into ~20 items and balances over threads.
 pub const NODE_CHUNK: usize = 256;
 
+/// A node force in a block buffer, padded to four components (32 bytes,
+/// one AVX vector): the scatter updates a node with one vector load, add
+/// and store instead of two of each (x, y, then z), and halves the stores
+/// that bound it. The padding components stay zero.
+type PaddedForce = [f64; 4];
+
 /// Per-block force buffers, allocated once per body.
 #[derive(Debug, Clone)]
 pub struct ForceScratch<const D: usize> {
-    buffers: Vec<Vec<Vector<D>>>,
+    buffers: Vec<Vec<PaddedForce>>,
 }
 
 impl<const D: usize> ForceScratch<D>
@@ -35,7 +41,7 @@ where
             buffers: model
                 .blocks
                 .iter()
-                .map(|b| vec![Vector::<D>::zeros(); (b.nodes.1 - b.nodes.0) as usize])
+                .map(|b| vec![[0.0; 4]; (b.nodes.1 - b.nodes.0) as usize])
                 .collect(),
         }
     }
@@ -144,7 +150,7 @@ struct BlockForces<'a, const D: usize, S> {
     model: &'a DeformableModel<D>,
     x: &'a [Vector<D>],
     block: &'a ElementBlock,
-    buffer: &'a mut [Vector<D>],
+    buffer: &'a mut [PaddedForce],
     stress: &'a S,
 }
 
@@ -164,7 +170,7 @@ where
             buffer,
             stress,
         } = self;
-        buffer.fill(Vector::<D>::zeros());
+        buffer.fill([0.0; 4]);
         let lo = block.nodes.0;
         let (start, end) = (block.elements.0 as usize, block.elements.1 as usize);
         let mut stage = [MatrixLanes::<D>::identity(); STAGE_GROUPS];
@@ -189,13 +195,20 @@ where
             // 3. Scatter G element by element, in element order.
             for (e, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
                 let (g, l) = (&stage[e / LANES], e % LANES);
-                let mut sum = Vector::<D>::zeros();
+                let mut sum = [0.0; 4];
                 for a in 0..D {
-                    let col = Vector::<D>::from_fn(|i, _| g.0[a][i][l]);
-                    sum += col;
-                    buffer[(nodes[a + 1] - lo) as usize] += col;
+                    let col: PaddedForce =
+                        std::array::from_fn(|i| if i < D { g.0[a][i][l] } else { 0.0 });
+                    let node = &mut buffer[(nodes[a + 1] - lo) as usize];
+                    for i in 0..4 {
+                        sum[i] += col[i];
+                        node[i] += col[i];
+                    }
                 }
-                buffer[(nodes[0] - lo) as usize] -= sum;
+                let node = &mut buffer[(nodes[0] - lo) as usize];
+                for i in 0..4 {
+                    node[i] -= sum[i];
+                }
             }
         }
     }
@@ -215,17 +228,19 @@ const STAGE_GROUPS: usize = 4;
 #[inline]
 fn add_overlap<const D: usize>(
     block: &ElementBlock,
-    buffer: &[Vector<D>],
+    buffer: &[PaddedForce],
     first: u32,
     last: u32,
     forces: &mut [Vector<D>],
-) {
+) where
+    Dim<D>: Spatial<D>,
+{
     let (lo, hi) = (block.nodes.0.max(first), block.nodes.1.min(last));
     if lo < hi {
         let src = &buffer[(lo - block.nodes.0) as usize..(hi - block.nodes.0) as usize];
         let dst = &mut forces[(lo - first) as usize..(hi - first) as usize];
         for (d, s) in dst.iter_mut().zip(src) {
-            *d += *s;
+            *d += Vector::<D>::from_fn(|i, _| s[i]);
         }
     }
 }
