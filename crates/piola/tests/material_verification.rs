@@ -3,6 +3,7 @@
 //! definiteness fix, and model-specific checks. Every model runs in 2D and 3D.
 
 use nalgebra::{DMatrix, SMatrix};
+use piola::deformable::{group_rest_lanes, RestGroup};
 use piola::dim::{Dim, Matrix, Spatial, Tangent, Vector};
 use piola::linalg::lanes::{MatrixLanes, LANES};
 use piola::material::{
@@ -267,6 +268,86 @@ where
             }
         }
     }
+}
+
+/// The force loop's node forces of a group (`Material::node_forces_lanes`;
+/// for Neo-Hookean the metric form, with no F or P) equal `-V P(F) Dm^-T` of
+/// each element, and each lane is bit for bit what its element gives in a
+/// group of other elements (padding `Ds = I`), whichever branch they take.
+fn check_node_forces_lanes<const D: usize>(seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut rng = Rng::new(seed);
+    let simplex_factor = (1..=D).product::<usize>() as f64;
+    let all = models::<D>(PlaneMode::PlaneStrain).into_iter();
+    for (name, model) in all.chain(nearly_incompressible_models()) {
+        let f: Vec<Matrix<D>> = samples::<D>(&mut rng).into_iter().map(|s| s.1).collect();
+        let dm: Vec<Matrix<D>> = f
+            .iter()
+            .map(|_| loop {
+                let m = Matrix::<D>::identity() + 0.4 * rng.matrix::<D>();
+                if Dim::<D>::determinant(&m) > 0.2 {
+                    break m;
+                }
+            })
+            .collect();
+        let dm_inv: Vec<Matrix<D>> = dm.iter().map(|m| m.try_inverse().unwrap()).collect();
+        let volume: Vec<f64> = dm
+            .iter()
+            .map(|m| Dim::<D>::determinant(m) / simplex_factor)
+            .collect();
+        let (edges, metric) = group_rest_lanes(&dm_inv, &volume);
+        let points: Vec<MaterialPoint<D>> = f.iter().map(|_| point(&mut rng)).collect();
+        for (g, group) in f.chunks(LANES).enumerate() {
+            let rest = RestGroup {
+                edges: &edges[g],
+                metric: &metric[g],
+            };
+            let (mut ds, mut lane_points) =
+                (MatrixLanes::identity(), [MaterialPoint::default(); LANES]);
+            for (l, f) in group.iter().enumerate() {
+                ds.set_lane(l, &(f * dm[g * LANES + l]));
+                lane_points[l] = points[g * LANES + l];
+            }
+            let forces = model.node_forces_lanes(&ds, rest, &lane_points);
+            for l in 0..group.len() {
+                let e = g * LANES + l;
+                let expected = model.first_piola(&(ds.lane(l) * dm_inv[e]), &points[e])
+                    * dm_inv[e].transpose()
+                    * -volume[e];
+                let err = relative_error(&forces.lane(l), &expected);
+                // The two differ by the roundings of F (or J and Ds M) and
+                // of two products, amplified by the conditioning of P at the
+                // near-collapsed samples: 1e-10 leaves 1e5 ulps for that.
+                assert!(
+                    err < 1e-10,
+                    "{D}D {name}, element {e}: relative error {err:.3e}"
+                );
+                let mut alone = MatrixLanes::identity();
+                alone.set_lane(l, &ds.lane(l));
+                let alone = model.node_forces_lanes(&alone, rest, &lane_points);
+                assert!(
+                    forces
+                        .lane(l)
+                        .iter()
+                        .zip(&alone.lane(l))
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{D}D {name}: lane {l} depends on the other lanes of its group"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn lane_node_forces_equal_the_stress_form_2d() {
+    check_node_forces_lanes::<2>(13);
+}
+
+#[test]
+fn lane_node_forces_equal_the_stress_form_3d() {
+    check_node_forces_lanes::<3>(14);
 }
 
 #[test]

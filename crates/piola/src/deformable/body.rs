@@ -4,9 +4,10 @@
 use super::boundary::Constraint;
 use super::loads::Load;
 use super::mesh::SimplexMesh;
+use super::rest_lanes::{group_rest_lanes, MetricLanes, RestLanes};
 use crate::dim::{inverse, Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
-use crate::linalg::lanes::{Lanes, MatrixLanes, LANES};
+use crate::linalg::lanes::LANES;
 use crate::material::{Material, MaterialModel, MaterialPoint};
 
 /// Viscous damping. The damping stress acts on the Green strain rate
@@ -102,8 +103,10 @@ pub struct DeformableModel<const D: usize> {
     /// Rest measure (volume in 3D, area in 2D) per element.
     pub rest_measure: Vec<f64>,
     /// The same rest data grouped [`LANES`] elements at a time, for the
-    /// force loop's vector loads (see [`RestLanes`]).
+    /// explicit force loop's vector loads, in its two forms (see
+    /// [`super::rest_lanes`]).
     pub rest_lanes: Vec<RestLanes<D>>,
+    pub metric_lanes: Vec<MetricLanes<D>>,
     /// Lumped node masses: every element gives `rho V / (D + 1)` to each node.
     pub mass: Vec<f64>,
     /// Fixed partition of the elements for the force accumulation
@@ -257,7 +260,8 @@ where
                 "body '{name}': activation {a} at time {t} must lie in [0, 1]"
             )));
         }
-        let mut model = Self {
+        let (rest_lanes, metric_lanes) = group_rest_lanes(&dm_inv, &rest_measure);
+        let model = Self {
             name,
             mesh,
             material,
@@ -265,7 +269,8 @@ where
             damping,
             dm_inv,
             rest_measure,
-            rest_lanes: Vec::new(),
+            rest_lanes,
+            metric_lanes,
             mass,
             blocks,
             fibers,
@@ -274,7 +279,6 @@ where
             loads,
             activation,
         };
-        model.rest_lanes = model.group_rest_lanes();
         Ok(model)
     }
 
@@ -361,41 +365,6 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
     ds
 }
 
-/// `Dm^-1` and `-V` of elements `LANES g .. LANES g + LANES`, lane by lane
-/// (a short last group is padded with `Dm^-1 = I`, `V = 0`). Blocks start at
-/// multiples of [`LANES`], so the force loop reads a block's groups in order,
-/// with vector loads. `B = -V Dm^-T` is not stored: the loop forms `G = P B`
-/// as `-V (P Dm^-T)`, nine more products per element in exchange for 72
-/// fewer bytes streamed per element (measured equally fast on one thread;
-/// two threads share the memory bandwidth).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RestLanes<const D: usize> {
-    pub dm_inv: MatrixLanes<D>,
-    pub neg_volume: Lanes,
-}
-
-impl<const D: usize> DeformableModel<D>
-where
-    Dim<D>: Spatial<D>,
-{
-    fn group_rest_lanes(&self) -> Vec<RestLanes<D>> {
-        (0..self.element_count().div_ceil(LANES))
-            .map(|g| {
-                let mut group = RestLanes {
-                    dm_inv: MatrixLanes::identity(),
-                    neg_volume: [0.0; LANES],
-                };
-                for (l, e) in (LANES * g..(LANES * g + LANES).min(self.element_count())).enumerate()
-                {
-                    group.dm_inv.set_lane(l, &self.dm_inv[e]);
-                    group.neg_volume[l] = -self.rest_measure[e];
-                }
-                group
-            })
-            .collect()
-    }
-}
-
 /// A contiguous range of elements and the range of node indices they touch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ElementBlock {
@@ -407,7 +376,7 @@ pub struct ElementBlock {
 /// Elements per accumulation block: enough work per parallel item, and a
 /// private force buffer that stays in L1/L2 cache on meshes numbered with
 /// locality (structured grids, or any mesh after a bandwidth-reducing
-/// ordering). A multiple of [`LANES`], so [`RestLanes`] groups never straddle blocks.
+/// ordering). A multiple of [`LANES`], so the groups of [`super::rest_lanes`] never straddle blocks.
 pub const BLOCK_ELEMENTS: usize = 2048;
 const _: () = assert!(BLOCK_ELEMENTS % LANES == 0);
 

@@ -12,6 +12,7 @@ use pulp::WithSimd;
 use rayon::prelude::*;
 
 use super::body::{edge_matrix, DeformableModel, ElementBlock};
+use super::rest_lanes::RestGroup;
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::linalg::lanes::{MatrixLanes, LANES};
 use crate::material::{Material, MaterialPoint, MaterialVisitor};
@@ -49,23 +50,24 @@ where
 
 /// Sums `G_e = P_e B_e` over all elements into `out` (overwritten).
 ///
-/// The elements of a block are taken [`LANES`] at a time: `stress(e0, n,
-/// F)` gives the first Piola stress of elements `e0 .. e0 + n` (`n <=
-/// LANES`; the remaining lanes of a short last group hold `F = I` and their
-/// stress is ignored). Lane-wise arithmetic vectorises, and every lane is
-/// computed exactly as a lone element would be, so the grouping does not
-/// change a bit of the result.
+/// The elements of a block are taken [`LANES`] at a time: `forces(e0, n,
+/// Ds, rest)` gives the node forces `G = P B` (columns: nodes 1..D) of
+/// elements `e0 .. e0 + n` from their edge matrices and rest data (`n <=
+/// LANES`; the remaining lanes of a short last group hold `Ds = I` and zero
+/// rest volume, and their forces are ignored). Lane-wise arithmetic
+/// vectorises, and every lane is computed exactly as a lone element would
+/// be, so the grouping does not change a bit of the result.
 pub fn accumulate_forces<const D: usize, S>(
     model: &DeformableModel<D>,
     x: &[Vector<D>],
     scratch: &mut ForceScratch<D>,
     out: &mut [Vector<D>],
-    stress: S,
+    forces: S,
 ) where
     Dim<D>: Spatial<D>,
-    S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync,
+    S: Fn(usize, usize, &MatrixLanes<D>, RestGroup<'_, D>) -> MatrixLanes<D> + Sync,
 {
-    accumulate_forces_on(InstructionSet::Best, model, x, scratch, out, stress);
+    accumulate_forces_on(InstructionSet::Best, model, x, scratch, out, forces);
 }
 
 /// Which instructions the element loop of [`accumulate_forces`] runs on.
@@ -91,10 +93,10 @@ pub fn accumulate_forces_on<const D: usize, S>(
     x: &[Vector<D>],
     scratch: &mut ForceScratch<D>,
     out: &mut [Vector<D>],
-    stress: S,
+    forces: S,
 ) where
     Dim<D>: Spatial<D>,
-    S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync,
+    S: Fn(usize, usize, &MatrixLanes<D>, RestGroup<'_, D>) -> MatrixLanes<D> + Sync,
 {
     let blocks = &model.blocks;
     scratch
@@ -107,7 +109,7 @@ pub fn accumulate_forces_on<const D: usize, S>(
                 x,
                 block,
                 buffer,
-                stress: &stress,
+                forces: &forces,
             };
             match instructions {
                 InstructionSet::Baseline => block_loop.with_simd(pulp::Scalar),
@@ -127,18 +129,19 @@ pub fn accumulate_forces_on<const D: usize, S>(
         });
 }
 
-/// A stress closure for [`accumulate_forces`] from one that takes a single
-/// element `stress(e, F_e)`, evaluated lane by lane.
+/// A force closure for [`accumulate_forces`] from a stress closure that
+/// takes a single element, `stress(e, F_e)`, evaluated lane by lane.
 pub fn per_element<const D: usize>(
     stress: impl Fn(usize, &Matrix<D>) -> Matrix<D> + Sync,
-) -> impl Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D> + Sync {
+) -> impl Fn(usize, usize, &MatrixLanes<D>, RestGroup<'_, D>) -> MatrixLanes<D> + Sync {
     #[inline(always)]
-    move |e0, count, f| {
+    move |e0, count, ds, rest| {
+        let f = rest.edges.deformation_gradient(ds);
         let mut p = MatrixLanes::ZERO;
         for l in 0..count {
             p.set_lane(l, &stress(e0 + l, &f.lane(l)));
         }
-        p
+        rest.edges.node_forces(&p)
     }
 }
 
@@ -151,13 +154,13 @@ struct BlockForces<'a, const D: usize, S> {
     x: &'a [Vector<D>],
     block: &'a ElementBlock,
     buffer: &'a mut [PaddedForce],
-    stress: &'a S,
+    forces: &'a S,
 }
 
 impl<const D: usize, S> pulp::WithSimd for BlockForces<'_, D, S>
 where
     Dim<D>: Spatial<D>,
-    S: Fn(usize, usize, &MatrixLanes<D>) -> MatrixLanes<D>,
+    S: Fn(usize, usize, &MatrixLanes<D>, RestGroup<'_, D>) -> MatrixLanes<D>,
 {
     type Output = ();
 
@@ -168,7 +171,7 @@ where
             x,
             block,
             buffer,
-            stress,
+            forces,
         } = self;
         buffer.fill([0.0; 4]);
         let lo = block.nodes.0;
@@ -185,12 +188,14 @@ where
             for (e, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
                 stage[e / LANES].set_lane(e % LANES, &edge_matrix::<D>(nodes, x));
             }
-            // 2. F = Ds Dm^-1, P(F), and G = P B with B = -V Dm^-T, whose
-            // columns are the forces on nodes 1..D, group by group.
+            // 2. The node forces G = P B (columns: nodes 1..D) from Ds and
+            // the rest data, group by group.
             for (g, e0) in (s0..s1).step_by(LANES).enumerate() {
-                let rest = &model.rest_lanes[e0 / LANES];
-                let p = stress(e0, LANES.min(end - e0), &stage[g].mul(&rest.dm_inv));
-                stage[g] = p.mul_transpose_scaled(&rest.dm_inv, &rest.neg_volume);
+                let rest = RestGroup {
+                    edges: &model.rest_lanes[e0 / LANES],
+                    metric: &model.metric_lanes[e0 / LANES],
+                };
+                stage[g] = forces(e0, LANES.min(end - e0), &stage[g], rest);
             }
             // 3. Scatter G element by element, in element order.
             for (e, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
@@ -320,7 +325,8 @@ where
                 scratch,
                 out,
                 #[inline(always)]
-                |e0, count, f| {
+                |e0, count, ds, rest| {
+                    let f = &rest.edges.deformation_gradient(ds);
                     let points = material_points(material, model, activations, e0, count);
                     let mut p = material.first_piola_lanes(f, &points);
                     for l in 0..count {
@@ -328,7 +334,7 @@ where
                         let f_dot = edge_matrix::<D>(model.mesh.element(e), v) * model.dm_inv[e];
                         p.set_lane(l, &(p.lane(l) + damping.first_piola(&f.lane(l), &f_dot)));
                     }
-                    p
+                    rest.edges.node_forces(&p)
                 },
             );
         } else {
@@ -339,9 +345,9 @@ where
                 scratch,
                 out,
                 #[inline(always)]
-                |e0, count, f| {
+                |e0, count, ds, rest| {
                     let points = material_points(material, model, activations, e0, count);
-                    material.first_piola_lanes(f, &points)
+                    material.node_forces_lanes(ds, rest, &points)
                 },
             );
         }

@@ -6,6 +6,7 @@ pub mod forces;
 mod loads;
 mod mesh;
 mod outputs;
+mod rest_lanes;
 
 pub use body::{
     edge_matrix, Damping, DeformableDesc, DeformableModel, DeformableState, ElementBlock,
@@ -15,3 +16,4 @@ pub use boundary::{Constraint, Motion, Region};
 pub use loads::Load;
 pub use mesh::{facet_area_normal_at, BoundaryFacet, SimplexMesh};
 pub use outputs::{element_outputs, von_mises, ElementOutput};
+pub use rest_lanes::{group_rest_lanes, MetricLanes, RestGroup, RestLanes};

@@ -21,6 +21,7 @@ pub use neo_hookean::NeoHookean;
 pub use st_venant_kirchhoff::StVenantKirchhoff;
 pub use stable_neo_hookean::StableNeoHookean;
 
+use crate::deformable::RestGroup;
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
 use crate::linalg::lanes::{MatrixLanes, LANES};
 
@@ -73,6 +74,23 @@ where
         points: &[MaterialPoint<D>; LANES],
     ) -> MatrixLanes<D> {
         first_piola_by_lane(self, f, points)
+    }
+
+    /// Node forces `G = P(F) B` (columns: the forces on nodes 1..D) of
+    /// [`LANES`] elements from their edge matrices `Ds`: the explicit force
+    /// loop's call. The default forms `F = Ds Dm^-1`,
+    /// [`Material::first_piola_lanes`] and `G = -V P Dm^-T`; models whose
+    /// stress is `a F + b cof(F)` override it with the cheaper, equal form of
+    /// [`crate::deformable::MetricLanes`].
+    #[inline(always)]
+    fn node_forces_lanes(
+        &self,
+        ds: &MatrixLanes<D>,
+        rest: RestGroup<'_, D>,
+        points: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        let p = self.first_piola_lanes(&rest.edges.deformation_gradient(ds), points);
+        rest.edges.node_forces(&p)
     }
 
     /// Differential `dP = (dP/dF) : dF`.
@@ -221,6 +239,15 @@ where
         points: &[MaterialPoint<D>; LANES],
     ) -> MatrixLanes<D> {
         self.as_material::<D>().first_piola_lanes(f, points)
+    }
+
+    fn node_forces_lanes(
+        &self,
+        ds: &MatrixLanes<D>,
+        rest: RestGroup<'_, D>,
+        points: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        self.as_material::<D>().node_forces_lanes(ds, rest, points)
     }
 
     fn first_piola_differential(

@@ -18,6 +18,7 @@ use super::invertible::{
     definite_tangent, determinant_derivatives, extend_below, Jet, PrincipalEnergy,
 };
 use super::{first_piola_by_lane, Lame, Material, MaterialPoint};
+use crate::deformable::RestGroup;
 use crate::dim::{ddot, Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
 use crate::linalg::lanes::{dot_lanes, MatrixLanes, LANES};
@@ -75,6 +76,17 @@ impl NeoHookean {
         (self.lame.lambda * ln_normal(j) - self.lame.mu) * (1.0 / j)
     }
 
+    /// `h'(J)` on either branch, each lane of the force loops' fallback
+    /// exactly as a lone element.
+    #[inline(always)]
+    fn volumetric_slope_extended(&self, j: f64) -> f64 {
+        if self.exact_volumetric(j) {
+            self.volumetric_slope(j)
+        } else {
+            self.volumetric(j).d1
+        }
+    }
+
     /// `h(J) = -mu ln J + lambda/2 (ln J)²` and its derivatives, extended below `J0`.
     fn volumetric(&self, j: f64) -> Jet {
         let (mu, lambda) = (self.lame.mu, self.lame.lambda);
@@ -108,12 +120,7 @@ where
         for i in 0..D {
             j += cof[(i, 0)] * f[(i, 0)];
         }
-        let d1 = if self.exact_volumetric(j) {
-            self.volumetric_slope(j)
-        } else {
-            self.volumetric(j).d1
-        };
-        self.lame.mu * f + cof * d1
+        self.lame.mu * f + cof * self.volumetric_slope_extended(j)
     }
 
     #[inline(always)]
@@ -134,6 +141,32 @@ where
         }
         let d1 = j.map(|j| self.volumetric_slope(j));
         MatrixLanes::scaled_sum(self.lame.mu, f, &d1, &cof)
+    }
+
+    #[inline(always)]
+    fn node_forces_lanes(
+        &self,
+        ds: &MatrixLanes<D>,
+        rest: RestGroup<'_, D>,
+        _: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        // P = mu F + h'(J) cof(F), in the form of `MetricLanes`: no F, P or
+        // product with Dm^-T; each lane exactly as a lone element.
+        let cof = Dim::<D>::cofactor_lanes(ds);
+        let j = rest.metric.volume_ratio(ds, &cof);
+        // `&`, not `&&` or `all`: one vector compare instead of a branch per lane.
+        let d1 = if j
+            .iter()
+            .fold(true, |exact, &j| exact & self.exact_volumetric(j))
+        {
+            j.map(|j| self.volumetric_slope(j))
+        } else {
+            // Rare (collapsed, inverted or non-finite elements): lane by lane.
+            j.map(|j| self.volumetric_slope_extended(j))
+        };
+        let mu = [self.lame.mu; LANES];
+        rest.metric
+            .node_forces(&rest.metric.stretch(ds), &cof, &mu, &d1)
     }
 
     fn first_piola_differential(

@@ -21,8 +21,10 @@
 
 use super::invertible::{definite_tangent, determinant_derivatives, PrincipalEnergy};
 use super::{Lame, Material, MaterialPoint};
+use crate::deformable::RestGroup;
 use crate::dim::{ddot, Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
+use crate::linalg::lanes::{MatrixLanes, LANES};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StableNeoHookean {
@@ -83,6 +85,27 @@ where
         let ic = f.norm_squared();
         let j = Dim::<D>::determinant(f);
         f * (c.mu * (1.0 - 1.0 / (ic + 1.0))) + Dim::<D>::cofactor(f) * (c.lambda * (j - c.alpha))
+    }
+
+    #[inline(always)]
+    fn node_forces_lanes(
+        &self,
+        ds: &MatrixLanes<D>,
+        rest: RestGroup<'_, D>,
+        _: &[MaterialPoint<D>; LANES],
+    ) -> MatrixLanes<D> {
+        // P = a F + b cof(F) with a = mu' (1 - 1/(I_C + 1)), b = lambda' (J -
+        // alpha), in the form of `MetricLanes`: no F, P or product with Dm^-T.
+        let c = self.constants::<D>();
+        let cof = Dim::<D>::cofactor_lanes(ds);
+        let ds_m = rest.metric.stretch(ds);
+        let i_c = rest.metric.first_invariant(ds, &ds_m);
+        let a = i_c.map(|i_c| c.mu * (1.0 - 1.0 / (i_c + 1.0)));
+        let b = rest
+            .metric
+            .volume_ratio(ds, &cof)
+            .map(|j| c.lambda * (j - c.alpha));
+        rest.metric.node_forces(&ds_m, &cof, &a, &b)
     }
 
     fn first_piola_differential(
