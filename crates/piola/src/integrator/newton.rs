@@ -480,6 +480,7 @@ impl LinearSystem {
             trial,
             trial_grad,
         } = buffers;
+        self.matrix.forget_factor();
         potential.gradient(x, scratch, forces, grad);
         let g0 = self
             .free_norm(grad)
