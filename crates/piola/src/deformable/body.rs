@@ -104,8 +104,9 @@ pub struct DeformableModel<const D: usize> {
     pub rest_measure: Vec<f64>,
     /// The same rest data grouped [`LANES`] elements at a time, for the
     /// explicit force loop's vector loads, in its two forms (see
-    /// [`super::rest_lanes`]).
+    /// [`super::rest_lanes`]): `Dm^-1` and `-V` ...
     pub rest_lanes: Vec<RestLanes<D>>,
+    /// ... and `-V Dm^-1 Dm^-T` and `det Dm^-1`.
     pub metric_lanes: Vec<MetricLanes<D>>,
     /// Lumped node masses: every element gives `rho V / (D + 1)` to each node.
     pub mass: Vec<f64>,
@@ -261,7 +262,7 @@ where
             )));
         }
         let (rest_lanes, metric_lanes) = group_rest_lanes(&dm_inv, &rest_measure);
-        let model = Self {
+        Ok(Self {
             name,
             mesh,
             material,
@@ -278,8 +279,7 @@ where
             constrained_axes,
             loads,
             activation,
-        };
-        Ok(model)
+        })
     }
 
     pub fn node_count(&self) -> usize {

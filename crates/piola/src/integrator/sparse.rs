@@ -138,19 +138,20 @@ impl SparseSpd {
     /// as it was) without convergence within [`CG_ITERATIONS`] or when a
     /// search direction meets non-positive curvature.
     fn solve_preconditioned(&mut self, rhs: &mut [f64]) -> bool {
-        let [mut x, mut r, mut z, mut p, mut q] = std::mem::take(&mut self.cg);
         let b_norm = dot(rhs, rhs).sqrt();
+        if b_norm == 0.0 {
+            // x = 0, which `rhs` already holds.
+            return true;
+        }
+        let [mut x, mut r, mut z, mut p, mut q] = std::mem::take(&mut self.cg);
         x.fill(0.0);
         r.copy_from_slice(rhs);
         z.copy_from_slice(rhs);
         self.precondition(&mut z);
         p.copy_from_slice(&z);
         let mut rz = dot(&r, &z);
-        let mut converged = b_norm == 0.0;
+        let mut converged = false;
         for _ in 0..CG_ITERATIONS {
-            if converged {
-                break;
-            }
             self.multiply(&p, &mut q);
             let curvature = dot(&p, &q);
             if !(curvature > 0.0 && rz.is_finite()) {
@@ -162,6 +163,9 @@ impl SparseSpd {
                 r[i] -= alpha * q[i];
             }
             converged = dot(&r, &r).sqrt() <= CG_TOLERANCE * b_norm;
+            if converged {
+                break;
+            }
             z.copy_from_slice(&r);
             self.precondition(&mut z);
             let rz_next = dot(&r, &z);
