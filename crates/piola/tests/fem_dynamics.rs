@@ -312,3 +312,25 @@ fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
         "tip {dynamic} static {static_tip}"
     );
 }
+
+#[test]
+fn implicit_stiff_beam_factors_its_hessian_once_per_run() {
+    // The benchmark beam of issue 2 at E = 1e9: its deflection is ~1e-4 of
+    // its length, so every Newton Hessian of the run lies within ~1e-4 of
+    // the Hessian at rest, and CG preconditioned by the factor of that
+    // reference converges in a few iterations: one factorisation serves
+    // the whole run (a per-step factor would make it 6, one per Newton
+    // iteration 10).
+    let model = standard_beam(neo_hookean(1e9, 0.3)).unwrap();
+    let mut state: State<3> = model.initial_state();
+    let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).unwrap();
+    let (mut iterations, mut factorisations) = (0, 0);
+    for _ in 0..6 {
+        let reports = integrator.step(&model, &mut state, 1.0 / 60.0).unwrap();
+        iterations += reports[0].iterations;
+        factorisations += reports[0].factorisations;
+    }
+    println!("{iterations} Newton iterations, {factorisations} factorisations");
+    assert!(iterations >= 6, "every step iterates");
+    assert_eq!(factorisations, 1);
+}

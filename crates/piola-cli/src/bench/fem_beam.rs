@@ -46,6 +46,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     let mut state = model.initial_state();
     let mut newton_iterations = 0usize;
     let mut newton_max = 0usize;
+    let mut factorisations = 0usize;
     let start = Instant::now();
     if implicit {
         let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default())
@@ -56,6 +57,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
                 .map_err(|e| e.to_string())?;
             newton_iterations += reports[0].iterations;
             newton_max = newton_max.max(reports[0].iterations);
+            factorisations += reports[0].factorisations;
         }
     } else {
         let mut integrator = ExplicitIntegrator::new(&model);
@@ -89,7 +91,8 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     if implicit {
         line = line
             .integer("newton_iterations", newton_iterations as i64)
-            .integer("newton_iterations_max", newton_max as i64);
+            .integer("newton_iterations_max", newton_max as i64)
+            .integer("factorisations", factorisations as i64);
     }
     Ok(line)
 }

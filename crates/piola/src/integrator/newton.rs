@@ -47,6 +47,10 @@ pub struct NewtonReport {
     /// `|grad E(x_final)|` over the reference force (see [`NewtonSettings::tolerance`]).
     pub relative_residual: f64,
     pub converged: bool,
+    /// Numeric Cholesky factorisations computed (the reference factor's
+    /// included); the other linear solves were conjugate gradients
+    /// preconditioned by a factor already held.
+    pub factorisations: usize,
 }
 
 /// A one-sided penalty on a node against the plane `n . x = offset` (the
@@ -302,6 +306,10 @@ struct LinearSystem {
     /// ~1e-16 of the modulus to cancellation (`|F|^2 - D` near rest), so
     /// the sum is uncertain by ~1e-16 (times a margin) of modulus times volume.
     energy_floor: f64,
+    /// The coefficients (inertia, mass damping, viscosity) of the potential
+    /// the matrix's reference factor was computed for; `None` before the
+    /// first minimisation.
+    reference_key: Option<[Option<u64>; 3]>,
 }
 
 /// Per-node scratch of the minimisation.
@@ -311,6 +319,10 @@ struct Buffers<const D: usize> {
     grad: Vec<Vector<D>>,
     trial: Vec<Vector<D>>,
     trial_grad: Vec<Vector<D>>,
+    /// Activation 0 on every element, and `F = I` on every element of a
+    /// viscous body (empty otherwise): the state of the reference Hessian.
+    rest_activations: Vec<f64>,
+    rest_deformation: Vec<Matrix<D>>,
 }
 
 impl<const D: usize> NewtonSolver<D>
@@ -371,6 +383,7 @@ where
                 energy_floor: ENERGY_FLOOR
                     * body.material.wave_modulus()
                     * body.rest_measure.iter().sum::<f64>(),
+                reference_key: None,
             },
             buffers: Buffers {
                 scratch: ForceScratch::new(body),
@@ -378,6 +391,12 @@ where
                 grad: vec![Vector::<D>::zeros(); body.node_count()],
                 trial: vec![Vector::<D>::zeros(); body.node_count()],
                 trial_grad: vec![Vector::<D>::zeros(); body.node_count()],
+                rest_activations: vec![0.0; body.element_count()],
+                rest_deformation: if body.damping.is_viscous() {
+                    vec![Matrix::<D>::identity(); body.element_count()]
+                } else {
+                    Vec::new()
+                },
             },
         })
     }
@@ -406,6 +425,47 @@ impl LinearSystem {
             }
         }
         s.sqrt()
+    }
+
+    /// Makes the matrix's reference factor that of the Hessian of
+    /// `potential` at the body's rest shape: passive material (activation
+    /// 0), the viscous term with `F_n = I`, no contact planes, the same
+    /// inertia and damping coefficients. It depends on the model and those
+    /// coefficients alone, not on the state, so a run resumed from a
+    /// checkpoint computes the same one; it is recomputed only when the
+    /// coefficients change (a new dt). Near rest it is close to the
+    /// Hessian of every Newton iteration, and CG preconditioned by it
+    /// replaces most factorisations of a run.
+    fn update_reference<const D: usize>(
+        &mut self,
+        potential: &Potential<'_, D>,
+        rest_activations: &[f64],
+        rest_deformation: &[Matrix<D>],
+    ) where
+        Dim<D>: Spatial<D>,
+    {
+        let key = [
+            potential.inertia.map(|(_, c)| c.to_bits()),
+            potential.mass_damping.map(|(_, c)| c.to_bits()),
+            potential.viscous.map(|(_, c)| c.to_bits()),
+        ];
+        if self.reference_key == Some(key) {
+            return;
+        }
+        let body = potential.body;
+        let rest = body.mesh.positions.as_slice();
+        let reference = Potential {
+            body,
+            activations: rest_activations,
+            inertia: potential.inertia.map(|(_, c)| (rest, c)),
+            mass_damping: potential.mass_damping.map(|(_, c)| (rest, c)),
+            viscous: potential.viscous.map(|(_, c)| (rest_deformation, c)),
+            external: potential.external,
+            planes: &[],
+        };
+        self.assemble(&reference, rest);
+        self.matrix.set_reference();
+        self.reference_key = Some(key);
     }
 
     fn assemble<const D: usize>(&mut self, potential: &Potential<'_, D>, x: &[Vector<D>])
@@ -479,7 +539,10 @@ impl LinearSystem {
             grad,
             trial,
             trial_grad,
+            rest_activations,
+            rest_deformation,
         } = buffers;
+        let factorisations_before = self.matrix.factorisations();
         self.matrix.forget_factor();
         potential.gradient(x, scratch, forces, grad);
         let g0 = self
@@ -502,11 +565,13 @@ impl LinearSystem {
             iterations: 0,
             relative_residual: if g0 > 0.0 { g_start / g0 } else { 0.0 },
             converged: converged(g_start),
+            factorisations: 0,
         };
         if report.converged || self.matrix.dimension() == 0 {
             report.converged = true;
             return Ok(report);
         }
+        self.update_reference(potential, rest_activations, rest_deformation);
         let mut energy = potential.energy(x);
         while report.iterations < settings.max_iterations {
             report.iterations += 1;
@@ -577,7 +642,7 @@ impl LinearSystem {
             }
             if !accepted {
                 report.relative_residual = gradient_norm / g0;
-                return Ok(report);
+                break;
             }
             x.copy_from_slice(trial);
             if !gradient_updated {
@@ -590,6 +655,7 @@ impl LinearSystem {
                 break;
             }
         }
+        report.factorisations = self.matrix.factorisations() - factorisations_before;
         Ok(report)
     }
 }

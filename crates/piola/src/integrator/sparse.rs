@@ -1,17 +1,29 @@
 //! A symmetric positive definite sparse matrix with a fixed pattern, and its
 //! Cholesky solve through faer (AMD ordering, supernodal/simplicial chosen by
-//! faer). The symbolic factorisation is computed once per pattern. Within a
-//! minimisation the numeric factorisation is kept after use: the solve of
-//! the next Newton iteration, with the values refilled, first runs conjugate
-//! gradients preconditioned by that old factor, and refactors only when
-//! they do not converge within a few iterations. Between the iterations of
-//! a mildly nonlinear solve the Hessian changes little, so the old factor
-//! is a nearly exact inverse and CG converges in a few iterations, each a
-//! product with the matrix and two triangular solves: a small fraction of a
-//! factorisation. The factor is not kept from one time step to the next
-//! (see [`SparseSpd::forget_factor`]). faer runs sequentially here
-//! (`Par::Seq`) and CG sums in a fixed order, so a solve is bitwise
-//! reproducible whatever the thread count.
+//! faer). The symbolic factorisation is computed once per pattern.
+//!
+//! A numeric factorisation is the expensive part of a solve, so a solve
+//! first tries conjugate gradients preconditioned by a factor it already
+//! holds, and factors the matrix only when they do not converge within a
+//! few iterations. Each CG iteration is a product with the matrix and two
+//! triangular solves: a small fraction of a factorisation. Two factors can
+//! serve as the preconditioner:
+//! - the *latest* factor, of an earlier matrix of the same minimisation:
+//!   between the iterations of a mildly nonlinear solve the Hessian changes
+//!   little, so it is a nearly exact inverse. It is dropped at the start of
+//!   every minimisation ([`SparseSpd::forget_factor`]);
+//! - the *reference* factor ([`SparseSpd::set_reference`]), of a matrix the
+//!   caller computes from the model alone (the Newton solver's Hessian at
+//!   the rest shape), so it can be kept from one time step to the next:
+//!   the step's result still depends only on the state it starts from, and
+//!   a run resumed from a checkpoint recomputes the same reference and
+//!   continues bit for bit. This is the initial-stiffness idea of nonlinear
+//!   finite elements (Zienkiewicz & Taylor, "The Finite Element Method",
+//!   vol. 2, modified Newton–Raphson), used here only to precondition an
+//!   exact Newton solve, so the Newton iteration does not change.
+//!
+//! faer runs sequentially here (`Par::Seq`) and CG sums in a fixed order, so
+//! a solve is bitwise reproducible whatever the thread count.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
@@ -29,10 +41,15 @@ pub(crate) struct SparseSpd {
     /// Index into `values` of each diagonal entry.
     pub diagonal: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
+    /// The latest factor of this minimisation, valid when `factored`.
     factor_values: Vec<f64>,
-    /// Whether `factor_values` holds the factor of an earlier matrix of
-    /// this pattern, the preconditioner of [`Self::solve`].
     factored: bool,
+    /// The reference factor, valid when `has_reference`.
+    reference_values: Vec<f64>,
+    has_reference: bool,
+    /// Numeric factorisations computed so far (attempts that met a
+    /// non-positive pivot included).
+    factorisations: usize,
     shifted: Vec<f64>,
     scratch: MemBuffer,
     /// Conjugate-gradient vectors: iterate, residual, preconditioned
@@ -40,11 +57,25 @@ pub(crate) struct SparseSpd {
     cg: [Vec<f64>; 5],
 }
 
-/// Conjugate-gradient iterations tried with the old factor before
+/// Which held factor preconditions a solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Factor {
+    Latest,
+    Reference,
+}
+
+/// Conjugate-gradient iterations tried with a held factor before
 /// refactoring. Each costs a product with the matrix and two triangular
 /// solves with the factor; a handful of them stay well below the cost of
 /// a factorisation, which is what a failed attempt wastes at most.
 const CG_ITERATIONS: usize = 6;
+
+/// How far above the tolerance the extrapolated residual may lie before CG
+/// gives up early. CG converges superlinearly, faster than the geometric
+/// rate of its first iterations: over the implicit recovery tests (about
+/// 1,700 preconditioned solves) the extrapolation overestimated the final
+/// residual of a solve that went on to converge by at most 20x.
+const CG_PREDICTION_MARGIN: f64 = 100.0;
 
 /// Relative residual `|b - A x| / |b|` at which CG stops: far below the
 /// Newton tolerance (1e-6 of the reference force by default), so the
@@ -91,6 +122,9 @@ impl SparseSpd {
             diagonal,
             factor_values: vec![0.0; symbolic.len_val()],
             factored: false,
+            reference_values: vec![0.0; symbolic.len_val()],
+            has_reference: false,
+            factorisations: 0,
             symbolic,
             shifted: vec![0.0; nnz],
             scratch,
@@ -98,12 +132,62 @@ impl SparseSpd {
         })
     }
 
-    /// Drops the kept factor: the next solve factors anew. Called at the
-    /// start of every minimisation, so that a time step's result depends on
-    /// the state it starts from alone (a run resumed from a checkpoint then
-    /// continues bit for bit as the uninterrupted run would).
+    /// Drops the latest factor: the next solve tries the reference factor,
+    /// or factors anew. Called at the start of every minimisation, so that
+    /// a time step's result depends on the state it starts from alone (a
+    /// run resumed from a checkpoint then continues bit for bit as the
+    /// uninterrupted run would).
     pub fn forget_factor(&mut self) {
         self.factored = false;
+    }
+
+    /// Factors the current `values` as the reference factor, which
+    /// preconditions every later solve that holds no latest factor, until
+    /// the next call. Returns whether the matrix was positive definite; if
+    /// not, there is no reference factor.
+    pub fn set_reference(&mut self) -> bool {
+        self.has_reference = self.factorize(Factor::Reference, 0.0);
+        self.has_reference
+    }
+
+    /// Numeric factorisations computed so far.
+    pub fn factorisations(&self) -> usize {
+        self.factorisations
+    }
+
+    /// Factors `values`, with the diagonal scaled by `1 + shift`, into the
+    /// storage of `target`; false at a non-positive pivot.
+    fn factorize(&mut self, target: Factor, shift: f64) -> bool {
+        self.factorisations += 1;
+        self.shifted.copy_from_slice(&self.values);
+        if shift > 0.0 {
+            for &d in &self.diagonal {
+                self.shifted[d] *= 1.0 + shift;
+            }
+        }
+        let pattern = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let matrix = SparseColMatRef::new(pattern, &self.shifted);
+        let out = match target {
+            Factor::Latest => &mut self.factor_values,
+            Factor::Reference => &mut self.reference_values,
+        };
+        self.symbolic
+            .factorize_numeric_llt::<f64>(
+                out,
+                matrix,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            )
+            .is_ok()
     }
 
     /// `y = A x` from the stored lower triangle, summed in a fixed order.
@@ -122,9 +206,13 @@ impl SparseSpd {
         }
     }
 
-    /// Applies the kept factor's inverse to `v` in place.
-    fn precondition(&mut self, v: &mut [f64]) {
-        let llt = LltRef::new(&self.symbolic, &self.factor_values);
+    /// Applies the inverse of the factor `with` to `v` in place.
+    fn precondition(&mut self, with: Factor, v: &mut [f64]) {
+        let values = match with {
+            Factor::Latest => &self.factor_values,
+            Factor::Reference => &self.reference_values,
+        };
+        let llt = LltRef::new(&self.symbolic, values);
         llt.solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(v, self.n, 1),
@@ -134,10 +222,10 @@ impl SparseSpd {
     }
 
     /// Preconditioned conjugate gradients for `A x = rhs` from `x = 0` with
-    /// the kept factor; on success writes x into `rhs`. Fails (leaving `rhs`
-    /// as it was) without convergence within [`CG_ITERATIONS`] or when a
-    /// search direction meets non-positive curvature.
-    fn solve_preconditioned(&mut self, rhs: &mut [f64]) -> bool {
+    /// the factor `with`; on success writes x into `rhs`. Fails (leaving
+    /// `rhs` as it was) without convergence within [`CG_ITERATIONS`] or when
+    /// a search direction meets non-positive curvature.
+    fn solve_preconditioned(&mut self, with: Factor, rhs: &mut [f64]) -> bool {
         let b_norm = dot(rhs, rhs).sqrt();
         if b_norm == 0.0 {
             // x = 0, which `rhs` already holds.
@@ -147,11 +235,12 @@ impl SparseSpd {
         x.fill(0.0);
         r.copy_from_slice(rhs);
         z.copy_from_slice(rhs);
-        self.precondition(&mut z);
+        self.precondition(with, &mut z);
         p.copy_from_slice(&z);
         let mut rz = dot(&r, &z);
         let mut converged = false;
-        for _ in 0..CG_ITERATIONS {
+        let mut first_residual = 0.0;
+        for k in 0..CG_ITERATIONS {
             self.multiply(&p, &mut q);
             let curvature = dot(&p, &q);
             if !(curvature > 0.0 && rz.is_finite()) {
@@ -162,12 +251,26 @@ impl SparseSpd {
                 x[i] += alpha * p[i];
                 r[i] -= alpha * q[i];
             }
-            converged = dot(&r, &r).sqrt() <= CG_TOLERANCE * b_norm;
+            let residual = dot(&r, &r).sqrt() / b_norm;
+            converged = residual <= CG_TOLERANCE;
             if converged {
                 break;
             }
+            // Give up early when the residual's geometric rate so far,
+            // extrapolated over the iterations left, misses the tolerance
+            // by more than CG_PREDICTION_MARGIN: a factorisation is then
+            // due anyway, and the iterations left would be wasted.
+            if k == 0 {
+                first_residual = residual;
+            } else {
+                let rate = (residual / first_residual).powf(1.0 / k as f64);
+                let predicted = residual * rate.powi((CG_ITERATIONS - 1 - k) as i32);
+                if predicted > CG_PREDICTION_MARGIN * CG_TOLERANCE {
+                    break;
+                }
+            }
             z.copy_from_slice(&r);
-            self.precondition(&mut z);
+            self.precondition(with, &mut z);
             let rz_next = dot(&r, &z);
             let beta = rz_next / rz;
             rz = rz_next;
@@ -196,52 +299,30 @@ impl SparseSpd {
     }
 
     /// Solves `A x = rhs` in place: by conjugate gradients preconditioned
-    /// with the factor of an earlier matrix when they converge quickly, by
-    /// a new factorisation otherwise. If the numeric factorisation meets a
-    /// non-positive pivot (a matrix that is only semi-definite up to
-    /// rounding), retries with the diagonal scaled by `1 + shift` for a
-    /// growing shift, a Levenberg–Marquardt step that keeps the descent
-    /// direction; returns the shift used (0 when none was needed).
+    /// with a held factor (the latest one if any, else the reference) when
+    /// they converge quickly, by a new factorisation otherwise. If the
+    /// numeric factorisation meets a non-positive pivot (a matrix that is
+    /// only semi-definite up to rounding), retries with the diagonal scaled
+    /// by `1 + shift` for a growing shift, a Levenberg–Marquardt step that
+    /// keeps the descent direction; returns the shift used (0 when none was
+    /// needed).
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<f64> {
-        if self.factored && self.solve_preconditioned(rhs) {
+        let held = if self.factored {
+            Some(Factor::Latest)
+        } else {
+            self.has_reference.then_some(Factor::Reference)
+        };
+        if held.is_some_and(|with| self.solve_preconditioned(with, rhs)) {
             return Ok(0.0);
         }
         let mut shift = 0.0;
         for _ in 0..12 {
-            self.shifted.copy_from_slice(&self.values);
-            if shift > 0.0 {
-                for &d in &self.diagonal {
-                    self.shifted[d] *= 1.0 + shift;
-                }
+            self.factored = self.factorize(Factor::Latest, shift);
+            if self.factored {
+                self.precondition(Factor::Latest, rhs);
+                return Ok(shift);
             }
-            let pattern = SymbolicSparseColMatRef::new_checked(
-                self.n,
-                self.n,
-                &self.col_ptr,
-                None,
-                &self.row_idx,
-            );
-            let matrix = SparseColMatRef::new(pattern, &self.shifted);
-            let stack = MemStack::new(&mut self.scratch);
-            match self.symbolic.factorize_numeric_llt::<f64>(
-                &mut self.factor_values,
-                matrix,
-                Side::Lower,
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            ) {
-                Ok(_) => {
-                    self.factored = true;
-                    self.precondition(rhs);
-                    return Ok(shift);
-                }
-                Err(_) => {
-                    self.factored = false;
-                    shift = if shift == 0.0 { 1e-10 } else { shift * 100.0 };
-                }
-            }
+            shift = if shift == 0.0 { 1e-10 } else { shift * 100.0 };
         }
         Err(PiolaError::NotConverged {
             solver: "sparse Cholesky",
@@ -258,8 +339,23 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
-    /// A tridiagonal SPD matrix of order 60: `diagonal` on the diagonal,
-    /// `-1` beside it.
+    /// The pattern of a tridiagonal matrix of order 60, and a right-hand side.
+    fn tridiagonal_system() -> (SparseSpd, Vec<f64>) {
+        let n = 60;
+        let columns = (0..n).map(|j| (j..(j + 2).min(n)).collect()).collect();
+        let b = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        (SparseSpd::new(columns).unwrap(), b)
+    }
+
+    /// `A^-1 b`, asserting that no diagonal shift was needed.
+    fn solve_unshifted(m: &mut SparseSpd, b: &[f64]) -> Vec<f64> {
+        let mut x = b.to_vec();
+        assert_eq!(m.solve(&mut x).unwrap(), 0.0);
+        x
+    }
+
+    /// Fills the tridiagonal SPD matrix: `diagonal` on the diagonal, `-1`
+    /// beside it.
     fn fill(m: &mut SparseSpd, diagonal: impl Fn(usize) -> f64) {
         for j in 0..m.n {
             let d = m.diagonal[j];
@@ -279,15 +375,8 @@ mod tests {
 
     #[test]
     fn a_kept_factor_preconditions_the_next_solves() {
-        let n = 60;
-        let columns = (0..n).map(|j| (j..(j + 2).min(n)).collect()).collect();
-        let mut m = SparseSpd::new(columns).unwrap();
-        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
-        let solve = |m: &mut SparseSpd| {
-            let mut x = b.clone();
-            assert_eq!(m.solve(&mut x).unwrap(), 0.0);
-            x
-        };
+        let (mut m, b) = tridiagonal_system();
+        let solve = |m: &mut SparseSpd| solve_unshifted(m, &b);
         // First solve: a factorisation, exact to rounding (the matrix has
         // condition number below 10, so 1e-13 is ~100 ulps).
         fill(&mut m, |j| 2.5 + 0.01 * j as f64);
@@ -305,5 +394,44 @@ mod tests {
         let x = solve(&mut m);
         assert!(residual(&m, &x, &b) < 1e-13);
         assert_ne!(m.factor_values, factor, "a new factor was computed");
+    }
+
+    #[test]
+    fn a_reference_factor_preconditions_solves_across_minimisations() {
+        let (mut m, b) = tridiagonal_system();
+        let solve = |m: &mut SparseSpd| solve_unshifted(m, &b);
+        let reference = |j: usize| 2.5 + 0.01 * j as f64;
+        fill(&mut m, reference);
+        assert!(m.set_reference());
+        assert_eq!(m.factorisations(), 1);
+        // Two minimisations near the reference: CG with the reference
+        // factor, no new factorisation, residual at CG's tolerance.
+        for scale in [1.001, 0.999] {
+            m.forget_factor();
+            fill(&mut m, |j| reference(j) * scale);
+            let x = solve(&mut m);
+            assert!(residual(&m, &x, &b) <= CG_TOLERANCE);
+            assert_eq!(m.factorisations(), 1, "scale {scale}");
+        }
+        // Far from it: factored anew (exact to rounding, as above), and
+        // that latest factor, not the reference, serves the next solve of
+        // the same minimisation.
+        let far = |j: usize| 2.0 + 3.0 * ((j * 7) % 5) as f64;
+        fill(&mut m, far);
+        let x = solve(&mut m);
+        assert!(residual(&m, &x, &b) < 1e-13);
+        assert_eq!(m.factorisations(), 2);
+        fill(&mut m, |j| far(j) * 1.001);
+        let x = solve(&mut m);
+        assert!(residual(&m, &x, &b) <= CG_TOLERANCE);
+        assert_eq!(m.factorisations(), 2);
+        // An indefinite matrix is no reference: the next minimisation factors.
+        fill(&mut m, |j| if j == 30 { -1.0 } else { reference(j) });
+        assert!(!m.set_reference());
+        m.forget_factor();
+        fill(&mut m, reference);
+        let x = solve(&mut m);
+        assert!(residual(&m, &x, &b) < 1e-13);
+        assert_eq!(m.factorisations(), 4);
     }
 }
