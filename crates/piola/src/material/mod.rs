@@ -73,7 +73,11 @@ where
         f: &MatrixLanes<D>,
         points: &[MaterialPoint<D>; LANES],
     ) -> MatrixLanes<D> {
-        first_piola_by_lane(self, f, points)
+        let mut p = MatrixLanes::ZERO;
+        for (l, point) in points.iter().enumerate() {
+            p.set_lane(l, &self.first_piola(&f.lane(l), point));
+        }
+        p
     }
 
     /// Node forces `G = P(F) B` (columns: the forces on nodes 1..D) of
@@ -114,25 +118,6 @@ where
     /// stiffness for anisotropic ones) at rest, for the CFL time step
     /// estimate `c = sqrt(modulus / density)`.
     fn wave_modulus(&self) -> f64;
-}
-
-/// [`Material::first_piola`] of each lane in turn: the default of
-/// [`Material::first_piola_lanes`], and the fallback of the models that
-/// vectorise it, for groups their closed form does not cover.
-#[inline(always)]
-pub fn first_piola_by_lane<const D: usize, M: Material<D> + ?Sized>(
-    material: &M,
-    f: &MatrixLanes<D>,
-    points: &[MaterialPoint<D>; LANES],
-) -> MatrixLanes<D>
-where
-    Dim<D>: Spatial<D>,
-{
-    let mut p = MatrixLanes::ZERO;
-    for (l, point) in points.iter().enumerate() {
-        p.set_lane(l, &material.first_piola(&f.lane(l), point));
-    }
-    p
 }
 
 /// Full `dP/dF` assembled column by column from the differential.

@@ -17,7 +17,7 @@
 use super::invertible::{
     definite_tangent, determinant_derivatives, extend_below, Jet, PrincipalEnergy,
 };
-use super::{first_piola_by_lane, Lame, Material, MaterialPoint};
+use super::{Lame, Material, MaterialPoint};
 use crate::deformable::RestGroup;
 use crate::dim::{ddot, Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
@@ -87,6 +87,21 @@ impl NeoHookean {
         }
     }
 
+    /// `h'(J)` of a group of lanes, each exactly as a lone element: the
+    /// exact branch for all at once when every lane takes it, lane by lane
+    /// otherwise (rare: collapsed, inverted or non-finite elements).
+    #[inline(always)]
+    fn volumetric_slope_lanes(&self, j: &[f64; LANES]) -> [f64; LANES] {
+        // `&`, not `&&` or `all`: one vector compare instead of a branch per lane.
+        if j.iter()
+            .fold(true, |exact, &j| exact & self.exact_volumetric(j))
+        {
+            j.map(|j| self.volumetric_slope(j))
+        } else {
+            j.map(|j| self.volumetric_slope_extended(j))
+        }
+    }
+
     /// `h(J) = -mu ln J + lambda/2 (ln J)²` and its derivatives, extended below `J0`.
     fn volumetric(&self, j: f64) -> Jet {
         let (mu, lambda) = (self.lame.mu, self.lame.lambda);
@@ -127,19 +142,11 @@ where
     fn first_piola_lanes(
         &self,
         f: &MatrixLanes<D>,
-        points: &[MaterialPoint<D>; LANES],
+        _: &[MaterialPoint<D>; LANES],
     ) -> MatrixLanes<D> {
         let cof = Dim::<D>::cofactor_lanes(f);
         let j = dot_lanes(&cof.0[0], &f.0[0]);
-        // `&`, not `&&` or `all`: one vector compare instead of a branch per lane.
-        if !j
-            .iter()
-            .fold(true, |exact, &j| exact & self.exact_volumetric(j))
-        {
-            // Rare (collapsed, inverted or non-finite elements): lane by lane.
-            return first_piola_by_lane(self, f, points);
-        }
-        let d1 = j.map(|j| self.volumetric_slope(j));
+        let d1 = self.volumetric_slope_lanes(&j);
         MatrixLanes::scaled_sum(self.lame.mu, f, &d1, &cof)
     }
 
@@ -154,16 +161,7 @@ where
         // product with Dm^-T; each lane exactly as a lone element.
         let cof = Dim::<D>::cofactor_lanes(ds);
         let j = rest.metric.volume_ratio(ds, &cof);
-        // `&`, not `&&` or `all`: one vector compare instead of a branch per lane.
-        let d1 = if j
-            .iter()
-            .fold(true, |exact, &j| exact & self.exact_volumetric(j))
-        {
-            j.map(|j| self.volumetric_slope(j))
-        } else {
-            // Rare (collapsed, inverted or non-finite elements): lane by lane.
-            j.map(|j| self.volumetric_slope_extended(j))
-        };
+        let d1 = self.volumetric_slope_lanes(&j);
         let mu = [self.lame.mu; LANES];
         rest.metric
             .node_forces(&rest.metric.stretch(ds), &cof, &mu, &d1)
