@@ -72,9 +72,9 @@ const CG_ITERATIONS: usize = 6;
 
 /// How far above the tolerance the extrapolated residual may lie before CG
 /// gives up early. CG converges superlinearly, faster than the geometric
-/// rate of its first iterations: over the implicit recovery tests (about
-/// 1,700 preconditioned solves) the extrapolation overestimated the final
-/// residual of a solve that went on to converge by at most 20x.
+/// rate of its first iterations predicts: over the ~2,800 preconditioned
+/// solves of the 3D implicit recovery test, no solve that went on to
+/// converge had an extrapolated residual above 20x the tolerance.
 const CG_PREDICTION_MARGIN: f64 = 100.0;
 
 /// Relative residual `|b - A x| / |b|` at which CG stops: far below the
