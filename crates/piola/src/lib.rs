@@ -13,6 +13,7 @@ pub mod error;
 pub mod geometry;
 pub mod integrator;
 pub mod io;
+pub mod ipc;
 pub mod linalg;
 pub mod material;
 pub mod mesh_gen;

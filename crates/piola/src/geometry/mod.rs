@@ -11,7 +11,7 @@ mod bvh;
 pub(crate) mod face;
 mod sdf;
 mod sdf_grid;
-mod surface_mesh;
+pub(crate) mod surface_mesh;
 
 pub use bvh::{Aabb, Bvh};
 pub use face::{Feature, SurfaceSpatial};

@@ -148,7 +148,7 @@ where
             .map(|f| Aabb::around(corners(f).iter()))
             .collect();
         let bvh = Bvh::new(&boxes);
-        if let Some((a, b)) = first_self_intersection::<D>(&faces, &boxes, &bvh, &corners) {
+        if let Some(&(a, b)) = intersecting_faces::<D>(&faces, &boxes, &bvh, &corners, 1).first() {
             return invalid(format!(
                 "self-intersecting surface: {} and {} intersect",
                 face_name(a),
@@ -407,17 +407,20 @@ fn names(faces: impl Iterator<Item = usize>, face_name: &dyn Fn(usize) -> String
     faces.map(face_name).collect::<Vec<_>>().join(", ")
 }
 
-/// The first pair of faces (a < b, lowest a, then lowest b) that intersect
-/// away from their shared corners; candidates come from the BVH.
-fn first_self_intersection<const D: usize>(
+/// Up to `limit` pairs of faces (a < b, by a then b) that intersect away
+/// from their shared corners; `faces` holds D vertex indices per face,
+/// `boxes` their boxes in a BVH, `corners(f)` the corner positions.
+pub(crate) fn intersecting_faces<const D: usize>(
     faces: &[u32],
     boxes: &[Aabb<D>],
     bvh: &Bvh<D>,
     corners: &dyn Fn(usize) -> Vec<Vector<D>>,
-) -> Option<(usize, usize)>
+    limit: usize,
+) -> Vec<(usize, usize)>
 where
     Dim<D>: SurfaceSpatial<D>,
 {
+    let mut found = Vec::new();
     let mut candidates = Vec::new();
     for a in 0..boxes.len() {
         candidates.clear();
@@ -434,9 +437,12 @@ where
                 .filter_map(|ka| fb.iter().position(|&n| n == fa[ka]).map(|kb| (ka, kb)))
                 .collect();
             if Dim::<D>::faces_intersect(&ca, &corners(b), &shared) {
-                return Some((a, b));
+                found.push((a, b));
+                if found.len() >= limit {
+                    return found;
+                }
             }
         }
     }
-    None
+    found
 }
