@@ -43,6 +43,11 @@ pub trait Spatial<const D: usize>: crate::rigid::RigidSpace<D> + Send + Sync + '
     /// 3D) with corners `c`, and the feature it lies on.
     fn nearest_on_face(x: &Vector<D>, c: &[Vector<D>]) -> (Vector<D>, crate::geometry::Feature);
 
+    /// Whether two surface faces (D corners each) intersect anywhere except
+    /// at the corners they share (`shared` lists pairs of equal corner
+    /// indices `(k_a, k_b)`).
+    fn faces_intersect(a: &[Vector<D>], b: &[Vector<D>], shared: &[(usize, usize)]) -> bool;
+
     /// Derivative of the cofactor in direction `dm` (Jacobi's formula, polynomial).
     fn cofactor_differential(m: &Matrix<D>, dm: &Matrix<D>) -> Matrix<D>;
 
@@ -102,6 +107,10 @@ impl Spatial<2> for Dim<2> {
         crate::geometry::face::nearest_on_segment(x, c)
     }
 
+    fn faces_intersect(a: &[Vector<2>], b: &[Vector<2>], shared: &[(usize, usize)]) -> bool {
+        crate::geometry::face::segments_meet(a, b, shared)
+    }
+
     const SIMPLEX_FACTOR: f64 = 0.5;
 
     #[inline(always)]
@@ -153,6 +162,10 @@ impl Spatial<2> for Dim<2> {
 impl Spatial<3> for Dim<3> {
     fn nearest_on_face(x: &Vector<3>, c: &[Vector<3>]) -> (Vector<3>, crate::geometry::Feature) {
         crate::geometry::face::nearest_on_triangle(x, c)
+    }
+
+    fn faces_intersect(a: &[Vector<3>], b: &[Vector<3>], shared: &[(usize, usize)]) -> bool {
+        crate::geometry::face::triangles_meet(a, b, shared)
     }
 
     const SIMPLEX_FACTOR: f64 = 1.0 / 6.0;

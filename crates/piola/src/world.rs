@@ -9,6 +9,7 @@ use crate::deformable::{DeformableDesc, DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::geometry::{Shape, SurfaceMesh, SurfaceSpatial};
+use crate::ipc::SoftContact;
 use crate::rigid::MassProperties;
 use crate::rigid::{Joint, RigidBodyModel, RigidBodyState, RigidSpace};
 
@@ -44,6 +45,9 @@ where
     pub attachments: Vec<Attachment<D>>,
     pub gravity: Vector<D>,
     pub solver: SolverSettings,
+    /// Barrier contact between and within the deformable bodies that have
+    /// a contact material (implicit integration only); `None`: off.
+    pub soft_contact: Option<SoftContact>,
 }
 
 /// Everything that evolves.
@@ -93,6 +97,7 @@ where
             attachments: Vec::new(),
             gravity,
             solver: SolverSettings::default(),
+            soft_contact: None,
         }
     }
 

@@ -19,12 +19,9 @@ pub enum Feature {
     Face,
 }
 
-/// Dimension-specific geometry of surface faces (D corners per face).
+/// Dimension-specific geometry of surface faces (D corners per face);
+/// whether two faces intersect is `Spatial::faces_intersect`.
 pub trait SurfaceSpatial<const D: usize>: Spatial<D> {
-    /// Whether two faces intersect anywhere except at the corners they
-    /// share (`shared` lists pairs of equal corner indices `(k_a, k_b)`).
-    fn faces_intersect(a: &[Vector<D>], b: &[Vector<D>], shared: &[(usize, usize)]) -> bool;
-
     /// Weight of a face's normal in the pseudo-normal of its corner `k`:
     /// the corner angle in 3D (what makes the pseudo-normal sign exact),
     /// one in 2D (each vertex joins exactly two segments).
@@ -78,21 +75,23 @@ pub(crate) fn nearest_on_segment(x: &Vector<2>, c: &[Vector<2>]) -> (Vector<2>, 
     }
 }
 
-impl SurfaceSpatial<2> for Dim<2> {
-    fn faces_intersect(a: &[Vector<2>], b: &[Vector<2>], shared: &[(usize, usize)]) -> bool {
-        match shared {
-            [] => segments_intersect(&a[0], &a[1], &b[0], &b[1]),
-            // Neighbours along the polygon meet at their shared vertex; they
-            // overlap only when they fold back onto each other.
-            [(ka, kb)] => {
-                let v = a[*ka];
-                let (pa, pb) = (a[1 - ka] - v, b[1 - kb] - v);
-                pa.perp(&pb) == 0.0 && pa.dot(&pb) > 0.0
-            }
-            _ => true,
+/// Whether two segments intersect anywhere except at the corners they share
+/// (`Spatial::faces_intersect` in 2D).
+pub(crate) fn segments_meet(a: &[Vector<2>], b: &[Vector<2>], shared: &[(usize, usize)]) -> bool {
+    match shared {
+        [] => segments_intersect(&a[0], &a[1], &b[0], &b[1]),
+        // Neighbours along the polygon meet at their shared vertex; they
+        // overlap only when they fold back onto each other.
+        [(ka, kb)] => {
+            let v = a[*ka];
+            let (pa, pb) = (a[1 - ka] - v, b[1 - kb] - v);
+            pa.perp(&pb) == 0.0 && pa.dot(&pb) > 0.0
         }
+        _ => true,
     }
+}
 
+impl SurfaceSpatial<2> for Dim<2> {
     fn corner_weight(_c: &[Vector<2>], _k: usize) -> f64 {
         1.0
     }
@@ -185,31 +184,33 @@ pub(crate) fn nearest_on_triangle(x: &Vector<3>, c: &[Vector<3>]) -> (Vector<3>,
     (a + ab * (vb * denom) + ac * (vc * denom), Feature::Face)
 }
 
-impl SurfaceSpatial<3> for Dim<3> {
-    fn faces_intersect(a: &[Vector<3>], b: &[Vector<3>], shared: &[(usize, usize)]) -> bool {
-        let edge_hits = |s: &[Vector<3>], t: &[Vector<3>]| {
-            (0..3).any(|k| segment_triangle(&s[k], &s[(k + 1) % 3], t))
-        };
-        match shared {
-            [] => edge_hits(a, b) || edge_hits(b, a),
-            // Two triangles meeting at one corner v meet along a segment
-            // from v whose far end lies on the edge opposite v of one of them.
-            [(ka, kb)] => {
-                let (a1, a2) = (a[(ka + 1) % 3], a[(ka + 2) % 3]);
-                let (b1, b2) = (b[(kb + 1) % 3], b[(kb + 2) % 3]);
-                segment_triangle(&a1, &a2, b) || segment_triangle(&b1, &b2, a)
-            }
-            // Neighbours across an edge meet only along it, unless they are
-            // folded flat onto each other (opposite unit normals).
-            [_, _] => {
-                let na = (a[1] - a[0]).cross(&(a[2] - a[0])).normalize();
-                let nb = (b[1] - b[0]).cross(&(b[2] - b[0])).normalize();
-                na.dot(&nb) <= -1.0 + 1e-12
-            }
-            _ => true,
+/// Whether two triangles intersect anywhere except at the corners they
+/// share (`Spatial::faces_intersect` in 3D).
+pub(crate) fn triangles_meet(a: &[Vector<3>], b: &[Vector<3>], shared: &[(usize, usize)]) -> bool {
+    let edge_hits = |s: &[Vector<3>], t: &[Vector<3>]| {
+        (0..3).any(|k| segment_triangle(&s[k], &s[(k + 1) % 3], t))
+    };
+    match shared {
+        [] => edge_hits(a, b) || edge_hits(b, a),
+        // Two triangles meeting at one corner v meet along a segment
+        // from v whose far end lies on the edge opposite v of one of them.
+        [(ka, kb)] => {
+            let (a1, a2) = (a[(ka + 1) % 3], a[(ka + 2) % 3]);
+            let (b1, b2) = (b[(kb + 1) % 3], b[(kb + 2) % 3]);
+            segment_triangle(&a1, &a2, b) || segment_triangle(&b1, &b2, a)
         }
+        // Neighbours across an edge meet only along it, unless they are
+        // folded flat onto each other (opposite unit normals).
+        [_, _] => {
+            let na = (a[1] - a[0]).cross(&(a[2] - a[0])).normalize();
+            let nb = (b[1] - b[0]).cross(&(b[2] - b[0])).normalize();
+            na.dot(&nb) <= -1.0 + 1e-12
+        }
+        _ => true,
     }
+}
 
+impl SurfaceSpatial<3> for Dim<3> {
     fn corner_weight(c: &[Vector<3>], k: usize) -> f64 {
         let (u, v) = (c[(k + 1) % 3] - c[k], c[(k + 2) % 3] - c[k]);
         u.cross(&v).norm().atan2(u.dot(&v))

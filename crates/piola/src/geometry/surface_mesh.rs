@@ -418,7 +418,7 @@ pub(crate) fn intersecting_faces<const D: usize>(
     limit: usize,
 ) -> Vec<(usize, usize)>
 where
-    Dim<D>: SurfaceSpatial<D>,
+    Dim<D>: Spatial<D>,
 {
     let mut found = Vec::new();
     let mut candidates = Vec::new();

@@ -3,25 +3,49 @@
 //! `x_hat = x_n + dt v_n`, then `v_{n+1} = (x_{n+1} - x_n) / dt`.
 //! Gravity, traction and body forces are dead loads; pressure is evaluated
 //! at `x_n` (a follower load lagged by one step).
+//!
+//! With barrier contact ([`crate::ipc::SoftContact`]) the deformable bodies
+//! that have a contact material are minimised together, the barrier of
+//! their surfaces added to the sum of their potentials (Li et al. 2020);
+//! every other body is minimised on its own.
 
+use super::contact_term::ContactTerm;
 use super::explicit::apply_constraints;
 use super::newton::{ContactPlane, NewtonReport, NewtonSettings, NewtonSolver, Potential};
-use crate::deformable::{DeformableModel, DeformableState};
+use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
+use crate::ipc::CollisionMesh;
 use crate::world::{Model, State};
 
-/// Implicit integrator with per-body Newton solvers (pattern and symbolic
-/// factorisation computed once).
+/// Implicit integrator with one Newton solver per group of bodies
+/// minimised together (pattern and symbolic factorisation computed once).
 pub struct ImplicitIntegrator<const D: usize>
 where
     Dim<D>: Spatial<D>,
 {
     pub settings: NewtonSettings,
-    solvers: Vec<NewtonSolver<D>>,
+    groups: Vec<Group<D>>,
     scratch: Vec<StepScratch<D>>,
     /// The state at the start of the current step, restored if it fails.
     backup: State<D>,
+}
+
+/// Bodies minimised together: one body, or the bodies in barrier contact.
+struct Group<const D: usize>
+where
+    Dim<D>: Spatial<D>,
+{
+    /// Indices of the group's deformable bodies in the model.
+    bodies: Vec<usize>,
+    solver: NewtonSolver<D>,
+    /// The surfaces of the bodies (body indices within the group), with barrier contact.
+    mesh: Option<CollisionMesh<D>>,
+    /// The group's node positions, concatenated: the Newton iterate.
+    x: Vec<Vector<D>>,
+    /// The positions the step starts from (prescribed axes at their new
+    /// values), concatenated: where the collision-free path begins.
+    start: Vec<Vector<D>>,
 }
 
 struct StepScratch<const D: usize> {
@@ -36,14 +60,39 @@ where
     Dim<D>: Spatial<D>,
 {
     pub fn new(model: &Model<D>, settings: NewtonSettings) -> Result<Self> {
+        let in_contact =
+            |i: usize| model.soft_contact.is_some() && model.deformable_contact[i].is_some();
+        let contact_group: Vec<usize> = (0..model.deformables.len())
+            .filter(|&i| in_contact(i))
+            .collect();
+        let mut members: Vec<(Vec<usize>, bool)> = Vec::new();
+        for i in 0..model.deformables.len() {
+            if !in_contact(i) {
+                members.push((vec![i], false));
+            } else if contact_group.first() == Some(&i) {
+                members.push((contact_group.clone(), true));
+            }
+        }
+        let groups = members
+            .into_iter()
+            .map(|(bodies, contact)| {
+                let models: Vec<&DeformableModel<D>> =
+                    bodies.iter().map(|&i| &model.deformables[i]).collect();
+                let mesh = contact.then(|| CollisionMesh::new(models.iter().copied().enumerate()));
+                let nodes: usize = models.iter().map(|b| b.node_count()).sum();
+                Ok(Group {
+                    solver: NewtonSolver::new(&models, mesh.as_ref())?,
+                    bodies,
+                    mesh,
+                    x: vec![Vector::<D>::zeros(); nodes],
+                    start: vec![Vector::<D>::zeros(); nodes],
+                })
+            })
+            .collect::<Result<_>>()?;
         Ok(Self {
             backup: model.initial_state(),
             settings,
-            solvers: model
-                .deformables
-                .iter()
-                .map(NewtonSolver::new)
-                .collect::<Result<_>>()?,
+            groups,
             scratch: model
                 .deformables
                 .iter()
@@ -61,7 +110,9 @@ where
         })
     }
 
-    /// One backward Euler step; returns the Newton report of each body.
+    /// One backward Euler step; returns the Newton report of each group
+    /// (each body, or the bodies in barrier contact together), in the
+    /// order of their first bodies.
     /// A step whose Newton iteration does not reach the tolerance is an error.
     /// A failed step (Newton not converged, non-finite values) leaves the
     /// state as it was before the step.
@@ -100,30 +151,29 @@ where
         planes: &[Vec<ContactPlane<D>>],
     ) -> Result<Vec<NewtonReport>> {
         let t0 = state.time;
-        let mut reports = Vec::with_capacity(model.deformables.len());
-        for (i, (body, s)) in model
-            .deformables
-            .iter()
-            .zip(state.deformables.iter_mut())
-            .enumerate()
-        {
-            let report = step_body(
-                body,
-                s,
-                model.gravity,
+        let mut reports = Vec::with_capacity(self.groups.len());
+        for group in &mut self.groups {
+            let report = step_group(
+                model,
+                state,
                 t0,
                 dt,
-                &mut self.solvers[i],
-                &mut self.scratch[i],
+                group,
+                &mut self.scratch,
                 &self.settings,
-                planes.get(i).map_or(&[], Vec::as_slice),
+                planes,
             )?;
             if !report.converged {
+                let names: Vec<&str> = group
+                    .bodies
+                    .iter()
+                    .map(|&i| model.deformables[i].name.as_str())
+                    .collect();
                 return Err(PiolaError::NotConverged {
                     solver: "backward Euler Newton",
                     detail: format!(
                         "body '{}' at t = {t0}: relative residual {:.3e} after {} iterations (tolerance {:.1e}); the state is left at t = {t0}, retry with a smaller dt",
-                        body.name, report.relative_residual, report.iterations, self.settings.tolerance
+                        names.join("', '"), report.relative_residual, report.iterations, self.settings.tolerance
                     ),
                 });
             }
@@ -135,22 +185,20 @@ where
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn step_body<const D: usize>(
-    body: &DeformableModel<D>,
-    s: &mut DeformableState<D>,
-    gravity: Vector<D>,
-    t0: f64,
+/// Prepares body `i` for the step: activation at `t1`, `x_n`, `x_hat`,
+/// external forces and the frozen `F_n`; leaves its positions at `x_n`.
+fn prepare_body<const D: usize>(
+    model: &Model<D>,
+    state: &mut State<D>,
+    i: usize,
+    t1: f64,
     dt: f64,
-    solver: &mut NewtonSolver<D>,
     scratch: &mut StepScratch<D>,
-    settings: &NewtonSettings,
-    planes: &[ContactPlane<D>],
-) -> Result<NewtonReport>
-where
+) where
     Dim<D>: Spatial<D>,
 {
-    let t1 = t0 + dt;
+    let body = &model.deformables[i];
+    let s = &mut state.deformables[i];
     if !body.activation.is_empty() {
         s.activations.fill(body.activation_at(t1));
     }
@@ -159,7 +207,7 @@ where
         *xh = s.positions[n] + s.velocities[n] * dt;
     }
     for (n, f) in scratch.external.iter_mut().enumerate() {
-        *f = gravity * body.mass[n];
+        *f = model.gravity * body.mass[n];
     }
     for load in &body.loads {
         load.accumulate(
@@ -174,30 +222,109 @@ where
             *f = body.deformation_gradient(e, &s.positions);
         }
     }
-    // Initial guess: the inertial prediction, prescribed axes at their t1 values.
-    s.positions.copy_from_slice(&scratch.x_hat);
-    apply_constraints(body, s, t0, dt);
-    let potential = Potential {
-        body,
-        activations: &s.activations,
-        inertia: Some((&scratch.x_hat, 1.0 / (dt * dt))),
-        mass_damping: (body.damping.mass > 0.0)
-            .then_some((scratch.x_n.as_slice(), body.damping.mass / dt)),
-        viscous: body
-            .damping
-            .is_viscous()
-            .then_some((scratch.f_n.as_slice(), 1.0 / dt)),
-        external: &scratch.external,
-        planes,
-    };
-    let mut x = std::mem::take(&mut s.positions);
-    let report = solver.minimise(&potential, &mut x, settings);
-    s.positions = x;
-    let report = report?;
-    for (n, v) in s.velocities.iter_mut().enumerate() {
-        *v = (s.positions[n] - scratch.x_n[n]) / dt;
+}
+
+#[allow(clippy::too_many_arguments)]
+fn step_group<const D: usize>(
+    model: &Model<D>,
+    state: &mut State<D>,
+    t0: f64,
+    dt: f64,
+    group: &mut Group<D>,
+    scratch: &mut [StepScratch<D>],
+    settings: &NewtonSettings,
+    planes: &[Vec<ContactPlane<D>>],
+) -> Result<NewtonReport>
+where
+    Dim<D>: Spatial<D>,
+{
+    let t1 = t0 + dt;
+    for (b, &i) in group.bodies.iter().enumerate() {
+        prepare_body(model, state, i, t1, dt, &mut scratch[i]);
+        let range = group.solver.nodes_of(b);
+        let s = &mut state.deformables[i];
+        // The start: x_n with the prescribed axes at their t1 values; the
+        // initial guess: the inertial prediction, prescribed axes likewise.
+        apply_constraints(&model.deformables[i], s, t0, dt);
+        group.start[range.clone()].copy_from_slice(&s.positions);
+        s.positions.copy_from_slice(&scratch[i].x_hat);
+        apply_constraints(&model.deformables[i], s, t0, dt);
+        group.x[range].copy_from_slice(&s.positions);
     }
-    // Prescribed axes: exact scripted positions and velocities.
-    apply_constraints(body, s, t0, dt);
+    let contact = match (&group.mesh, &model.soft_contact) {
+        (Some(mesh), Some(settings)) => Some(ContactTerm {
+            mesh,
+            dhat: settings.dhat,
+            stiffness: settings.stiffness,
+        }),
+        _ => None,
+    };
+    if let Some(term) = &contact {
+        // The prescribed motion alone must not make surfaces cross; the
+        // initial guess is pulled back along the way from the start until
+        // no pair crosses.
+        let mut path = std::mem::take(&mut group.x);
+        for (b, &i) in group.bodies.iter().enumerate() {
+            path[group.solver.nodes_of(b)].copy_from_slice(&scratch[i].x_n);
+        }
+        let mut start = std::mem::take(&mut group.start);
+        let kept = group
+            .solver
+            .limit_to_collision_free(term, &path, &mut start);
+        if kept < 1.0 {
+            return Err(PiolaError::InvalidInput(format!(
+                "at t = {t0}: the prescribed motion of the bodies in barrier contact would make their surfaces cross within one step of {dt} s (only {kept:.3} of it is free of contact); use a smaller dt or slower scripted motion"
+            )));
+        }
+        // The initial guess, from the state, pulled back towards the start.
+        for (b, &i) in group.bodies.iter().enumerate() {
+            path[group.solver.nodes_of(b)].copy_from_slice(&state.deformables[i].positions);
+        }
+        group
+            .solver
+            .limit_to_collision_free(term, &start, &mut path);
+        group.x = path;
+        group.start = start;
+    }
+    let potentials: Vec<Potential<'_, D>> = group
+        .bodies
+        .iter()
+        .map(|&i| {
+            let body = &model.deformables[i];
+            let sc = &scratch[i];
+            Potential {
+                body,
+                activations: &state.deformables[i].activations,
+                inertia: Some((sc.x_hat.as_slice(), 1.0 / (dt * dt))),
+                mass_damping: (body.damping.mass > 0.0)
+                    .then_some((sc.x_n.as_slice(), body.damping.mass / dt)),
+                viscous: body
+                    .damping
+                    .is_viscous()
+                    .then_some((sc.f_n.as_slice(), 1.0 / dt)),
+                external: &sc.external,
+                planes: planes.get(i).map_or(&[], Vec::as_slice),
+            }
+        })
+        .collect();
+    let report = group
+        .solver
+        .minimise(&potentials, contact.as_ref(), &mut group.x, settings);
+    drop(potentials);
+    for (b, &i) in group.bodies.iter().enumerate() {
+        state.deformables[i]
+            .positions
+            .copy_from_slice(&group.x[group.solver.nodes_of(b)]);
+    }
+    let report = report?;
+    for &i in &group.bodies {
+        let s = &mut state.deformables[i];
+        let x_n = &scratch[i].x_n;
+        for (n, v) in s.velocities.iter_mut().enumerate() {
+            *v = (s.positions[n] - x_n[n]) / dt;
+        }
+        // Prescribed axes: exact scripted positions and velocities.
+        apply_constraints(&model.deformables[i], s, t0, dt);
+    }
     Ok(report)
 }

@@ -1,6 +1,7 @@
 //! Time integration: explicit symplectic Euler, implicit backward Euler as
 //! incremental-potential minimisation, and quasistatic equilibrium.
 
+mod contact_term;
 pub mod explicit;
 pub mod implicit;
 pub(crate) mod newton;

@@ -10,11 +10,13 @@
 
 use rayon::prelude::*;
 
+use super::contact_term::{ContactScratch, ContactTerm};
 use super::sparse::SparseSpd;
 use crate::deformable::forces::{accumulate_forces, per_element, ForceScratch};
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
+use crate::ipc::CollisionMesh;
 use crate::material::{Material, MaterialPoint};
 
 /// Convergence settings of Newton's method.
@@ -51,6 +53,11 @@ pub struct NewtonReport {
     /// included); the other linear solves were conjugate gradients
     /// preconditioned by a factor already held.
     pub factorisations: usize,
+    /// Surface pairs within the barrier's reach at the end (0 without
+    /// barrier contact).
+    pub contact_pairs: usize,
+    /// The barrier stiffness at the end (0 without barrier contact).
+    pub barrier_stiffness: f64,
 }
 
 /// A one-sided penalty on a node against the plane `n . x = offset` (the
@@ -272,7 +279,7 @@ const CHUNK: usize = 1024;
 
 /// Sum of `f(i)` for i in 0..n in fixed chunks of `CHUNK`, partial
 /// sums added in chunk order: deterministic for any thread count.
-fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+pub(crate) fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     let chunks = n.div_ceil(CHUNK);
     let partial: Vec<f64> = (0..chunks)
         .into_par_iter()
@@ -281,11 +288,17 @@ fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     partial.iter().sum()
 }
 
-/// Newton solver state for one body: the linearised system (free-DOF
-/// numbering, sparse pattern with its symbolic factorisation) and scratch.
+/// Newton solver state for a group of bodies minimised together (one body,
+/// or the bodies that touch through barrier contact): the linearised
+/// system (free-DOF numbering over the bodies' nodes taken in order,
+/// sparse pattern with its symbolic factorisation) and scratch.
 pub(crate) struct NewtonSolver<const D: usize> {
     system: LinearSystem,
     buffers: Buffers<D>,
+    /// `node_offsets[b]..node_offsets[b + 1]`: body b's nodes in the
+    /// concatenated position array.
+    node_offsets: Vec<usize>,
+    contact: Option<ContactScratch<D>>,
 }
 
 /// DOF numbering, matrix, and the map from element Hessians to it.
@@ -293,133 +306,236 @@ struct LinearSystem {
     /// Free index of DOF `node * D + axis`, or `u32::MAX` if prescribed.
     dof: Vec<u32>,
     matrix: SparseSpd,
+    /// The rows (>= j) of each column that the elements and masses fill;
+    /// the matrix pattern is this plus the couplings of barrier contacts.
+    element_columns: Vec<Vec<usize>>,
+    /// The barrier couplings `(row, column)`, row > column, in the pattern now.
+    contact_entries: Vec<(usize, usize)>,
     /// For each element Hessian entry, its index into the matrix values
     /// (`u32::MAX` when it is prescribed or in the upper triangle).
     entries: Vec<u32>,
     element_hessians: Vec<f64>,
+    /// Start of each body's elements in `element_hessians`, in elements.
+    element_offsets: Vec<usize>,
     rhs: Vec<f64>,
     /// Absolute force below which the residual counts as converged:
-    /// `FORCE_FLOOR` times the body's force scale (P-wave modulus times
-    /// its rest measure to the power (D-1)/D, a characteristic area).
+    /// `FORCE_FLOOR` times the bodies' force scale (P-wave modulus times
+    /// rest measure to the power (D-1)/D, a characteristic area, summed).
     force_floor: f64,
     /// Absolute energy rounding: every element's energy density loses
     /// ~1e-16 of the modulus to cancellation (`|F|^2 - D` near rest), so
     /// the sum is uncertain by ~1e-16 (times a margin) of modulus times volume.
     energy_floor: f64,
-    /// The coefficients (inertia, mass damping, viscosity) of the potential
-    /// the matrix's reference factor was computed for; `None` before the
-    /// first minimisation.
-    reference_key: Option<[Option<u64>; 3]>,
+    /// The coefficients (inertia, mass damping, viscosity) of each body's
+    /// potential the matrix's reference factor was computed for; `None`
+    /// before the first minimisation without contact.
+    reference_key: Option<Vec<[Option<u64>; 3]>>,
+    /// Factorisations of the matrices that pattern changes replaced.
+    retired_factorisations: usize,
 }
 
-/// Per-node scratch of the minimisation.
+/// Per-node scratch of the minimisation (node arrays over all bodies).
 struct Buffers<const D: usize> {
-    scratch: ForceScratch<D>,
+    scratch: Vec<ForceScratch<D>>,
     forces: Vec<Vector<D>>,
     grad: Vec<Vector<D>>,
     trial: Vec<Vector<D>>,
     trial_grad: Vec<Vector<D>>,
-    /// Activation 0 on every element, and `F = I` on every element of a
-    /// viscous body (empty otherwise): the state of the reference Hessian.
-    rest_activations: Vec<f64>,
-    rest_deformation: Vec<Matrix<D>>,
+    /// The Newton step per node (zero on prescribed axes).
+    step: Vec<Vector<D>>,
+    /// Per body: activation 0 on every element, and `F = I` on every
+    /// element of a viscous body (empty otherwise): the state of the
+    /// reference Hessian.
+    rest_activations: Vec<Vec<f64>>,
+    rest_deformation: Vec<Vec<Matrix<D>>>,
 }
 
 impl<const D: usize> NewtonSolver<D>
 where
     Dim<D>: Spatial<D>,
 {
-    pub fn new(body: &DeformableModel<D>) -> Result<Self> {
-        let mut dof = vec![u32::MAX; body.node_count() * D];
+    /// A solver for `bodies` minimised together; `contact`: their surfaces,
+    /// when barrier contact joins them (vertex `(b, n)` is node n of `bodies[b]`).
+    pub fn new(bodies: &[&DeformableModel<D>], contact: Option<&CollisionMesh<D>>) -> Result<Self> {
+        let mut node_offsets = vec![0];
+        for body in bodies {
+            node_offsets.push(node_offsets.last().unwrap() + body.node_count());
+        }
+        let nodes = *node_offsets.last().unwrap();
+        let mut dof = vec![u32::MAX; nodes * D];
         let mut free = 0u32;
-        for (n, &mask) in body.constrained_axes.iter().enumerate() {
-            for k in 0..D {
-                if mask & (1 << k) == 0 {
-                    dof[n * D + k] = free;
-                    free += 1;
+        for (body, &offset) in bodies.iter().zip(&node_offsets) {
+            for (n, &mask) in body.constrained_axes.iter().enumerate() {
+                for k in 0..D {
+                    if mask & (1 << k) == 0 {
+                        dof[(offset + n) * D + k] = free;
+                        free += 1;
+                    }
                 }
             }
         }
         let free = free as usize;
-        // Every (row, column) DOF pair of every element Hessian, in the
-        // element-Hessian layout; `None` where either DOF is prescribed.
-        let local = (D + 1) * D;
-        let dof_ref = &dof;
-        let element_pairs = || {
-            (0..body.element_count()).flat_map(move |e| {
-                let nodes = body.mesh.element(e);
-                let dof_of = move |p: usize| dof_ref[nodes[p / D] as usize * D + p % D];
-                (0..local * local).map(move |pq| {
-                    let (i, j) = (dof_of(pq / local), dof_of(pq % local));
-                    (i != u32::MAX && j != u32::MAX).then_some((i as usize, j as usize))
-                })
-            })
-        };
-        let mut columns: Vec<Vec<usize>> = (0..free).map(|j| vec![j]).collect();
-        for (i, j) in element_pairs().flatten().filter(|(i, j)| i > j) {
-            columns[j].push(i);
+        let mut element_columns: Vec<Vec<usize>> = (0..free).map(|j| vec![j]).collect();
+        let mut element_offsets = vec![0];
+        for (b, body) in bodies.iter().enumerate() {
+            for (i, j) in element_pairs(body, &dof, node_offsets[b])
+                .flatten()
+                .filter(|(i, j)| i > j)
+            {
+                element_columns[j].push(i);
+            }
+            element_offsets.push(element_offsets.last().unwrap() + body.element_count());
         }
-        let matrix = SparseSpd::new(columns)?;
-        let entries: Vec<u32> = element_pairs()
-            .map(|pair| match pair {
-                Some((i, j)) if i >= j => matrix.entry(i, j) as u32,
-                _ => u32::MAX,
-            })
-            .collect();
+        let matrix = SparseSpd::new(element_columns.clone())?;
+        let local2 = ((D + 1) * D).pow(2);
+        let mut system = LinearSystem {
+            dof,
+            element_hessians: vec![0.0; element_offsets.last().unwrap() * local2],
+            entries: Vec::new(),
+            element_offsets,
+            matrix,
+            element_columns,
+            contact_entries: Vec::new(),
+            rhs: vec![0.0; free],
+            force_floor: bodies
+                .iter()
+                .map(|b| {
+                    FORCE_FLOOR
+                        * b.material.wave_modulus()
+                        * b.rest_measure
+                            .iter()
+                            .sum::<f64>()
+                            .powf((D as f64 - 1.0) / D as f64)
+                })
+                .sum(),
+            energy_floor: bodies
+                .iter()
+                .map(|b| {
+                    ENERGY_FLOOR * b.material.wave_modulus() * b.rest_measure.iter().sum::<f64>()
+                })
+                .sum(),
+            reference_key: None,
+            retired_factorisations: 0,
+        };
+        system.map_entries(bodies, &node_offsets);
         Ok(Self {
-            system: LinearSystem {
-                dof,
-                element_hessians: vec![0.0; entries.len()],
-                entries,
-                matrix,
-                rhs: vec![0.0; free],
-                force_floor: FORCE_FLOOR
-                    * body.material.wave_modulus()
-                    * body
-                        .rest_measure
-                        .iter()
-                        .sum::<f64>()
-                        .powf((D as f64 - 1.0) / D as f64),
-                energy_floor: ENERGY_FLOOR
-                    * body.material.wave_modulus()
-                    * body.rest_measure.iter().sum::<f64>(),
-                reference_key: None,
-            },
+            system,
             buffers: Buffers {
-                scratch: ForceScratch::new(body),
-                forces: vec![Vector::<D>::zeros(); body.node_count()],
-                grad: vec![Vector::<D>::zeros(); body.node_count()],
-                trial: vec![Vector::<D>::zeros(); body.node_count()],
-                trial_grad: vec![Vector::<D>::zeros(); body.node_count()],
-                rest_activations: vec![0.0; body.element_count()],
-                rest_deformation: if body.damping.is_viscous() {
-                    vec![Matrix::<D>::identity(); body.element_count()]
-                } else {
-                    Vec::new()
-                },
+                scratch: bodies.iter().map(|b| ForceScratch::new(b)).collect(),
+                forces: vec![Vector::<D>::zeros(); nodes],
+                grad: vec![Vector::<D>::zeros(); nodes],
+                trial: vec![Vector::<D>::zeros(); nodes],
+                trial_grad: vec![Vector::<D>::zeros(); nodes],
+                step: vec![Vector::<D>::zeros(); nodes],
+                rest_activations: bodies
+                    .iter()
+                    .map(|b| vec![0.0; b.element_count()])
+                    .collect(),
+                rest_deformation: bodies
+                    .iter()
+                    .map(|b| {
+                        if b.damping.is_viscous() {
+                            vec![Matrix::<D>::identity(); b.element_count()]
+                        } else {
+                            Vec::new()
+                        }
+                    })
+                    .collect(),
             },
+            contact: contact.map(|mesh| ContactScratch::new(mesh, &node_offsets)),
+            node_offsets,
         })
     }
 
-    /// Minimises the potential over the free DOFs starting from `x`
-    /// (prescribed DOFs of `x` must already hold their values).
+    /// Body b's nodes within the concatenated position array.
+    pub fn nodes_of(&self, b: usize) -> std::ops::Range<usize> {
+        self.node_offsets[b]..self.node_offsets[b + 1]
+    }
+
+    /// Moves the free DOFs of `to` back towards `from` (same prescribed
+    /// values) by the fraction CCD allows, so the barrier's starting point
+    /// is free of intersections; returns the fraction kept.
+    pub fn limit_to_collision_free(
+        &mut self,
+        contact: &ContactTerm<'_, D>,
+        from: &[Vector<D>],
+        to: &mut [Vector<D>],
+    ) -> f64 {
+        let Some(scratch) = self.contact.as_mut() else {
+            return 1.0;
+        };
+        let step = &mut self.buffers.step;
+        for (s, (a, b)) in step.iter_mut().zip(from.iter().zip(to.iter())) {
+            *s = b - a;
+        }
+        let alpha = scratch.step_bound(contact, from, step);
+        if alpha < 1.0 {
+            for (t, (a, s)) in to.iter_mut().zip(from.iter().zip(step.iter())) {
+                *t = a + s * alpha;
+            }
+        }
+        alpha
+    }
+
+    /// Minimises the potentials (one per body, in the solver's body order)
+    /// plus the barrier over the free DOFs, starting from `x` (the bodies'
+    /// positions concatenated; prescribed DOFs must already hold their
+    /// values and, with contact, `x` must be free of intersections).
     pub fn minimise(
         &mut self,
-        potential: &Potential<'_, D>,
+        potentials: &[Potential<'_, D>],
+        contact: Option<&ContactTerm<'_, D>>,
         x: &mut [Vector<D>],
         settings: &NewtonSettings,
     ) -> Result<NewtonReport> {
-        self.system
-            .minimise(potential, x, settings, &mut self.buffers)
+        let contact = contact.and_then(|c| self.contact.as_mut().map(|s| (c, s)));
+        self.system.minimise(
+            potentials,
+            contact,
+            &self.node_offsets,
+            x,
+            settings,
+            &mut self.buffers,
+        )
     }
 }
 
+/// Every (row, column) free-DOF pair of every element Hessian of `body`
+/// (nodes from `offset` on), in the element-Hessian layout; `None` where
+/// either DOF is prescribed.
+fn element_pairs<'a, const D: usize>(
+    body: &'a DeformableModel<D>,
+    dof: &'a [u32],
+    offset: usize,
+) -> impl Iterator<Item = Option<(usize, usize)>> + 'a
+where
+    Dim<D>: Spatial<D>,
+{
+    let local = (D + 1) * D;
+    (0..body.element_count()).flat_map(move |e| {
+        let nodes = body.mesh.element(e);
+        let dof_of = move |p: usize| dof[(offset + nodes[p / D] as usize) * D + p % D];
+        (0..local * local).map(move |pq| {
+            let (i, j) = (dof_of(pq / local), dof_of(pq % local));
+            (i != u32::MAX && j != u32::MAX).then_some((i as usize, j as usize))
+        })
+    })
+}
+
+/// The barrier term of a minimisation with its scratch.
+type Contact<'s, 't, const D: usize> = Option<(&'t ContactTerm<'t, D>, &'s mut ContactScratch<D>)>;
+
 impl LinearSystem {
     fn free_norm<const D: usize>(&self, g: &[Vector<D>]) -> f64 {
+        self.free_norm_from(0, g)
+    }
+
+    /// The norm over free DOFs of `g`, the values of the nodes from `offset` on.
+    fn free_norm_from<const D: usize>(&self, offset: usize, g: &[Vector<D>]) -> f64 {
         let mut s = 0.0;
         for (n, gn) in g.iter().enumerate() {
             for k in 0..D {
-                if self.dof[n * D + k] != u32::MAX {
+                if self.dof[(offset + n) * D + k] != u32::MAX {
                     s += gn[k] * gn[k];
                 }
             }
@@ -427,8 +543,76 @@ impl LinearSystem {
         s.sqrt()
     }
 
-    /// Makes the matrix's reference factor that of the Hessian of
-    /// `potential` at the body's rest shape: passive material (activation
+    /// Numeric factorisations so far, of this matrix and those it replaced.
+    fn factorisations(&self) -> usize {
+        self.retired_factorisations + self.matrix.factorisations()
+    }
+
+    /// Recomputes the map from element Hessian entries to matrix values
+    /// (after the pattern changed).
+    fn map_entries<const D: usize>(
+        &mut self,
+        bodies: &[&DeformableModel<D>],
+        node_offsets: &[usize],
+    ) where
+        Dim<D>: Spatial<D>,
+    {
+        let matrix = &self.matrix;
+        self.entries = bodies
+            .iter()
+            .zip(node_offsets)
+            .flat_map(|(body, &offset)| element_pairs(body, &self.dof, offset))
+            .map(|pair| match pair {
+                Some((i, j)) if i >= j => matrix.entry(i, j) as u32,
+                _ => u32::MAX,
+            })
+            .collect();
+    }
+
+    /// Makes the matrix pattern hold every coupling the barrier needs at
+    /// `x` (refactoring the symbolic structure when that set changed).
+    fn fit_pattern<const D: usize>(
+        &mut self,
+        potentials: &[Potential<'_, D>],
+        node_offsets: &[usize],
+        scratch: &mut ContactScratch<D>,
+        x: &[Vector<D>],
+    ) -> Result<()>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let mut needed = Vec::new();
+        let dof = &self.dof;
+        scratch.for_each_coupling(x, |a, b| {
+            for i in 0..D {
+                for k in 0..D {
+                    let (r, c) = (dof[a * D + i], dof[b * D + k]);
+                    if r != u32::MAX && c != u32::MAX && r > c {
+                        needed.push((r as usize, c as usize));
+                    }
+                }
+            }
+        });
+        needed.sort_unstable();
+        needed.dedup();
+        if needed == self.contact_entries {
+            return Ok(());
+        }
+        let mut columns = self.element_columns.clone();
+        for &(r, c) in &needed {
+            columns[c].push(r);
+        }
+        self.retired_factorisations += self.matrix.factorisations();
+        self.matrix = SparseSpd::new(columns)?;
+        self.contact_entries = needed;
+        self.reference_key = None;
+        let bodies: Vec<&DeformableModel<D>> = potentials.iter().map(|p| p.body).collect();
+        self.map_entries(&bodies, node_offsets);
+        Ok(())
+    }
+
+    /// Makes the matrix's reference factor that of the Hessian of the
+    /// potentials at the bodies' rest shapes: passive material (activation
     /// 0), the viscous term with `F_n = I`, no contact planes, the same
     /// inertia and damping coefficients. It depends on the model and those
     /// coefficients alone, not on the state, so a run resumed from a
@@ -438,50 +622,73 @@ impl LinearSystem {
     /// replaces most factorisations of a run.
     fn update_reference<const D: usize>(
         &mut self,
-        potential: &Potential<'_, D>,
-        rest_activations: &[f64],
-        rest_deformation: &[Matrix<D>],
+        potentials: &[Potential<'_, D>],
+        rest_activations: &[Vec<f64>],
+        rest_deformation: &[Vec<Matrix<D>>],
     ) where
         Dim<D>: Spatial<D>,
     {
-        let key = [
-            potential.inertia.map(|(_, c)| c.to_bits()),
-            potential.mass_damping.map(|(_, c)| c.to_bits()),
-            potential.viscous.map(|(_, c)| c.to_bits()),
-        ];
-        if self.reference_key == Some(key) {
+        let key: Vec<[Option<u64>; 3]> = potentials
+            .iter()
+            .map(|p| {
+                [
+                    p.inertia.map(|(_, c)| c.to_bits()),
+                    p.mass_damping.map(|(_, c)| c.to_bits()),
+                    p.viscous.map(|(_, c)| c.to_bits()),
+                ]
+            })
+            .collect();
+        if self.reference_key.as_ref() == Some(&key) {
             return;
         }
-        let body = potential.body;
-        let rest = body.mesh.positions.as_slice();
-        let reference = Potential {
-            body,
-            activations: rest_activations,
-            inertia: potential.inertia.map(|(_, c)| (rest, c)),
-            mass_damping: potential.mass_damping.map(|(_, c)| (rest, c)),
-            viscous: potential.viscous.map(|(_, c)| (rest_deformation, c)),
-            external: potential.external,
-            planes: &[],
-        };
-        self.assemble(&reference, rest);
+        let reference: Vec<Potential<'_, D>> = potentials
+            .iter()
+            .enumerate()
+            .map(|(b, p)| {
+                let rest = p.body.mesh.positions.as_slice();
+                Potential {
+                    body: p.body,
+                    activations: &rest_activations[b],
+                    inertia: p.inertia.map(|(_, c)| (rest, c)),
+                    mass_damping: p.mass_damping.map(|(_, c)| (rest, c)),
+                    viscous: p.viscous.map(|(_, c)| (rest_deformation[b].as_slice(), c)),
+                    external: p.external,
+                    planes: &[],
+                }
+            })
+            .collect();
+        let rest: Vec<Vector<D>> = potentials
+            .iter()
+            .flat_map(|p| p.body.mesh.positions.iter().copied())
+            .collect();
+        self.assemble(&reference, None, &rest);
         self.matrix.set_reference();
         self.reference_key = Some(key);
     }
 
-    fn assemble<const D: usize>(&mut self, potential: &Potential<'_, D>, x: &[Vector<D>])
-    where
+    fn assemble<const D: usize>(
+        &mut self,
+        potentials: &[Potential<'_, D>],
+        contact: Option<&mut ContactScratch<D>>,
+        x: &[Vector<D>],
+    ) where
         Dim<D>: Spatial<D>,
     {
-        let body = potential.body;
         let local2 = ((D + 1) * D).pow(2);
-        self.element_hessians
-            .par_chunks_mut(local2 * CHUNK)
-            .enumerate()
-            .for_each(|(chunk, out)| {
-                for (i, h) in out.chunks_exact_mut(local2).enumerate() {
-                    potential.element_hessian(chunk * CHUNK + i, x, h);
-                }
-            });
+        let mut offset = 0;
+        for (b, potential) in potentials.iter().enumerate() {
+            let range = self.element_offsets[b] * local2..self.element_offsets[b + 1] * local2;
+            let xb = &x[offset..offset + potential.body.node_count()];
+            self.element_hessians[range]
+                .par_chunks_mut(local2 * CHUNK)
+                .enumerate()
+                .for_each(|(chunk, out)| {
+                    for (i, h) in out.chunks_exact_mut(local2).enumerate() {
+                        potential.element_hessian(chunk * CHUNK + i, xb, h);
+                    }
+                });
+            offset += potential.body.node_count();
+        }
         let values = &mut self.matrix.values;
         values.fill(0.0);
         for (&slot, &h) in self.entries.iter().zip(&self.element_hessians) {
@@ -489,43 +696,98 @@ impl LinearSystem {
                 values[slot as usize] += h;
             }
         }
-        let mut diagonal_mass = |n: usize, coefficient: f64| {
-            for k in 0..D {
-                let i = self.dof[n * D + k];
-                if i != u32::MAX {
-                    let d = self.matrix.diagonal[i as usize];
-                    self.matrix.values[d] += body.mass[n] * coefficient;
+        let mut offset = 0;
+        for potential in potentials {
+            let body = potential.body;
+            let inertia = potential.inertia.map_or(0.0, |(_, c)| c)
+                + potential.mass_damping.map_or(0.0, |(_, c)| c);
+            if inertia != 0.0 {
+                for n in 0..body.node_count() {
+                    for k in 0..D {
+                        let i = self.dof[(offset + n) * D + k];
+                        if i != u32::MAX {
+                            let d = self.matrix.diagonal[i as usize];
+                            self.matrix.values[d] += body.mass[n] * inertia;
+                        }
+                    }
                 }
             }
-        };
-        let inertia = potential.inertia.map_or(0.0, |(_, c)| c)
-            + potential.mass_damping.map_or(0.0, |(_, c)| c);
-        if inertia != 0.0 {
-            for n in 0..body.node_count() {
-                diagonal_mass(n, inertia);
+            for p in potential.planes {
+                let n = p.node as usize;
+                if p.depth(&x[offset + n]) == 0.0 {
+                    continue;
+                }
+                let stiffness = p.normal * p.normal.transpose() * p.stiffness;
+                self.add_block(offset + n, offset + n, &stiffness);
             }
+            offset += body.node_count();
         }
-        for p in potential.planes {
-            let n = p.node as usize;
-            if p.depth(&x[n]) == 0.0 {
-                continue;
-            }
-            for i in 0..D {
-                for j in 0..=i {
-                    let (r, c) = (self.dof[n * D + i], self.dof[n * D + j]);
-                    if r != u32::MAX && c != u32::MAX {
-                        let (r, c) = (r.max(c) as usize, r.min(c) as usize);
-                        let slot = self.matrix.entry(r, c);
-                        self.matrix.values[slot] += p.stiffness * p.normal[i] * p.normal[j];
-                    }
+        if let Some(scratch) = contact {
+            scratch.for_each_hessian_block(x, |a, b, h| self.add_block(a, b, h));
+        }
+    }
+
+    /// Adds the lower-triangle part of the block `h` joining nodes a and b.
+    fn add_block<const D: usize>(&mut self, a: usize, b: usize, h: &Matrix<D>) {
+        for i in 0..D {
+            for k in 0..D {
+                let (r, c) = (self.dof[a * D + i], self.dof[b * D + k]);
+                if r != u32::MAX && c != u32::MAX && r >= c {
+                    let slot = self.matrix.entry(r as usize, c as usize);
+                    self.matrix.values[slot] += h[(i, k)];
                 }
             }
         }
     }
 
+    /// `E(x)`: the potentials of the bodies plus the barrier.
+    fn energy<const D: usize>(
+        potentials: &[Potential<'_, D>],
+        contact: &mut Option<&mut ContactScratch<D>>,
+        x: &[Vector<D>],
+    ) -> f64
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let mut offset = 0;
+        let mut e = 0.0;
+        for p in potentials {
+            e += p.energy(&x[offset..offset + p.body.node_count()]);
+            offset += p.body.node_count();
+        }
+        if let Some(scratch) = contact {
+            e += scratch.energy(x);
+        }
+        e
+    }
+
+    /// `grad E(x)` into `grad`, the internal forces into `forces`; returns
+    /// the number of barrier pairs within `dhat`.
+    fn gradient<const D: usize>(
+        potentials: &[Potential<'_, D>],
+        contact: &mut Option<&mut ContactScratch<D>>,
+        x: &[Vector<D>],
+        scratch: &mut [ForceScratch<D>],
+        forces: &mut [Vector<D>],
+        grad: &mut [Vector<D>],
+    ) -> usize
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let mut offset = 0;
+        for (p, s) in potentials.iter().zip(scratch.iter_mut()) {
+            let r = offset..offset + p.body.node_count();
+            p.gradient(&x[r.clone()], s, &mut forces[r.clone()], &mut grad[r]);
+            offset += p.body.node_count();
+        }
+        contact.as_mut().map_or(0, |c| c.add_gradient(x, grad))
+    }
+
     fn minimise<const D: usize>(
         &mut self,
-        potential: &Potential<'_, D>,
+        potentials: &[Potential<'_, D>],
+        contact: Contact<'_, '_, D>,
+        node_offsets: &[usize],
         x: &mut [Vector<D>],
         settings: &NewtonSettings,
         buffers: &mut Buffers<D>,
@@ -533,26 +795,82 @@ impl LinearSystem {
     where
         Dim<D>: Spatial<D>,
     {
+        let name = || {
+            potentials
+                .iter()
+                .map(|p| format!("'{}'", p.body.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let factorisations_before = self.factorisations();
+        self.matrix.forget_factor();
+        let (term, mut contact) = match contact {
+            Some((term, scratch)) => (Some(term), Some(scratch)),
+            None => (None, None),
+        };
+        let mut adaptive = false;
+        if let (Some(term), Some(scratch)) = (term, contact.as_mut()) {
+            let mass: f64 = potentials
+                .iter()
+                .map(|p| p.body.mass.iter().sum::<f64>())
+                .sum();
+            let inertia = potentials
+                .iter()
+                .filter_map(|p| p.inertia.map(|(_, c)| c))
+                .fold(1.0f64, f64::max);
+            adaptive = scratch.start(term, x, mass / x.len() as f64, inertia);
+        }
+        let active = Self::gradient(
+            potentials,
+            &mut contact,
+            x,
+            &mut buffers.scratch,
+            &mut buffers.forces,
+            &mut buffers.grad,
+        );
+        if adaptive && active > 0 {
+            // The barrier's own gradient at unit stiffness, against the rest.
+            let unit = contact.as_mut().expect("contact");
+            let kappa = unit.barrier.stiffness;
+            buffers.trial_grad.fill(Vector::<D>::zeros());
+            unit.barrier.stiffness = 1.0;
+            unit.add_gradient(x, &mut buffers.trial_grad);
+            unit.barrier.stiffness = kappa;
+            for (g, b) in buffers.grad.iter_mut().zip(&buffers.trial_grad) {
+                *g -= b * kappa;
+            }
+            let dof = &self.dof;
+            unit.balance(&buffers.grad, &buffers.trial_grad, |n, k| {
+                dof[n * D + k] != u32::MAX
+            });
+            let kappa = unit.barrier.stiffness;
+            for (g, b) in buffers.grad.iter_mut().zip(&buffers.trial_grad) {
+                *g += b * kappa;
+            }
+        }
         let Buffers {
             scratch,
             forces,
             grad,
             trial,
             trial_grad,
+            step,
             rest_activations,
             rest_deformation,
         } = buffers;
-        let factorisations_before = self.matrix.factorisations();
-        self.matrix.forget_factor();
-        potential.gradient(x, scratch, forces, grad);
+        let externals: f64 = potentials
+            .iter()
+            .zip(node_offsets)
+            .map(|(p, &offset)| self.free_norm_from(offset, p.external))
+            .fold(0.0, f64::hypot);
         let g0 = self
             .free_norm(grad)
-            .max(self.free_norm(potential.external))
+            .max(externals)
             .max(self.free_norm(forces));
         if !g0.is_finite() {
             return Err(PiolaError::NonFinite {
                 quantity: "energy gradient",
-                location: format!("body '{}'", potential.body.name),
+                location: format!("body {}", name()),
                 time: f64::NAN,
             });
         }
@@ -566,16 +884,23 @@ impl LinearSystem {
             relative_residual: if g0 > 0.0 { g_start / g0 } else { 0.0 },
             converged: converged(g_start),
             factorisations: 0,
+            contact_pairs: active,
+            barrier_stiffness: contact.as_ref().map_or(0.0, |c| c.barrier.stiffness),
         };
         if report.converged || self.matrix.dimension() == 0 {
             report.converged = true;
             return Ok(report);
         }
-        self.update_reference(potential, rest_activations, rest_deformation);
-        let mut energy = potential.energy(x);
+        if contact.is_none() {
+            self.update_reference(potentials, rest_activations, rest_deformation);
+        }
+        let mut energy = Self::energy(potentials, &mut contact, x);
         while report.iterations < settings.max_iterations {
             report.iterations += 1;
-            self.assemble(potential, x);
+            if let Some(c) = contact.as_mut() {
+                self.fit_pattern(potentials, node_offsets, c, x)?;
+            }
+            self.assemble(potentials, contact.as_deref_mut(), x);
             for (n, g) in grad.iter().enumerate() {
                 for k in 0..D {
                     let i = self.dof[n * D + k];
@@ -587,39 +912,41 @@ impl LinearSystem {
             self.matrix.solve(&mut self.rhs).map_err(|e| match e {
                 PiolaError::NotConverged { solver, detail } => PiolaError::NotConverged {
                     solver,
-                    detail: format!("body '{}': {detail}", potential.body.name),
+                    detail: format!("body {}: {detail}", name()),
                 },
                 other => other,
             })?;
             let mut slope = 0.0;
-            for (n, g) in grad.iter().enumerate() {
+            for (n, (g, s)) in grad.iter().zip(step.iter_mut()).enumerate() {
                 for k in 0..D {
                     let i = self.dof[n * D + k];
-                    if i != u32::MAX {
-                        slope += g[k] * self.rhs[i as usize];
-                    }
+                    s[k] = if i != u32::MAX {
+                        self.rhs[i as usize]
+                    } else {
+                        0.0
+                    };
+                    slope += g[k] * s[k];
                 }
             }
+            // The largest step that keeps every surface pair apart (CCD);
+            // the line search starts there.
+            let mut alpha = match (term, contact.as_mut()) {
+                (Some(term), Some(c)) => c.step_bound(term, x, step),
+                _ => 1.0,
+            };
             // Backtracking line search (Armijo, c = 1e-4). When the predicted
             // decrease is below what the energy can resolve (it is a sum of
             // terms like mu/2 (|F|^2 - 3) that lose ~1e-16 of their size to
             // cancellation), the energy cannot rank the points: then the full
             // step is judged by the gradient norm instead.
             let gradient_norm = self.free_norm(grad);
-            let mut alpha = 1.0;
             let mut accepted = false;
             let mut gradient_updated = false;
             for attempt in 0..40 {
-                for (n, t) in trial.iter_mut().enumerate() {
-                    *t = x[n];
-                    for k in 0..D {
-                        let i = self.dof[n * D + k];
-                        if i != u32::MAX {
-                            t[k] += alpha * self.rhs[i as usize];
-                        }
-                    }
+                for (t, (xn, s)) in trial.iter_mut().zip(x.iter().zip(step.iter())) {
+                    *t = xn + s * alpha;
                 }
-                let e = potential.energy(trial);
+                let e = Self::energy(potentials, &mut contact, trial);
                 if e.is_finite() && e <= energy + 1e-4 * alpha * slope {
                     energy = e;
                     accepted = true;
@@ -629,7 +956,14 @@ impl LinearSystem {
                     && e.is_finite()
                     && -slope <= ENERGY_RESOLUTION * energy.abs() + self.energy_floor
                 {
-                    potential.gradient(trial, scratch, forces, trial_grad);
+                    report.contact_pairs = Self::gradient(
+                        potentials,
+                        &mut contact,
+                        trial,
+                        scratch,
+                        forces,
+                        trial_grad,
+                    );
                     if self.free_norm(trial_grad) < gradient_norm {
                         energy = e;
                         accepted = true;
@@ -645,8 +979,20 @@ impl LinearSystem {
                 break;
             }
             x.copy_from_slice(trial);
+            let previous_min_distance =
+                contact.as_ref().map_or(f64::INFINITY, |c| c.min_distance());
             if !gradient_updated {
-                potential.gradient(x, scratch, forces, grad);
+                report.contact_pairs =
+                    Self::gradient(potentials, &mut contact, x, scratch, forces, grad);
+            }
+            if adaptive
+                && contact
+                    .as_mut()
+                    .is_some_and(|c| c.stiffen(previous_min_distance))
+            {
+                energy = Self::energy(potentials, &mut contact, x);
+                report.contact_pairs =
+                    Self::gradient(potentials, &mut contact, x, scratch, forces, grad);
             }
             let g = self.free_norm(grad);
             report.relative_residual = g / g0;
@@ -655,7 +1001,8 @@ impl LinearSystem {
                 break;
             }
         }
-        report.factorisations = self.matrix.factorisations() - factorisations_before;
+        report.barrier_stiffness = contact.as_ref().map_or(0.0, |c| c.barrier.stiffness);
+        report.factorisations = self.factorisations() - factorisations_before;
         Ok(report)
     }
 }

@@ -31,7 +31,7 @@ where
                 body.name
             )));
         }
-        let mut solver = NewtonSolver::new(body)?;
+        let mut solver = NewtonSolver::new(&[body], None)?;
         let mut full = vec![Vector::<D>::zeros(); body.node_count()];
         for (n, f) in full.iter_mut().enumerate() {
             *f = model.gravity * body.mass[n];
@@ -54,7 +54,12 @@ where
                 external: &external,
                 planes: &[],
             };
-            let r = solver.minimise(&potential, &mut s.positions, settings)?;
+            let r = solver.minimise(
+                std::slice::from_ref(&potential),
+                None,
+                &mut s.positions,
+                settings,
+            )?;
             if !r.converged {
                 return Err(PiolaError::NotConverged {
                     solver: "quasistatic Newton",

@@ -11,8 +11,7 @@
 //! construction, and at it the gap is at least `(1 - s)` of the starting one.
 
 use super::distance::PairKind;
-use crate::dim::{Dim, Vector};
-use crate::geometry::SurfaceSpatial;
+use crate::dim::{Dim, Spatial, Vector};
 
 /// The fraction of the starting gap a step may use up (IPC's 0.9).
 pub const CONSERVATIVE_RESCALING: f64 = 0.9;
@@ -33,7 +32,7 @@ pub fn additive_ccd<const D: usize>(
     t_max: f64,
 ) -> f64
 where
-    Dim<D>: SurfaceSpatial<D>,
+    Dim<D>: Spatial<D>,
 {
     let n = kind.point_count(D);
     let split = kind.first_side();
@@ -96,7 +95,7 @@ mod tests {
         x1[0].z = -1.0;
         let t = additive_ccd(PairKind::PointFace, &x0, &x1, 0.0, 1.0);
         // Conservative, and within the 1 - s = 10% of the gap it keeps.
-        assert!(t < 0.5 && t >= 0.5 * CONSERVATIVE_RESCALING, "t = {t}");
+        assert!((0.5 * CONSERVATIVE_RESCALING..0.5).contains(&t), "t = {t}");
         // Moving away or sideways within the plane's distance: the whole step.
         x1[0] = Vector::<3>::new(0.5, 0.3, 1.5);
         assert_eq!(additive_ccd(PairKind::PointFace, &x0, &x1, 0.0, 1.0), 1.0);
@@ -124,14 +123,14 @@ mod tests {
         ];
         let t = additive_ccd(PairKind::EdgeEdge, &x0, &x1, 0.0, 1.0);
         assert!(
-            t < 1.0 / 3.0 && t >= CONSERVATIVE_RESCALING / 3.0,
+            (CONSERVATIVE_RESCALING / 3.0..1.0 / 3.0).contains(&t),
             "t = {t}"
         );
         // With a minimum separation of 0.3 they must stop at gap >= 0.3:
         // the gap 1 - 3t reaches 0.3 at t = 0.7 / 3.
         let t = additive_ccd(PairKind::EdgeEdge, &x0, &x1, 0.3, 1.0);
         assert!(
-            t < 0.7 / 3.0 && t >= CONSERVATIVE_RESCALING * 0.7 / 3.0,
+            (CONSERVATIVE_RESCALING * 0.7 / 3.0..0.7 / 3.0).contains(&t),
             "t = {t}"
         );
     }

@@ -9,8 +9,8 @@
 //! points by [`Local::lift`]. All distances are squared, as in IPC.
 
 use super::local::Local;
-use crate::dim::{Dim, Matrix, Vector};
-use crate::geometry::{Feature, SurfaceSpatial};
+use crate::dim::{Dim, Matrix, Spatial, Vector};
+use crate::geometry::Feature;
 
 /// The closed form of a pair's squared distance; each index pair `(a, b)`
 /// names the difference vector `x_a - x_b` of the pair's points.
@@ -53,7 +53,7 @@ impl PairKind {
     /// The closed form of the pair's squared distance at `x`.
     pub fn form<const D: usize>(self, x: &[Vector<D>; 4]) -> DistanceForm
     where
-        Dim<D>: SurfaceSpatial<D>,
+        Dim<D>: Spatial<D>,
     {
         match self {
             PairKind::PointFace => point_face_form(x),
@@ -64,7 +64,7 @@ impl PairKind {
     /// The pair's squared distance at `x`.
     pub fn distance_squared<const D: usize>(self, x: &[Vector<D>; 4]) -> f64
     where
-        Dim<D>: SurfaceSpatial<D>,
+        Dim<D>: Spatial<D>,
     {
         distance_squared(&self.form(x), x)
     }
@@ -159,7 +159,7 @@ pub fn plane(u: &Vector<3>, v: &Vector<3>, w: &Vector<3>) -> Local<3, 3> {
 /// `x[1..=D]` (a triangle in 3D, a segment in 2D).
 pub fn point_face_form<const D: usize>(x: &[Vector<D>; 4]) -> DistanceForm
 where
-    Dim<D>: SurfaceSpatial<D>,
+    Dim<D>: Spatial<D>,
 {
     match <Dim<D> as crate::dim::Spatial<D>>::nearest_on_face(&x[0], &x[1..=D]).1 {
         Feature::Vertex(k) => DistanceForm::PointPoint([(0, k + 1)]),

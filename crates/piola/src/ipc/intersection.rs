@@ -5,9 +5,10 @@
 //! or CCD the contact solve relies on.
 
 use super::collision_mesh::CollisionMesh;
+use crate::dim::Spatial;
 use crate::dim::{Dim, Vector};
 use crate::geometry::surface_mesh::intersecting_faces;
-use crate::geometry::{Aabb, Bvh, SurfaceSpatial};
+use crate::geometry::{Aabb, Bvh};
 
 /// Pairs of faces `(a, b)`, `a < b`, that intersect at positions `x`, at
 /// most `limit` of them, in order of `a` then `b`.
@@ -17,7 +18,7 @@ pub fn face_intersections<const D: usize>(
     limit: usize,
 ) -> Vec<(usize, usize)>
 where
-    Dim<D>: SurfaceSpatial<D>,
+    Dim<D>: Spatial<D>,
 {
     let corners =
         |f: usize| -> Vec<Vector<D>> { mesh.face(f).iter().map(|&v| x[v as usize]).collect() };

@@ -16,3 +16,39 @@ pub use collision_mesh::CollisionMesh;
 pub use distance::{DistanceForm, PairKind};
 pub use local::Local;
 pub use potential::BarrierPotential;
+
+use crate::error::{PiolaError, Result};
+
+/// Barrier contact between and within deformable bodies (those with a
+/// contact material), part of the implicit solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoftContact {
+    /// The barrier's reach (m): surfaces closer than this repel.
+    pub dhat: f64,
+    /// A fixed barrier stiffness; `None` chooses it adaptively each step
+    /// (Li et al. 2020, section 4.3).
+    pub stiffness: Option<f64>,
+}
+
+impl SoftContact {
+    /// The default reach: this fraction of the diagonal of the bounding
+    /// box of the contacting bodies (IPC's default).
+    pub const DHAT_FRACTION: f64 = 1e-3;
+
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dhat.is_finite() && self.dhat > 0.0) {
+            return Err(PiolaError::InvalidInput(format!(
+                "soft contact: dhat {} must be a positive finite distance",
+                self.dhat
+            )));
+        }
+        if let Some(k) = self.stiffness {
+            if !(k.is_finite() && k > 0.0) {
+                return Err(PiolaError::InvalidInput(format!(
+                    "soft contact: stiffness {k} must be positive and finite"
+                )));
+            }
+        }
+        Ok(())
+    }
+}

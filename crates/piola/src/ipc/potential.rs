@@ -12,8 +12,7 @@ use super::barrier::{
 use super::candidates::Candidate;
 use super::distance::{distance_squared, distance_squared_derivatives, from3, PairKind};
 use super::local::Local;
-use crate::dim::{Dim, Matrix, Vector};
-use crate::geometry::SurfaceSpatial;
+use crate::dim::{Dim, Matrix, Spatial, Vector};
 
 /// The barrier's reach `dhat` (a distance) and stiffness `kappa`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,7 +38,7 @@ impl BarrierPotential {
     /// The pair's barrier energy at `x` (zero beyond `dhat`).
     pub fn pair_energy<const D: usize>(&self, c: &Candidate, x: &[Vector<D>; 4]) -> f64
     where
-        Dim<D>: SurfaceSpatial<D>,
+        Dim<D>: Spatial<D>,
     {
         let dhat2 = self.dhat * self.dhat;
         let d = distance_squared(&c.kind.form(x), x);
@@ -57,7 +56,7 @@ impl BarrierPotential {
         x: &[Vector<D>; 4],
     ) -> Option<Local<D, 4>>
     where
-        Dim<D>: SurfaceSpatial<D>,
+        Dim<D>: Spatial<D>,
     {
         let dhat2 = self.dhat * self.dhat;
         let form = c.kind.form(x);
@@ -196,11 +195,9 @@ mod tests {
             // The projection keeps the matrix symmetric and removes negative directions.
             let q = project_psd(&f);
             let mut dense = Dense::zeros();
-            for a in 0..4 {
-                for b in 0..4 {
-                    dense
-                        .fixed_view_mut::<3, 3>(a * 3, b * 3)
-                        .copy_from(&q[a][b]);
+            for (a, row) in q.iter().enumerate() {
+                for (b, block) in row.iter().enumerate() {
+                    dense.fixed_view_mut::<3, 3>(a * 3, b * 3).copy_from(block);
                 }
             }
             let scale = dense.amax();

@@ -7,11 +7,13 @@ use super::error::{at, engine_at, Located, LocatedResult};
 use super::material::{BuiltMaterial, MaterialRef};
 use super::render::RenderOptions;
 use super::run::FrameSchedule;
-use super::settings::IntegratorSpec;
+use super::settings::{IntegratorSpec, SoftContactSpec};
 use super::{SceneError, SceneFile};
 use crate::contact::ContactMaterial;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::integrator::{explicit::prescribe_positions, stable_time_step, NewtonSettings};
+use crate::ipc::intersection::face_intersections;
+use crate::ipc::{CollisionMesh, SoftContact};
 use crate::world::{Model, State};
 
 /// The integrator a scene asks for, validated.
@@ -183,8 +185,20 @@ impl SceneFile {
             attachment.add_to::<D>(a, &names, &rigid_names, &mut model)?;
         }
 
+        let contact_bodies: Vec<usize> = (0..model.deformables.len())
+            .filter(|&i| model.deformable_contact[i].is_some())
+            .collect();
         let integrator = match &settings.integrator {
             IntegratorSpec::Explicit(e) => {
+                if contact_bodies.len() > 1 {
+                    return Err(at(
+                        "settings.integrator",
+                        format!(
+                            "{} deformable bodies have a contact material, and the explicit integrator cannot keep soft surfaces from passing through each other: use the implicit integrator, whose barrier contact does",
+                            contact_bodies.len()
+                        ),
+                    ));
+                }
                 let cfl = e.cfl;
                 if !(cfl.is_finite() && cfl > 0.0) {
                     return Err(at(
@@ -220,6 +234,13 @@ impl SceneFile {
                         "settings.integrator.implicit.max_iterations",
                         "needs at least one iteration",
                     ));
+                }
+                let spec = match &i.soft_contact {
+                    Some(spec) => Some(spec.clone()),
+                    None => (contact_bodies.len() > 1).then(SoftContactSpec::default),
+                };
+                if let Some(spec) = spec {
+                    model.soft_contact = Some(soft_contact(&model, &contact_bodies, &spec)?);
                 }
                 IntegratorChoice::Implicit {
                     dt: dt.ok_or_else(|| {
@@ -258,6 +279,9 @@ impl SceneFile {
             // Motions whose offset at t = 0 is not zero start there.
             prescribe_positions(body, s, 0.0);
         }
+        if model.soft_contact.is_some() {
+            check_separated(&model, &state, &contact_bodies)?;
+        }
         Ok(BuiltScene {
             model,
             state,
@@ -266,4 +290,91 @@ impl SceneFile {
             render,
         })
     }
+}
+
+/// The barrier contact settings of a scene, validated: `dhat` defaults to
+/// [`SoftContact::DHAT_FRACTION`] of the diagonal of the contacting bodies'
+/// bounding box; the bodies' contact materials must not ask for a bounce.
+fn soft_contact<const D: usize>(
+    model: &Model<D>,
+    bodies: &[usize],
+    spec: &SoftContactSpec,
+) -> LocatedResult<SoftContact>
+where
+    Dim<D>: Spatial<D>,
+{
+    let path = "settings.integrator.implicit.soft_contact";
+    if bodies.is_empty() {
+        return Err(at(
+            path,
+            "no deformable body has a contact material: give the bodies that should touch a `contact`",
+        ));
+    }
+    for &i in bodies {
+        let restitution = model.deformable_contact[i].map_or(0.0, |m| m.restitution);
+        if restitution > 0.0 {
+            return Err(at(
+                format!("bodies[{i}].contact"),
+                format!(
+                    "restitution {restitution}: a barrier contact between soft surfaces does not bounce by a coefficient (the bodies' own elasticity makes them rebound, and backward Euler damps it); set restitution 0 (docs/contact.md)"
+                ),
+            ));
+        }
+    }
+    let dhat = match spec.dhat {
+        Some(d) => d,
+        None => {
+            let boxes = bodies.iter().map(|&i| {
+                crate::geometry::Aabb::around(model.deformables[i].mesh.positions.iter())
+            });
+            let bounds = boxes.reduce(|a, b| a.union(&b)).expect("at least one body");
+            SoftContact::DHAT_FRACTION * bounds.diagonal()
+        }
+    };
+    let settings = SoftContact {
+        dhat,
+        stiffness: spec.stiffness,
+    };
+    settings
+        .validate()
+        .map_err(|e| engine_at(path.to_string(), e))?;
+    Ok(settings)
+}
+
+/// Refuses a start where two surfaces in barrier contact intersect, naming
+/// the two bodies and an element of each.
+fn check_separated<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    bodies: &[usize],
+) -> LocatedResult<()>
+where
+    Dim<D>: Spatial<D>,
+{
+    let mesh = CollisionMesh::new(bodies.iter().map(|&i| (i, &model.deformables[i])));
+    let positions: Vec<&[Vector<D>]> = state
+        .deformables
+        .iter()
+        .map(|s| s.positions.as_slice())
+        .collect();
+    let mut x = vec![Vector::<D>::zeros(); mesh.vertices.len()];
+    mesh.gather(&positions, &mut x);
+    if let Some(&(a, b)) = face_intersections(&mesh, &x, 1).first() {
+        let name = |f: usize| {
+            let body = mesh.face_body[f] as usize;
+            format!(
+                "body '{}' (bodies[{body}], element {})",
+                model.deformables[body].name, mesh.face_element[f]
+            )
+        };
+        return Err(at(
+            "bodies",
+            format!(
+                "the surfaces of {} and {} intersect at the start; barrier contact needs separated bodies",
+                name(a),
+                name(b)
+            ),
+        ));
+    }
+    Ok(())
 }

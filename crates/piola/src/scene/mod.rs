@@ -41,7 +41,7 @@ pub use rigid::{
     PolygonShapeSpec, RigidBodySpec, RoundSpec, ShapeSpec,
 };
 pub use run::{equal_steps, FrameSchedule, Run};
-pub use settings::{ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings};
+pub use settings::{ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings, SoftContactSpec};
 pub use vector::VectorSpec;
 
 use std::collections::BTreeMap;

@@ -57,6 +57,25 @@ pub struct ImplicitSpec {
     /// Newton iterations before a step fails (default 50).
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
+    /// Barrier contact (IPC) between and within the deformable bodies that
+    /// have a `contact` material. On by default when two or more bodies
+    /// have one; give it (`{}` for the defaults) for the self-contact of a
+    /// single body.
+    #[serde(default)]
+    pub soft_contact: Option<SoftContactSpec>,
+}
+
+/// Options of barrier contact between deformable surfaces.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SoftContactSpec {
+    /// The barrier's reach in metres: surfaces closer than this repel
+    /// (default 1e-3 of the diagonal of the contacting bodies' bounding box).
+    #[serde(default)]
+    pub dhat: Option<f64>,
+    /// A fixed barrier stiffness; chosen adaptively each step when left out.
+    #[serde(default)]
+    pub stiffness: Option<f64>,
 }
 
 fn default_cfl() -> f64 {
