@@ -70,7 +70,19 @@ where
         .filter(|c| c.is_some())
         .count();
     if contact > 0 {
-        lines.push(format!("deformable bodies in contact: {contact}"));
+        lines.push(format!(
+            "deformable bodies in contact: {contact} (surface intersections at the start: {})",
+            model.surface_intersections(&built.state)
+        ));
+    }
+    if let Some(c) = &model.soft_contact {
+        let stiffness = c
+            .stiffness
+            .map_or("adaptive".to_string(), |k| format!("{k}"));
+        lines.push(format!(
+            "barrier contact between deformable surfaces: dhat {:.3e} m, stiffness {stiffness}",
+            c.dhat
+        ));
     }
     let (integrator, cfl) = match built.integrator {
         IntegratorChoice::Explicit { cfl, max_dt } if max_dt.is_finite() => {

@@ -65,6 +65,17 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             col("steps"),
         );
         assert_eq!(rows.len(), FRAMES + 1, "{name}");
+        // Barrier contact keeps every surface apart at every frame.
+        let barrier = json["settings"]["integrator"]["implicit"]
+            .get("soft_contact")
+            .is_some();
+        if barrier {
+            let crossings = col("intersections");
+            assert!(
+                rows.iter().all(|r| r[crossings] == 0.0),
+                "{name}: surfaces intersect"
+            );
+        }
         let total = |r: &Vec<f64>| r[ke] + r[ee] + r[ge];
         // Energy scale of the run: the largest energy change or level seen.
         let scale = rows

@@ -91,10 +91,14 @@ where
             DeformableIntegrator::Explicit(_) => ForceForm::Current,
             DeformableIntegrator::Implicit(_) => ForceForm::FrozenViscous,
         };
+        let mut contact = ContactSolver::new(model);
+        if matches!(integrator, DeformableIntegrator::Implicit(_)) && model.soft_contact.is_some() {
+            contact.leave_half_spaces_to_barrier();
+        }
         Self {
             integrator,
             loads: ForceAccumulator::new(model.rigid_bodies.len()),
-            contact: ContactSolver::new(model),
+            contact,
             attachments: AttachmentCoupling::new(model, form),
             rigid_models: model.rigid_bodies.iter().map(|b| b.model).collect(),
             jointed: (0..model.rigid_bodies.len())

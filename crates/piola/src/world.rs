@@ -347,6 +347,21 @@ where
             rigid: self.rigid_bodies.iter().map(|b| b.initial).collect(),
         }
     }
+    /// Pairs of surface faces of the deformable bodies with a contact
+    /// material that intersect in `state` (away from shared corners): the
+    /// independent check of contact (`crate::ipc::intersection`).
+    pub fn surface_intersections(&self, state: &State<D>) -> usize {
+        let bodies = (0..self.deformables.len()).filter(|&i| self.deformable_contact[i].is_some());
+        let mesh = crate::ipc::CollisionMesh::new(bodies.map(|i| (i, &self.deformables[i])));
+        let positions: Vec<&[Vector<D>]> = state
+            .deformables
+            .iter()
+            .map(|s| s.positions.as_slice())
+            .collect();
+        let mut x = vec![Vector::<D>::zeros(); mesh.vertices.len()];
+        mesh.gather(&positions, &mut x);
+        crate::ipc::intersection::face_intersections(&mesh, &x, usize::MAX).len()
+    }
 
     /// Kinetic energy: `sum m v^2 / 2` over nodes plus the translational and
     /// rotational energy of the dynamic rigid bodies.

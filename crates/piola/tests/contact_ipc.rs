@@ -84,3 +84,117 @@ fn soft_cubes_meeting_head_on_keep_momentum_and_separate() {
         min_right - max_left
     );
 }
+
+#[test]
+fn soft_cube_rests_on_the_ground_at_the_linear_static_compression() {
+    let mut run = run("soft-cube-on-ground.json");
+    let dt = run.max_step();
+    let steps = (run.schedule.frame_end(run.schedule.frame_count()) / dt).round() as usize;
+    for _ in 0..steps {
+        run.step(dt).unwrap();
+        assert_eq!(intersections(&run), 0, "t = {}", run.state.time);
+        let lowest = run.state.deformables[0]
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::MAX, f64::min);
+        assert!(
+            lowest > 0.0,
+            "t = {}: a node at y = {lowest} is below the ground",
+            run.state.time
+        );
+    }
+    // Linear elasticity on frictionless ground: uniaxial stress
+    // sigma_yy = -rho g (L - y), so the cube shortens by rho g L^2 / (2 E).
+    let (rho, g, l, e) = (1000.0, 9.81, 0.1, 3e5);
+    let expected = rho * g * l * l / (2.0 * e);
+    let s = &run.state.deformables[0];
+    let y: Vec<f64> = s.positions.iter().map(|p| p.y).collect();
+    let (bottom, top) = (
+        y.iter().copied().fold(f64::MAX, f64::min),
+        y.iter().copied().fold(f64::MIN, f64::max),
+    );
+    // Face means: the top and bottom faces stay flat in uniaxial stress.
+    let mean = |near: f64| {
+        let face: Vec<f64> = y
+            .iter()
+            .copied()
+            .filter(|v| (v - near).abs() < 0.1 * l)
+            .collect();
+        face.iter().sum::<f64>() / face.len() as f64
+    };
+    let shortening = l - (mean(top) - mean(bottom));
+    let speed = s.velocities.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let dhat = run.model.soft_contact.unwrap().dhat;
+    eprintln!(
+        "shortening {shortening:.4e} m vs linear {expected:.4e} m ({:+.2}%), gap to the ground {bottom:.3e} m (dhat {dhat:.3e}), fastest node {speed:.2e} m/s",
+        100.0 * (shortening / expected - 1.0)
+    );
+    // At rest: every node slower than 0.1 mm/s.
+    assert!(speed < 1e-4, "still moving at {speed} m/s");
+    // Held off the ground by the barrier, within its reach.
+    assert!(bottom > 0.0 && bottom < dhat, "gap {bottom} (dhat {dhat})");
+    // The bottom strain is rho g L / E = 0.33%: Neo-Hookean departs from
+    // linear elasticity by that order; 1% allows it.
+    assert!(
+        (shortening / expected - 1.0).abs() < 0.01,
+        "shortening {shortening} vs {expected}"
+    );
+}
+
+/// The incline scene (gravity turned by 30 degrees against a level ground)
+/// with friction coefficient `mu` on both sides: the mean velocity of the
+/// cube along the slope at every step.
+fn slide(mu: f64) -> Vec<(f64, f64)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-incline.json");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("\"friction\": 0.5", &format!("\"friction\": {mu}"));
+    let mut run = Run::new(
+        SceneFile::parse(&text, &path)
+            .unwrap()
+            .build::<3>()
+            .unwrap(),
+    )
+    .unwrap();
+    let mass: f64 = run.model.deformables[0].mass.iter().sum();
+    let dt = run.max_step();
+    let steps = (run.schedule.frame_end(run.schedule.frame_count()) / dt).round() as usize;
+    let mut history = Vec::new();
+    for _ in 0..steps {
+        run.step(dt).unwrap();
+        assert_eq!(intersections(&run), 0, "mu {mu}, t = {}", run.state.time);
+        history.push((run.state.time, momentum(&run, 0).x / mass));
+    }
+    history
+}
+
+#[test]
+fn soft_cube_on_an_incline_sticks_above_tan_theta_and_slides_below() {
+    let theta = 30f64.to_radians();
+    // mu = 0.6 > tan 30 = 0.577: static friction holds; what moves is the
+    // creep of IPC's smoothed friction, below its speed eps_v = 1e-3 m/s.
+    let stick = slide(0.6);
+    let creep = stick.last().unwrap().1;
+    // mu = 0.5: slides at g (sin - mu cos) = 0.657 m/s^2, measured as the
+    // least-squares slope of the velocity over the second half second.
+    let sliding = slide(0.5);
+    let window: Vec<&(f64, f64)> = sliding.iter().filter(|(t, _)| *t >= 0.5 - 1e-9).collect();
+    let n = window.len() as f64;
+    let (mt, mv) = (
+        window.iter().map(|p| p.0).sum::<f64>() / n,
+        window.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let slope = window.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>()
+        / window.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    let expected = 9.81 * (theta.sin() - 0.5 * theta.cos());
+    eprintln!(
+        "mu 0.6: speed {creep:.3e} m/s after 1 s; mu 0.5: acceleration {slope:.4} m/s^2 vs {expected:.4} ({:+.2}%)",
+        100.0 * (slope / expected - 1.0)
+    );
+    assert!(creep.abs() < 1e-3, "mu 0.6 does not stick: {creep} m/s");
+    assert!(
+        (slope / expected - 1.0).abs() < 0.02,
+        "acceleration {slope} vs {expected}"
+    );
+}

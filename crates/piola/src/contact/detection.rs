@@ -197,6 +197,8 @@ where
             let Some(half_space) = &model.rigid_bodies[u as usize].collider else {
                 continue;
             };
+            let barrier =
+                self.half_spaces_in_barrier && model.rigid_bodies[u as usize].model.is_static();
             let (position_u, rotation_u) = (bodies[u as usize].position, rotations[u as usize]);
             for &o in owner.iter().filter(|&&o| o < face_base) {
                 let excluded = if o >= rigid_count {
@@ -204,7 +206,8 @@ where
                 } else {
                     joined(o, u)
                 };
-                if !movable(o) || excluded {
+                // Deformable nodes meet a static half-space in the barrier.
+                if !movable(o) || excluded || (barrier && o >= rigid_count) {
                     continue;
                 }
                 // Every sample of `o` lies within its bounding radius of its

@@ -130,12 +130,21 @@ where
     planes: Vec<Vec<ContactPlane<D>>>,
     plane_contacts: Vec<Vec<u32>>,
     max_penetration: f64,
+    /// The static half-spaces meet the deformable nodes through the barrier
+    /// of the implicit solve (`integrator/contact_term.rs`), not here.
+    pub(super) half_spaces_in_barrier: bool,
 }
 
 impl<const D: usize> ContactSolver<D>
 where
     Dim<D>: Spatial<D>,
 {
+    /// Leaves the contacts of deformable nodes with static half-spaces to
+    /// the barrier contact of the implicit solve.
+    pub fn leave_half_spaces_to_barrier(&mut self) {
+        self.half_spaces_in_barrier = true;
+    }
+
     pub fn new(model: &Model<D>) -> Self {
         let surface_nodes: Vec<Vec<u32>> = model
             .deformables
@@ -205,6 +214,7 @@ where
             planes: vec![Vec::new(); model.deformables.len()],
             plane_contacts: vec![Vec::new(); model.deformables.len()],
             max_penetration: 0.0,
+            half_spaces_in_barrier: false,
         }
     }
 

@@ -37,8 +37,11 @@ pub trait SurfaceSpatial<const D: usize>: Spatial<D> {
     }
 }
 
+/// `(b - a) x (c - a)` with the exact sign (Shewchuk's adaptive predicate):
+/// nearly collinear points are not misjudged by rounding.
 fn orient2(a: &Vector<2>, b: &Vector<2>, c: &Vector<2>) -> f64 {
-    (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)
+    let p = |v: &Vector<2>| robust::Coord { x: v.x, y: v.y };
+    robust::orient2d(p(a), p(b), p(c))
 }
 
 /// Whether closed segments `pq` and `rs` share a point (touching counts).
@@ -97,8 +100,16 @@ impl SurfaceSpatial<2> for Dim<2> {
     }
 }
 
+/// `((b - a) x (c - a)) . (d - a)` with the exact sign (Shewchuk's
+/// adaptive predicate, whose sign convention is the opposite): nearly
+/// coplanar faces are not misjudged by rounding.
 fn orient3(a: &Vector<3>, b: &Vector<3>, c: &Vector<3>, d: &Vector<3>) -> f64 {
-    (b - a).cross(&(c - a)).dot(&(d - a))
+    let p = |v: &Vector<3>| robust::Coord3D {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    };
+    -robust::orient3d(p(a), p(b), p(c), p(d))
 }
 
 /// Drops the coordinate along which `n` is largest: the projection onto
@@ -268,6 +279,33 @@ mod tests {
             Vector::<3>::new(-0.3, 0.5, 1.0),
         ];
         assert!(!Dim::<3>::faces_intersect(&t, &apart, &[(0, 0)]));
+    }
+
+    #[test]
+    fn nearly_coplanar_neighbours_do_not_intersect() {
+        // Two faces of one flat side of a compressed box (coordinates off
+        // the plane x = -0.05 by rounding only), sharing corner 0 of a and
+        // corner 1 of b: with floating-point orientations their noise made
+        // the pair intersect; the exact predicates see that it does not.
+        let a = [
+            Vector::<3>::new(-0.050000000000000024, 0.03227500000000004, -0.05),
+            Vector::<3>::new(-0.05000000000000006, 0.007275000000000035, -0.05),
+            Vector::<3>::new(-0.05000000000000003, 0.03227500000000004, -0.025),
+        ];
+        let b = [
+            Vector::<3>::new(
+                -0.04999999999999999,
+                0.05727500000000004,
+                -0.049999999999999996,
+            ),
+            a[0],
+            Vector::<3>::new(
+                -0.049999999999999996,
+                0.05727500000000004,
+                -0.024999999999999998,
+            ),
+        ];
+        assert!(!Dim::<3>::faces_intersect(&a, &b, &[(0, 1)]));
     }
 
     #[test]

@@ -4,8 +4,9 @@
 //! the line search (additive CCD), and the adaptive barrier stiffness.
 
 use crate::dim::{Dim, Matrix, Spatial, Vector};
-use crate::ipc::barrier::barrier_second_derivative;
-use crate::ipc::ccd::additive_ccd;
+use crate::ipc::barrier::{barrier, barrier_first_derivative, barrier_second_derivative};
+use crate::ipc::ccd::{additive_ccd, CONSERVATIVE_RESCALING};
+use crate::ipc::friction::tangential;
 use crate::ipc::potential::project_psd;
 use crate::ipc::{find_candidates, BarrierPotential, Candidate, CollisionMesh};
 
@@ -18,6 +19,42 @@ pub(crate) struct ContactTerm<'a, const D: usize> {
     pub dhat: f64,
     /// A fixed barrier stiffness, or `None` for the adaptive one.
     pub stiffness: Option<f64>,
+    /// Static half-spaces `{x : n.x <= offset}` as `(n, offset, mu)`, unit
+    /// `n`: obstacles every surface vertex is kept out of (the ground), with
+    /// the friction coefficient of their contact material.
+    pub obstacles: &'a [(Vector<D>, f64, f64)],
+    /// The friction coefficient of each body's contact material.
+    pub friction: &'a [f64],
+    /// The positions friction is lagged at (the step's start), concatenated.
+    pub lagged: &'a [Vector<D>],
+    /// The tangential displacement over which friction rises to its full
+    /// value: `eps_v dt` (IPC's smoothing).
+    pub friction_eps: f64,
+}
+
+/// Lagged friction of a surface vertex on a static half-space: the normal
+/// force times the friction coefficient at the lagged state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ObstacleFriction<const D: usize> {
+    vertex: usize,
+    /// Tangent projector `I - n n^T`.
+    projector: Matrix<D>,
+    mu_lambda: f64,
+    lagged: Vector<D>,
+}
+
+/// A surface vertex against a static half-space: its squared distance
+/// `s^2`, `s = n.x - offset`, and the barrier of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Obstacle<const D: usize> {
+    normal: Vector<D>,
+    offset: f64,
+}
+
+impl<const D: usize> Obstacle<D> {
+    fn gap(&self, x: &Vector<D>) -> f64 {
+        self.normal.dot(x) - self.offset
+    }
 }
 
 /// Scale of the smallest barrier stiffness relative to the node mass
@@ -44,6 +81,11 @@ pub(crate) struct ContactScratch<const D: usize> {
     min_distance: f64,
     /// The diagonal of the surface's bounding box at the start.
     size: f64,
+    /// The static half-spaces of the minimisation.
+    obstacles: Vec<Obstacle<D>>,
+    /// The lagged friction of the vertices touching them, and its smoothing.
+    friction: Vec<ObstacleFriction<D>>,
+    friction_eps: f64,
 }
 
 impl<const D: usize> ContactScratch<D>
@@ -67,6 +109,9 @@ where
             stiffness_max: 0.0,
             min_distance: f64::INFINITY,
             size: 0.0,
+            obstacles: Vec::new(),
+            friction: Vec::new(),
+            friction_eps: 0.0,
         }
     }
 
@@ -109,12 +154,22 @@ where
             let t = additive_ccd(c.kind, &c.points(&x0), &c.points(&x1), 0.0, bound);
             bound = bound.min(t);
         }
+        // A vertex moving towards a half-space along a line: its gap is
+        // linear in t, so it keeps (1 - s) of its gap up to an exact time.
+        for o in &self.obstacles {
+            for (p0, p1) in x0.iter().zip(x1.iter()) {
+                let (s0, s1) = (o.gap(p0), o.gap(p1));
+                if s1 < (1.0 - CONSERVATIVE_RESCALING) * s0 {
+                    bound = bound.min(CONSERVATIVE_RESCALING * s0 / (s0 - s1));
+                }
+            }
+        }
         self.x0 = x0;
         self.x1 = x1;
         bound
     }
 
-    /// The barrier energy at `x` over the current candidates.
+    /// The barrier energy at `x` over the current candidates and obstacles.
     pub fn energy(&mut self, x: &[Vector<D>]) -> f64 {
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
@@ -122,8 +177,49 @@ where
             let c = &self.candidates[k];
             self.barrier.pair_energy(c, &c.points(&x1))
         });
+        let dhat2 = self.barrier.dhat * self.barrier.dhat;
+        let mut obstacles = 0.0;
+        for o in &self.obstacles {
+            for p in &x1 {
+                let s = o.gap(p);
+                if s < self.barrier.dhat {
+                    obstacles += if s > 0.0 {
+                        barrier(s * s, dhat2)
+                    } else {
+                        f64::INFINITY
+                    };
+                }
+            }
+        }
+        let mut friction = 0.0;
+        self.for_each_friction(&x1, |_, value, _, _| friction += value);
         self.x1 = x1;
-        e
+        e + self.barrier.stiffness * obstacles + friction
+    }
+
+    /// Calls `f(vertex, obstacle, s, b'(s^2), b''(s^2))` (stiffness
+    /// included) for every vertex within `dhat` of an obstacle at `x1`.
+    fn for_each_obstacle_contact(
+        &self,
+        x1: &[Vector<D>],
+        mut f: impl FnMut(usize, &Obstacle<D>, f64, f64, f64),
+    ) {
+        let (dhat, k) = (self.barrier.dhat, self.barrier.stiffness);
+        for o in &self.obstacles {
+            for (v, p) in x1.iter().enumerate() {
+                let s = o.gap(p);
+                if s < dhat {
+                    let d = s * s;
+                    f(
+                        v,
+                        o,
+                        s,
+                        k * barrier_first_derivative(d, dhat * dhat),
+                        k * barrier_second_derivative(d, dhat * dhat),
+                    );
+                }
+            }
+        }
     }
 
     /// Adds the barrier gradient at `x` to `grad` (per global node);
@@ -144,6 +240,14 @@ where
                 }
             }
         }
+        let vertex_node = &self.vertex_node;
+        self.for_each_obstacle_contact(&x1, |v, o, s, b1, _| {
+            active += 1;
+            min_distance = min_distance.min(s * s);
+            // d(s^2)/dx = 2 s n.
+            grad[vertex_node[v]] += o.normal * (b1 * 2.0 * s);
+        });
+        self.for_each_friction(&x1, |v, _, g, _| grad[vertex_node[v]] += g);
         self.min_distance = min_distance;
         self.x1 = x1;
         active
@@ -170,6 +274,18 @@ where
                 }
             }
         }
+        let vertex_node = &self.vertex_node;
+        self.for_each_obstacle_contact(&x1, |v, o, s, b1, b2| {
+            // Hessian of b(s^2): (4 s^2 b'' + 2 b') n n^T, rank one: its
+            // projection to PSD clamps the coefficient at zero.
+            let c = (4.0 * s * s * b2 + 2.0 * b1).max(0.0);
+            block(
+                vertex_node[v],
+                vertex_node[v],
+                &(o.normal * o.normal.transpose() * c),
+            );
+        });
+        self.for_each_friction(&x1, |v, _, _, h| block(vertex_node[v], vertex_node[v], &h));
         self.x1 = x1;
     }
 
@@ -205,6 +321,12 @@ where
         mean_mass: f64,
         inertia: f64,
     ) -> bool {
+        self.obstacles = term
+            .obstacles
+            .iter()
+            .map(|&(normal, offset, _)| Obstacle { normal, offset })
+            .collect();
+        self.friction.clear();
         self.find_at(term, x);
         let mut lo = Vector::<D>::repeat(f64::INFINITY);
         let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
@@ -267,6 +389,51 @@ where
             return true;
         }
         false
+    }
+
+    /// Freezes the friction of the vertices within `dhat` of an obstacle
+    /// at the lagged positions: normal force `lambda = -kappa b'(s^2) 2 s`,
+    /// coefficient `sqrt(mu_body mu_obstacle)` (`ContactMaterial::combine`).
+    /// Returns the number of frictional contacts.
+    pub fn lag_friction(&mut self, term: &ContactTerm<'_, D>) -> usize {
+        let mesh = term.mesh;
+        self.friction.clear();
+        self.friction_eps = term.friction_eps;
+        let mut lagged = std::mem::take(&mut self.x1);
+        self.gather(term.lagged, &mut lagged);
+        let (dhat, kappa) = (self.barrier.dhat, self.barrier.stiffness);
+        for (o, &(_, _, mu_o)) in self.obstacles.iter().zip(term.obstacles) {
+            for (v, p) in lagged.iter().enumerate() {
+                let s = o.gap(p);
+                let mu = (term.friction[mesh.vertices[v].0 as usize] * mu_o).sqrt();
+                if s < dhat && s > 0.0 && mu > 0.0 {
+                    let lambda = -kappa * barrier_first_derivative(s * s, dhat * dhat) * 2.0 * s;
+                    self.friction.push(ObstacleFriction {
+                        vertex: v,
+                        projector: Matrix::<D>::identity() - o.normal * o.normal.transpose(),
+                        mu_lambda: mu * lambda,
+                        lagged: *p,
+                    });
+                }
+            }
+        }
+        self.x1 = lagged;
+        self.friction.len()
+    }
+
+    /// Calls `f(vertex, value, gradient, Hessian)` for the friction of
+    /// every lagged contact at the vertex positions `x1`.
+    fn for_each_friction(
+        &self,
+        x1: &[Vector<D>],
+        mut f: impl FnMut(usize, f64, Vector<D>, Matrix<D>),
+    ) {
+        for c in &self.friction {
+            let u = c.projector * (x1[c.vertex] - c.lagged);
+            let (value, gradient, hessian) =
+                tangential(&u, &c.projector, c.mu_lambda, self.friction_eps);
+            f(c.vertex, value, gradient, hessian);
+        }
     }
 
     pub fn min_distance(&self) -> f64 {

@@ -12,10 +12,13 @@
 use super::contact_term::ContactTerm;
 use super::explicit::apply_constraints;
 use super::newton::{ContactPlane, NewtonReport, NewtonSettings, NewtonSolver, Potential};
+use crate::contact::ColliderGeometry;
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
+use crate::geometry::Shape;
 use crate::ipc::CollisionMesh;
+use crate::rigid::RigidSpace;
 use crate::world::{Model, State};
 
 /// Implicit integrator with one Newton solver per group of bodies
@@ -46,6 +49,10 @@ where
     /// The positions the step starts from (prescribed axes at their new
     /// values), concatenated: where the collision-free path begins.
     start: Vec<Vector<D>>,
+    /// With barrier contact: the static half-spaces `(n, offset, mu)` in
+    /// world space, and the friction coefficient of each body.
+    obstacles: Vec<(Vector<D>, f64, f64)>,
+    friction: Vec<f64>,
 }
 
 struct StepScratch<const D: usize> {
@@ -80,7 +87,17 @@ where
                     bodies.iter().map(|&i| &model.deformables[i]).collect();
                 let mesh = contact.then(|| CollisionMesh::new(models.iter().copied().enumerate()));
                 let nodes: usize = models.iter().map(|b| b.node_count()).sum();
+                let obstacles = if contact {
+                    barrier_obstacles(model)
+                } else {
+                    Vec::new()
+                };
                 Ok(Group {
+                    obstacles,
+                    friction: bodies
+                        .iter()
+                        .map(|&i| model.deformable_contact[i].map_or(0.0, |m| m.friction))
+                        .collect(),
                     solver: NewtonSolver::new(&models, mesh.as_ref())?,
                     bodies,
                     mesh,
@@ -185,6 +202,36 @@ where
     }
 }
 
+/// The static half-space colliders of the model in world space, as
+/// `(n, offset, mu)` with the solid `n.x <= offset` and the friction of the
+/// collider's contact material: the obstacles of barrier contact
+/// (`ContactSolver` leaves their contacts with the bodies in barrier
+/// contact to it).
+pub(crate) fn barrier_obstacles<const D: usize>(model: &Model<D>) -> Vec<(Vector<D>, f64, f64)>
+where
+    Dim<D>: Spatial<D>,
+{
+    model
+        .rigid_bodies
+        .iter()
+        .filter(|b| b.model.is_static())
+        .filter_map(|b| {
+            let collider = b.collider.as_ref()?;
+            match &collider.geometry {
+                ColliderGeometry::Primitive(Shape::HalfSpace { normal, offset }) => {
+                    let n = Dim::<D>::rotation_matrix(&b.initial.orientation) * normal;
+                    Some((
+                        n,
+                        offset + n.dot(&b.initial.position),
+                        collider.material.friction,
+                    ))
+                }
+                _ => None,
+            }
+        })
+        .collect()
+}
+
 /// Prepares body `i` for the step: activation at `t1`, `x_n`, `x_hat`,
 /// external forces and the frozen `F_n`; leaves its positions at `x_n`.
 fn prepare_body<const D: usize>(
@@ -251,26 +298,24 @@ where
         apply_constraints(&model.deformables[i], s, t0, dt);
         group.x[range].copy_from_slice(&s.positions);
     }
-    let contact = match (&group.mesh, &model.soft_contact) {
-        (Some(mesh), Some(settings)) => Some(ContactTerm {
+    if let (Some(mesh), Some(settings)) = (&group.mesh, &model.soft_contact) {
+        let term = ContactTerm {
             mesh,
             dhat: settings.dhat,
             stiffness: settings.stiffness,
-        }),
-        _ => None,
-    };
-    if let Some(term) = &contact {
+            obstacles: &group.obstacles,
+            friction: &group.friction,
+            lagged: &[],
+            friction_eps: 0.0,
+        };
         // The prescribed motion alone must not make surfaces cross; the
         // initial guess is pulled back along the way from the start until
         // no pair crosses.
-        let mut path = std::mem::take(&mut group.x);
+        let (path, start) = (&mut group.x, &mut group.start);
         for (b, &i) in group.bodies.iter().enumerate() {
             path[group.solver.nodes_of(b)].copy_from_slice(&scratch[i].x_n);
         }
-        let mut start = std::mem::take(&mut group.start);
-        let kept = group
-            .solver
-            .limit_to_collision_free(term, &path, &mut start);
+        let kept = group.solver.limit_to_collision_free(&term, path, start);
         if kept < 1.0 {
             return Err(PiolaError::InvalidInput(format!(
                 "at t = {t0}: the prescribed motion of the bodies in barrier contact would make their surfaces cross within one step of {dt} s (only {kept:.3} of it is free of contact); use a smaller dt or slower scripted motion"
@@ -280,12 +325,20 @@ where
         for (b, &i) in group.bodies.iter().enumerate() {
             path[group.solver.nodes_of(b)].copy_from_slice(&state.deformables[i].positions);
         }
-        group
-            .solver
-            .limit_to_collision_free(term, &start, &mut path);
-        group.x = path;
-        group.start = start;
+        group.solver.limit_to_collision_free(&term, start, path);
     }
+    let contact = match (&group.mesh, &model.soft_contact) {
+        (Some(mesh), Some(settings)) => Some(ContactTerm {
+            mesh,
+            dhat: settings.dhat,
+            stiffness: settings.stiffness,
+            obstacles: &group.obstacles,
+            friction: &group.friction,
+            lagged: &group.start,
+            friction_eps: settings.friction_velocity * dt,
+        }),
+        _ => None,
+    };
     let potentials: Vec<Potential<'_, D>> = group
         .bodies
         .iter()

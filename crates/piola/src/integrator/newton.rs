@@ -848,6 +848,21 @@ impl LinearSystem {
                 *g += b * kappa;
             }
         }
+        let mut active = active;
+        if let (Some(term), Some(scratch)) = (term, contact.as_mut()) {
+            // Friction is frozen at the step's start with the stiffness just
+            // chosen; the gradient then includes it.
+            if scratch.lag_friction(term) > 0 {
+                active = Self::gradient(
+                    potentials,
+                    &mut contact,
+                    x,
+                    &mut buffers.scratch,
+                    &mut buffers.forces,
+                    &mut buffers.grad,
+                );
+            }
+        }
         let Buffers {
             scratch,
             forces,

@@ -18,7 +18,7 @@ use crate::world::{Model, State};
 
 /// Columns of `stats.csv`. Times are written in Rust's shortest
 /// round-trip form, so they read back exactly.
-pub const STATS_HEADER: &str = "time,kinetic_energy,elastic_energy,gravitational_energy,momentum_x,momentum_y,momentum_z,angular_momentum_x,angular_momentum_y,angular_momentum_z,max_penetration,steps";
+pub const STATS_HEADER: &str = "time,kinetic_energy,elastic_energy,gravitational_energy,momentum_x,momentum_y,momentum_z,angular_momentum_x,angular_momentum_y,angular_momentum_z,max_penetration,intersections,steps";
 
 /// Columns of `rigid.csv`, one row per frame and rigid body: the centre of
 /// mass, the orientation as a unit quaternion (2D: the rotation about z),
@@ -229,7 +229,7 @@ impl FrameSeries {
         };
         writeln!(
             self.stats,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{steps}",
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{steps}",
             state.time,
             model.kinetic_energy(state),
             model.elastic_energy(state),
@@ -240,7 +240,8 @@ impl FrameSeries {
             l3[0],
             l3[1],
             l3[2],
-            max_penetration
+            max_penetration,
+            model.surface_intersections(state)
         )?;
         for (r, (body, s)) in model.rigid_bodies.iter().zip(&state.rigid).enumerate() {
             let x = pad3(&s.position);

@@ -7,6 +7,7 @@ pub mod candidates;
 pub mod ccd;
 pub mod collision_mesh;
 pub mod distance;
+pub mod friction;
 pub mod intersection;
 pub mod local;
 pub mod potential;
@@ -28,18 +29,29 @@ pub struct SoftContact {
     /// A fixed barrier stiffness; `None` chooses it adaptively each step
     /// (Li et al. 2020, section 4.3).
     pub stiffness: Option<f64>,
+    /// Friction's smoothing speed `eps_v` (m/s): tangential motion slower
+    /// than this is static friction's creep, faster slides (section 5).
+    pub friction_velocity: f64,
 }
 
 impl SoftContact {
     /// The default reach: this fraction of the diagonal of the bounding
     /// box of the contacting bodies (IPC's default).
     pub const DHAT_FRACTION: f64 = 1e-3;
+    /// The default friction smoothing speed (m/s), IPC's.
+    pub const FRICTION_VELOCITY: f64 = 1e-3;
 
     pub fn validate(&self) -> Result<()> {
         if !(self.dhat.is_finite() && self.dhat > 0.0) {
             return Err(PiolaError::InvalidInput(format!(
                 "soft contact: dhat {} must be a positive finite distance",
                 self.dhat
+            )));
+        }
+        if !(self.friction_velocity.is_finite() && self.friction_velocity > 0.0) {
+            return Err(PiolaError::InvalidInput(format!(
+                "soft contact: friction_velocity {} must be a positive finite speed",
+                self.friction_velocity
             )));
         }
         if let Some(k) = self.stiffness {

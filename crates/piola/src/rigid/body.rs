@@ -107,6 +107,10 @@ where
         }
     }
 
+    pub fn is_static(&self) -> bool {
+        matches!(self.kind, BodyKind::Static)
+    }
+
     pub fn is_dynamic(&self) -> bool {
         matches!(self.kind, BodyKind::Dynamic)
     }

@@ -334,6 +334,9 @@ where
     let settings = SoftContact {
         dhat,
         stiffness: spec.stiffness,
+        friction_velocity: spec
+            .friction_velocity
+            .unwrap_or(SoftContact::FRICTION_VELOCITY),
     };
     settings
         .validate()
@@ -375,6 +378,19 @@ where
                 name(b)
             ),
         ));
+    }
+    for (n, offset, _) in crate::integrator::implicit::barrier_obstacles(model) {
+        if let Some(v) = x.iter().position(|p| n.dot(p) <= offset) {
+            let (body, node) = mesh.vertices[v];
+            return Err(at(
+                format!("bodies[{body}]"),
+                format!(
+                    "node {node} of body '{}' starts inside a static half-space (normal {:?}); barrier contact needs bodies strictly outside it",
+                    model.deformables[body as usize].name,
+                    n.as_slice()
+                ),
+            ));
+        }
     }
     Ok(())
 }

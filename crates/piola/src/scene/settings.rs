@@ -76,6 +76,10 @@ pub struct SoftContactSpec {
     /// A fixed barrier stiffness; chosen adaptively each step when left out.
     #[serde(default)]
     pub stiffness: Option<f64>,
+    /// Friction's smoothing speed `eps_v` in m/s: below it a contact sticks
+    /// (creeps), above it slides with the full Coulomb force (default 1e-3).
+    #[serde(default)]
+    pub friction_velocity: Option<f64>,
 }
 
 fn default_cfl() -> f64 {
