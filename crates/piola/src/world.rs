@@ -351,6 +351,16 @@ where
     /// material that intersect in `state` (away from shared corners): the
     /// independent check of contact (`crate::ipc::intersection`).
     pub fn surface_intersections(&self, state: &State<D>) -> usize {
+        let (mesh, x) = self.contact_surface(state);
+        crate::ipc::intersection::face_intersections(&mesh, &x, usize::MAX).len()
+    }
+
+    /// The surfaces of the deformable bodies with a contact material (vertex
+    /// `(b, n)`: node n of `deformables[b]`) and their vertex positions in `state`.
+    pub fn contact_surface(
+        &self,
+        state: &State<D>,
+    ) -> (crate::ipc::CollisionMesh<D>, Vec<Vector<D>>) {
         let bodies = (0..self.deformables.len()).filter(|&i| self.deformable_contact[i].is_some());
         let mesh = crate::ipc::CollisionMesh::new(bodies.map(|i| (i, &self.deformables[i])));
         let positions: Vec<&[Vector<D>]> = state
@@ -360,7 +370,7 @@ where
             .collect();
         let mut x = vec![Vector::<D>::zeros(); mesh.vertices.len()];
         mesh.gather(&positions, &mut x);
-        crate::ipc::intersection::face_intersections(&mesh, &x, usize::MAX).len()
+        (mesh, x)
     }
 
     /// Kinetic energy: `sum m v^2 / 2` over nodes plus the translational and

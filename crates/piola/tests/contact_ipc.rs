@@ -6,8 +6,6 @@
 
 use std::path::Path;
 
-use piola::ipc::intersection::face_intersections;
-use piola::ipc::CollisionMesh;
 use piola::scene::{Run, SceneFile};
 use piola::Vector;
 
@@ -20,19 +18,7 @@ fn run(name: &str) -> Run<3> {
 
 /// The intersecting face pairs of the bodies with a contact material.
 fn intersections(run: &Run<3>) -> usize {
-    let bodies: Vec<usize> = (0..run.model.deformables.len())
-        .filter(|&i| run.model.deformable_contact[i].is_some())
-        .collect();
-    let mesh = CollisionMesh::new(bodies.iter().map(|&i| (i, &run.model.deformables[i])));
-    let positions: Vec<&[Vector<3>]> = run
-        .state
-        .deformables
-        .iter()
-        .map(|s| s.positions.as_slice())
-        .collect();
-    let mut x = vec![Vector::<3>::zeros(); mesh.vertices.len()];
-    mesh.gather(&positions, &mut x);
-    face_intersections(&mesh, &x, usize::MAX).len()
+    run.model.surface_intersections(&run.state)
 }
 
 fn momentum(run: &Run<3>, body: usize) -> Vector<3> {

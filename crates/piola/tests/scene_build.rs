@@ -762,3 +762,42 @@ fn explicit_deformables_bound_the_step_of_rigid_bodies_without_dt() {
     assert_eq!(run.max_step(), stable);
     assert!(stable.is_finite() && stable > 0.0);
 }
+
+#[test]
+fn barrier_contact_refuses_what_it_cannot_keep_apart() {
+    let cube = |name: &str, x: f64, contact: &str| {
+        format!(
+            r#"{{ "name": "{name}", "material": "gel",
+                 "mesh": {{ "box": {{ "size": [0.1, 0.1, 0.1], "cells": [1, 1, 1] }} }},
+                 "transform": {{ "translation": [{x}, 0, 0] }}, "contact": {contact} }}"#
+        )
+    };
+    let error = |text: String| parse(&text).build::<3>().unwrap_err().to_string();
+    // Two cubes 0.1 m apart, as the other cases start from.
+    let apart = scene_3d(&[cube("a", 0.0, "{}"), cube("b", 0.2, "{}")].join(", "));
+    // Two overlapping cubes: named by body and element.
+    let e = error(scene_3d(
+        &[cube("a", 0.0, "{}"), cube("b", 0.05, "{}")].join(", "),
+    ));
+    let named = e.contains("body 'a'") && e.contains("body 'b'") && e.contains("element");
+    assert!(named, "{e}");
+    // Restitution has no meaning for the barrier.
+    let bouncy = apart.replacen(
+        r#""contact": {}"#,
+        r#""contact": { "restitution": 0.5 }"#,
+        1,
+    );
+    assert!(error(bouncy).contains("restitution 0.5"));
+    // The explicit integrator cannot keep two soft bodies apart.
+    let explicit = apart.replace(r#""implicit": {}"#, r#""explicit": {}"#);
+    assert!(error(explicit).contains("use the implicit integrator"));
+    // dhat must be a positive distance.
+    let no_reach = r#""implicit": { "soft_contact": { "dhat": 0 } }"#;
+    let bad_dhat = apart.replace(r#""implicit": {}"#, no_reach);
+    assert!(error(bad_dhat).contains("dhat 0 must be a positive"));
+    // Separated cubes build, with the default dhat (1e-3 of the 0.3 m x
+    // 0.1 m x 0.1 m box's diagonal).
+    let built = parse(&apart).build::<3>().unwrap();
+    let dhat = built.model.soft_contact.unwrap().dhat;
+    assert!((dhat - 1e-3 * 0.11f64.sqrt()).abs() < 1e-15, "{dhat}");
+}

@@ -13,7 +13,7 @@ use crate::contact::ContactMaterial;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::integrator::{explicit::prescribe_positions, stable_time_step, NewtonSettings};
 use crate::ipc::intersection::face_intersections;
-use crate::ipc::{CollisionMesh, SoftContact};
+use crate::ipc::SoftContact;
 use crate::world::{Model, State};
 
 /// The integrator a scene asks for, validated.
@@ -280,7 +280,7 @@ impl SceneFile {
             prescribe_positions(body, s, 0.0);
         }
         if model.soft_contact.is_some() {
-            check_separated(&model, &state, &contact_bodies)?;
+            check_separated(&model, &state)?;
         }
         Ok(BuiltScene {
             model,
@@ -346,22 +346,11 @@ where
 
 /// Refuses a start where two surfaces in barrier contact intersect, naming
 /// the two bodies and an element of each.
-fn check_separated<const D: usize>(
-    model: &Model<D>,
-    state: &State<D>,
-    bodies: &[usize],
-) -> LocatedResult<()>
+fn check_separated<const D: usize>(model: &Model<D>, state: &State<D>) -> LocatedResult<()>
 where
     Dim<D>: Spatial<D>,
 {
-    let mesh = CollisionMesh::new(bodies.iter().map(|&i| (i, &model.deformables[i])));
-    let positions: Vec<&[Vector<D>]> = state
-        .deformables
-        .iter()
-        .map(|s| s.positions.as_slice())
-        .collect();
-    let mut x = vec![Vector::<D>::zeros(); mesh.vertices.len()];
-    mesh.gather(&positions, &mut x);
+    let (mesh, x) = model.contact_surface(state);
     if let Some(&(a, b)) = face_intersections(&mesh, &x, 1).first() {
         let name = |f: usize| {
             let body = mesh.face_body[f] as usize;
