@@ -184,3 +184,66 @@ fn soft_cube_on_an_incline_sticks_above_tan_theta_and_slides_below() {
         "acceleration {slope} vs {expected}"
     );
 }
+
+#[test]
+fn soft_squares_meeting_head_on_in_2d_keep_momentum_and_separate() {
+    // The 2D path (point-edge pairs, segment faces) of the head-on scene:
+    // two 0.1 m plane-strain squares at 4 m/s closing speed, no gravity.
+    let square = |name: &str, x: f64, y: f64, v: f64| {
+        format!(
+            r#"{{ "name": "{name}", "material": "rubber",
+                 "mesh": {{ "rectangle": {{ "size": [0.1, 0.1], "cells": [5, 5] }} }},
+                 "transform": {{ "translation": [{x}, {y}] }}, "velocity": [{v}, 0],
+                 "contact": {{ "friction": 0.0 }} }}"#
+        )
+    };
+    let text = format!(
+        r#"{{ "settings": {{ "dimension": 2, "duration": 0.15, "frame_rate": 200, "dt": 0.0025,
+              "gravity": [0, 0],
+              "integrator": {{ "implicit": {{ "tolerance": 1e-10, "max_iterations": 100 }} }} }},
+            "materials": {{ "rubber": {{ "density": 1000, "plane_mode": "plane_strain",
+              "model": {{ "stable_neo_hookean": {{ "youngs_modulus": 1e5, "poisson_ratio": 0.4 }} }} }} }},
+            "bodies": [ {}, {} ] }}"#,
+        square("left", -0.125, -0.05, 2.0),
+        square("right", 0.025, -0.03, -2.0)
+    );
+    let scene = SceneFile::parse(&text, Path::new("head-on-2d.json")).unwrap();
+    let mut run = Run::new(scene.build::<2>().unwrap()).unwrap();
+    let momentum = |run: &Run<2>, b: usize| -> piola::Vector<2> {
+        let (m, s) = (&run.model.deformables[b].mass, &run.state.deformables[b]);
+        s.velocities.iter().zip(m).map(|(v, m)| v * *m).sum()
+    };
+    let scale = momentum(&run, 0).norm();
+    let mut worst = 0.0f64;
+    let dt = run.max_step();
+    for _ in 0..60 {
+        run.step(dt).unwrap();
+        assert_eq!(
+            run.model.surface_intersections(&run.state),
+            0,
+            "t = {}",
+            run.state.time
+        );
+        worst = worst.max((momentum(&run, 0) + momentum(&run, 1)).norm() / scale);
+    }
+    let max_left = run.state.deformables[0]
+        .positions
+        .iter()
+        .map(|p| p.x)
+        .fold(f64::MIN, f64::max);
+    let min_right = run.state.deformables[1]
+        .positions
+        .iter()
+        .map(|p| p.x)
+        .fold(f64::MAX, f64::min);
+    eprintln!(
+        "2D: momentum error {worst:.2e}, final gap {:.4} m",
+        min_right - max_left
+    );
+    // As in 3D: the Newton residual (tolerance 1e-10) bounds the drift.
+    assert!(worst <= 1e-9, "total momentum drifted to {worst:.2e}");
+    assert!(
+        momentum(&run, 0).x < 0.0 && min_right - max_left > 0.0,
+        "they did not bounce apart"
+    );
+}
