@@ -8,6 +8,7 @@ use std::path::Path;
 
 use piola::scene::{Run, SceneFile};
 use piola::Vector;
+use serde_json::{json, Value};
 
 fn run(name: &str) -> Run<3> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -71,6 +72,29 @@ fn soft_cubes_meeting_head_on_keep_momentum_and_separate() {
     );
 }
 
+/// The mean heights of the bottom and top faces of a cube of side `l`
+/// (the nodes within `l / 10` of its lowest and highest): in uniaxial
+/// stress the faces stay flat.
+fn bottom_and_top(run: &Run<3>, body: usize, l: f64) -> (f64, f64) {
+    let y: Vec<f64> = run.state.deformables[body]
+        .positions
+        .iter()
+        .map(|p| p.y)
+        .collect();
+    let mean = |near: f64| {
+        let face: Vec<f64> = y
+            .iter()
+            .copied()
+            .filter(|v| (v - near).abs() < 0.1 * l)
+            .collect();
+        face.iter().sum::<f64>() / face.len() as f64
+    };
+    (
+        mean(y.iter().copied().fold(f64::MAX, f64::min)),
+        mean(y.iter().copied().fold(f64::MIN, f64::max)),
+    )
+}
+
 #[test]
 fn soft_cube_rests_on_the_ground_at_the_linear_static_compression() {
     let mut run = run("soft-cube-on-ground.json");
@@ -95,21 +119,8 @@ fn soft_cube_rests_on_the_ground_at_the_linear_static_compression() {
     let (rho, g, l, e) = (1000.0, 9.81, 0.1, 3e5);
     let expected = rho * g * l * l / (2.0 * e);
     let s = &run.state.deformables[0];
-    let y: Vec<f64> = s.positions.iter().map(|p| p.y).collect();
-    let (bottom, top) = (
-        y.iter().copied().fold(f64::MAX, f64::min),
-        y.iter().copied().fold(f64::MIN, f64::max),
-    );
-    // Face means: the top and bottom faces stay flat in uniaxial stress.
-    let mean = |near: f64| {
-        let face: Vec<f64> = y
-            .iter()
-            .copied()
-            .filter(|v| (v - near).abs() < 0.1 * l)
-            .collect();
-        face.iter().sum::<f64>() / face.len() as f64
-    };
-    let shortening = l - (mean(top) - mean(bottom));
+    let (bottom, top) = bottom_and_top(&run, 0, l);
+    let shortening = l - (top - bottom);
     let speed = s.velocities.iter().map(|v| v.norm()).fold(0.0, f64::max);
     let dhat = run.model.soft_contact.unwrap().dhat;
     eprintln!(
@@ -128,16 +139,79 @@ fn soft_cube_rests_on_the_ground_at_the_linear_static_compression() {
     );
 }
 
+#[test]
+fn four_soft_cubes_stack_at_the_linear_static_compression() {
+    let mut run = run("soft-cube-stack.json");
+    let dt = run.max_step();
+    assert!((dt - 1.0 / 60.0).abs() < 1e-12);
+    let steps = (run.schedule.frame_end(run.schedule.frame_count()) / dt).round() as usize;
+    for _ in 0..steps {
+        run.step(dt).unwrap();
+        assert_eq!(intersections(&run), 0, "t = {}", run.state.time);
+    }
+    // Linear elasticity, uniaxial stress: cube k from the top (k = 1..4)
+    // carries k - 1 cubes and its own weight, and shortens by
+    // rho g L^2 / E (k - 1/2); the four together by 8 rho g L^2 / E.
+    let (rho, g, l, e) = (1000.0, 9.81, 0.1, 3e5);
+    let unit = rho * g * l * l / e;
+    let dhat = run.model.soft_contact.unwrap().dhat;
+    let (mut total, mut below) = (0.0, 0.0);
+    let mut height = 0.0;
+    for b in 0..4 {
+        let (bottom, top) = bottom_and_top(&run, b, l);
+        let shortening = l - (top - bottom);
+        let expected = unit * (4 - b) as f64 - 0.5 * unit;
+        let gap = bottom - below;
+        eprintln!(
+            "cube {}: shortening {shortening:.4e} m vs linear {expected:.4e} m ({:+.2}%), gap below {gap:.3e} m",
+            b + 1,
+            100.0 * (shortening / expected - 1.0)
+        );
+        // Each cube rests on the one below (or the ground) within the barrier's reach.
+        assert!(
+            gap > 0.0 && gap < dhat,
+            "cube {}: gap {gap} (dhat {dhat})",
+            b + 1
+        );
+        total += shortening;
+        below = top;
+        height = top;
+    }
+    let expected = 8.0 * unit;
+    let speed = run
+        .state
+        .deformables
+        .iter()
+        .flat_map(|s| s.velocities.iter())
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "stack: height {height:.5} m, compression {total:.4e} m vs linear {expected:.4e} m ({:+.2}%), fastest node {speed:.2e} m/s",
+        100.0 * (total / expected - 1.0)
+    );
+    // At rest: every node slower than 0.1 mm/s.
+    assert!(speed < 1e-4, "still moving at {speed} m/s");
+    // The height itself is within 1% of 4 L minus the linear compression
+    // (the gaps are below dhat); the compression alone, the stricter test,
+    // within the 1% by which Neo-Hookean departs from linear at the bottom
+    // cube's strain of 0.6%.
+    assert!((height / (4.0 * l - expected) - 1.0).abs() < 0.01);
+    assert!(
+        (total / expected - 1.0).abs() < 0.01,
+        "compression {total} vs {expected}"
+    );
+}
+
 /// The incline scene (gravity turned by 30 degrees against a level ground)
 /// with friction coefficient `mu` on both sides: the mean velocity of the
 /// cube along the slope at every step.
 fn slide(mu: f64) -> Vec<(f64, f64)> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-incline.json");
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("\"friction\": 0.5", &format!("\"friction\": {mu}"));
+    let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    scene["contact_materials"]["incline"]["friction"] = json!(mu);
+    scene["bodies"][0]["contact"]["friction"] = json!(mu);
     let mut run = Run::new(
-        SceneFile::parse(&text, &path)
+        SceneFile::parse(&scene.to_string(), &path)
             .unwrap()
             .build::<3>()
             .unwrap(),

@@ -6,6 +6,7 @@
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::ipc::barrier::{barrier, barrier_first_derivative, barrier_second_derivative};
 use crate::ipc::ccd::{additive_ccd, CONSERVATIVE_RESCALING};
+use crate::ipc::distance::{closest_vector_weights, distance_squared};
 use crate::ipc::friction::tangential;
 use crate::ipc::potential::project_psd;
 use crate::ipc::{find_candidates, BarrierPotential, Candidate, CollisionMesh};
@@ -32,14 +33,20 @@ pub(crate) struct ContactTerm<'a, const D: usize> {
     pub friction_eps: f64,
 }
 
-/// Lagged friction of a surface vertex on a static half-space: the normal
-/// force times the friction coefficient at the lagged state.
+/// Lagged friction of a contact (a surface pair, or a vertex on a static
+/// half-space): the pair's relative displacement `u = sum_a w_a x_a` (the
+/// closest-point weights at the lagged state), projected on the lagged
+/// tangent plane, resists sliding with `mu lambda f0(|P (u - u_lagged)|)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct ObstacleFriction<const D: usize> {
-    vertex: usize,
+struct FrictionContact<const D: usize> {
+    /// Collision-mesh vertices and their weights; `count` of them are used.
+    vertices: [u32; 4],
+    weights: [f64; 4],
+    count: usize,
     /// Tangent projector `I - n n^T`.
     projector: Matrix<D>,
     mu_lambda: f64,
+    /// `sum_a w_a x_a` at the lagged positions.
     lagged: Vector<D>,
 }
 
@@ -83,8 +90,9 @@ pub(crate) struct ContactScratch<const D: usize> {
     size: f64,
     /// The static half-spaces of the minimisation.
     obstacles: Vec<Obstacle<D>>,
-    /// The lagged friction of the vertices touching them, and its smoothing.
-    friction: Vec<ObstacleFriction<D>>,
+    /// The lagged friction of the pairs and of the vertices touching an
+    /// obstacle, and its smoothing.
+    friction: Vec<FrictionContact<D>>,
     friction_eps: f64,
 }
 
@@ -247,7 +255,11 @@ where
             // d(s^2)/dx = 2 s n.
             grad[vertex_node[v]] += o.normal * (b1 * 2.0 * s);
         });
-        self.for_each_friction(&x1, |v, _, g, _| grad[vertex_node[v]] += g);
+        self.for_each_friction(&x1, |c, _, g, _| {
+            for a in 0..c.count {
+                grad[vertex_node[c.vertices[a] as usize]] += g * c.weights[a];
+            }
+        });
         self.min_distance = min_distance;
         self.x1 = x1;
         active
@@ -285,7 +297,18 @@ where
                 &(o.normal * o.normal.transpose() * c),
             );
         });
-        self.for_each_friction(&x1, |v, _, _, h| block(vertex_node[v], vertex_node[v], &h));
+        // The friction Hessian of u, PSD, becomes w_a w_b H: PSD too.
+        self.for_each_friction(&x1, |c, _, _, h| {
+            for a in 0..c.count {
+                for b in 0..c.count {
+                    block(
+                        vertex_node[c.vertices[a] as usize],
+                        vertex_node[c.vertices[b] as usize],
+                        &(h * (c.weights[a] * c.weights[b])),
+                    );
+                }
+            }
+        });
         self.x1 = x1;
     }
 
@@ -303,6 +326,16 @@ where
                     for b in 0..n {
                         pair(nodes[a], nodes[b]);
                     }
+                }
+            }
+        }
+        for c in &self.friction {
+            for a in 0..c.count {
+                for b in 0..c.count {
+                    pair(
+                        self.vertex_node[c.vertices[a] as usize],
+                        self.vertex_node[c.vertices[b] as usize],
+                    );
                 }
             }
         }
@@ -391,10 +424,12 @@ where
         false
     }
 
-    /// Freezes the friction of the vertices within `dhat` of an obstacle
-    /// at the lagged positions: normal force `lambda = -kappa b'(s^2) 2 s`,
-    /// coefficient `sqrt(mu_body mu_obstacle)` (`ContactMaterial::combine`).
-    /// Returns the number of frictional contacts.
+    /// Freezes friction at the lagged positions for the pairs within `dhat`
+    /// there and the vertices within `dhat` of an obstacle: normal force
+    /// `lambda = -kappa m b'(d^2) 2 d` (m the edge–edge mollifier, which
+    /// takes the friction of nearly parallel edges away with their barrier),
+    /// coefficient `sqrt(mu_a mu_b)` of the two sides' contact materials
+    /// (`ContactMaterial::combine`). Returns the number of frictional contacts.
     pub fn lag_friction(&mut self, term: &ContactTerm<'_, D>) -> usize {
         let mesh = term.mesh;
         self.friction.clear();
@@ -402,16 +437,43 @@ where
         let mut lagged = std::mem::take(&mut self.x1);
         self.gather(term.lagged, &mut lagged);
         let (dhat, kappa) = (self.barrier.dhat, self.barrier.stiffness);
+        let dhat2 = dhat * dhat;
+        let normal_force = |d: f64| -kappa * barrier_first_derivative(d, dhat2) * 2.0 * d.sqrt();
+        let mu_of = |v: u32| term.friction[mesh.vertices[v as usize].0 as usize];
+        if term.friction.iter().any(|&mu| mu > 0.0) {
+            for c in find_candidates(mesh, &lagged, None, dhat) {
+                let mu = (mu_of(c.vertices[0]) * mu_of(c.vertices[c.kind.first_side()])).sqrt();
+                let points = c.points(&lagged);
+                let form = c.kind.form(&points);
+                let d = distance_squared(&form, &points);
+                if mu > 0.0 && d < dhat2 && d > 0.0 {
+                    let weights = closest_vector_weights(&form, &points);
+                    let r: Vector<D> = (0..4).map(|a| points[a] * weights[a]).sum();
+                    let n = r / d.sqrt();
+                    self.friction.push(FrictionContact {
+                        vertices: c.vertices,
+                        weights,
+                        count: c.kind.point_count(D),
+                        projector: Matrix::<D>::identity() - n * n.transpose(),
+                        mu_lambda: mu
+                            * BarrierPotential::mollifier_value(&c, &points)
+                            * normal_force(d),
+                        lagged: r,
+                    });
+                }
+            }
+        }
         for (o, &(_, _, mu_o)) in self.obstacles.iter().zip(term.obstacles) {
             for (v, p) in lagged.iter().enumerate() {
                 let s = o.gap(p);
-                let mu = (term.friction[mesh.vertices[v].0 as usize] * mu_o).sqrt();
+                let mu = (mu_of(v as u32) * mu_o).sqrt();
                 if s < dhat && s > 0.0 && mu > 0.0 {
-                    let lambda = -kappa * barrier_first_derivative(s * s, dhat * dhat) * 2.0 * s;
-                    self.friction.push(ObstacleFriction {
-                        vertex: v,
+                    self.friction.push(FrictionContact {
+                        vertices: [v as u32, 0, 0, 0],
+                        weights: [1.0, 0.0, 0.0, 0.0],
+                        count: 1,
                         projector: Matrix::<D>::identity() - o.normal * o.normal.transpose(),
-                        mu_lambda: mu * lambda,
+                        mu_lambda: mu * normal_force(s * s),
                         lagged: *p,
                     });
                 }
@@ -421,18 +483,22 @@ where
         self.friction.len()
     }
 
-    /// Calls `f(vertex, value, gradient, Hessian)` for the friction of
-    /// every lagged contact at the vertex positions `x1`.
+    /// Calls `f(contact, value, gradient, Hessian)` with the friction of
+    /// every lagged contact at the vertex positions `x1`, the derivatives
+    /// with respect to the contact's relative displacement.
     fn for_each_friction(
         &self,
         x1: &[Vector<D>],
-        mut f: impl FnMut(usize, f64, Vector<D>, Matrix<D>),
+        mut f: impl FnMut(&FrictionContact<D>, f64, Vector<D>, Matrix<D>),
     ) {
         for c in &self.friction {
-            let u = c.projector * (x1[c.vertex] - c.lagged);
+            let r: Vector<D> = (0..c.count)
+                .map(|a| x1[c.vertices[a] as usize] * c.weights[a])
+                .sum();
+            let u = c.projector * (r - c.lagged);
             let (value, gradient, hessian) =
                 tangential(&u, &c.projector, c.mu_lambda, self.friction_eps);
-            f(c.vertex, value, gradient, hessian);
+            f(c, value, gradient, hessian);
         }
     }
 

@@ -264,6 +264,38 @@ pub fn distance_squared_derivatives<const D: usize>(
     }
 }
 
+/// The weights `w` with `sum_a w_a x_a` the vector between the closest
+/// points of the pair at `x` (length the distance of `form`): the point
+/// minus its nearest point on the line or plane of the form. Friction
+/// measures the pair's relative sliding with them.
+pub fn closest_vector_weights<const D: usize>(form: &DistanceForm, x: &[Vector<D>; 4]) -> [f64; 4] {
+    let mut w = [0.0; 4];
+    let mut add = |(a, b): (usize, usize), c: f64| {
+        w[a] += c;
+        w[b] -= c;
+    };
+    let d = |(a, b): (usize, usize)| x[a] - x[b];
+    match *form {
+        DistanceForm::PointPoint([p]) => add(p, 1.0),
+        DistanceForm::PointLine([p, u]) => {
+            let (wv, uv) = (d(p), d(u));
+            add(p, 1.0);
+            add(u, -wv.dot(&uv) / uv.norm_squared());
+        }
+        DistanceForm::Plane([u, v, p]) => {
+            // The projection of w onto span(u, v) is alpha u + beta v (Gram system).
+            let (uv, vv, wv) = (d(u), d(v), d(p));
+            let (a, b, c) = (uv.norm_squared(), uv.dot(&vv), vv.norm_squared());
+            let (r, s) = (wv.dot(&uv), wv.dot(&vv));
+            let det = a * c - b * b;
+            add(p, 1.0);
+            add(u, -(c * r - b * s) / det);
+            add(v, -(a * s - b * r) / det);
+        }
+    }
+    w
+}
+
 /// A 3D local function as one of dimension D (only called with D = 3).
 pub(crate) fn from3<const D: usize, const N: usize>(f: &Local<3, N>) -> Local<D, N> {
     debug_assert_eq!(D, 3);
@@ -352,6 +384,35 @@ pub(crate) mod tests {
             let y: [Vector<2>; 4] = std::array::from_fn(|_| rng.point());
             check_derivatives(&DistanceForm::PointPoint([(0, 1)]), &y);
             check_derivatives(&DistanceForm::PointLine([(0, 1), (2, 1)]), &y);
+        }
+    }
+
+    #[test]
+    fn closest_vector_weights_give_the_distance_vector() {
+        // sum_a w_a x_a is the difference of a convex combination of each
+        // primitive's points (weights of one sign summing to +-1 per side)
+        // with the pair's squared distance as its squared length: the
+        // difference of the closest points.
+        let mut rng = Rng(777);
+        for _ in 0..200 {
+            let x: [Vector<3>; 4] = std::array::from_fn(|_| rng.point());
+            for (form, first) in [(point_face_form(&x), 1), (edge_edge_form(&x), 2)] {
+                let w = closest_vector_weights(&form, &x);
+                let r: Vector<3> = (0..4).map(|a| x[a] * w[a]).sum();
+                let d = distance_squared(&form, &x);
+                // Sums of O(1) products: rounding ~1e-15 of the coordinates.
+                assert!((r.norm_squared() - d).abs() < 1e-12, "{form:?}");
+                for side in [&w[..first], &w[first..]] {
+                    let sign = side.iter().sum::<f64>();
+                    assert!((sign.abs() - 1.0).abs() < 1e-12, "{form:?} {w:?}");
+                    assert!(side.iter().all(|&c| c * sign >= -1e-12), "{form:?} {w:?}");
+                }
+            }
+            let y: [Vector<2>; 4] = std::array::from_fn(|_| rng.point());
+            let form = point_face_form(&y);
+            let w = closest_vector_weights(&form, &y);
+            let r: Vector<2> = (0..4).map(|a| y[a] * w[a]).sum();
+            assert!((r.norm_squared() - distance_squared(&form, &y)).abs() < 1e-12);
         }
     }
 

@@ -26,7 +26,7 @@ type Dense = SMatrix<f64, 12, 12>;
 
 impl BarrierPotential {
     /// The pair's mollifier at `x` (3D edge–edge pairs; 1 otherwise), value only.
-    fn mollifier_value<const D: usize>(c: &Candidate, x: &[Vector<D>; 4]) -> f64 {
+    pub fn mollifier_value<const D: usize>(c: &Candidate, x: &[Vector<D>; 4]) -> f64 {
         if c.kind != PairKind::EdgeEdge {
             return 1.0;
         }
