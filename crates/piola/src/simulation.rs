@@ -33,7 +33,7 @@ use crate::attachment::{AttachmentCoupling, ForceForm};
 use crate::contact::{ContactPoint, ContactSolver};
 use crate::dim::{Dim, Spatial};
 use crate::error::{PiolaError, Result};
-use crate::integrator::{ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
+use crate::integrator::{ExplicitIntegrator, ImplicitIntegrator, NewtonReport, NewtonSettings};
 use crate::rigid::{correct_drift, solve_velocities, ForceAccumulator, RigidBodyModel, RigidSpace};
 use crate::world::{Model, State};
 
@@ -64,6 +64,8 @@ where
     /// leaves out its ballistic `-a dt^2 / 2` correction for them.
     jointed: Vec<bool>,
     backup: State<D>,
+    /// The Newton report of each implicit group in the last step.
+    newton_reports: Vec<NewtonReport>,
 }
 
 impl<const D: usize> Simulation<D>
@@ -108,6 +110,7 @@ where
                 })
                 .collect(),
             backup: model.initial_state(),
+            newton_reports: Vec::new(),
         }
     }
 
@@ -140,6 +143,13 @@ where
     }
 
     /// Largest penetration depth found at the start of the last step.
+    /// The Newton report of each group of the implicit integrator in the
+    /// last step (iterations, contact pairs, friction updates); empty for
+    /// the explicit one.
+    pub fn newton_reports(&self) -> &[NewtonReport] {
+        &self.newton_reports
+    }
+
     pub fn max_penetration(&self) -> f64 {
         self.contact.max_penetration()
     }
@@ -218,7 +228,7 @@ where
                 }
                 DeformableIntegrator::Implicit(integrator) => {
                     let planes = self.contact.node_planes(dt);
-                    integrator.step_in_contact(model, state, dt, planes)?;
+                    self.newton_reports = integrator.step_in_contact(model, state, dt, planes)?;
                 }
             }
         }

@@ -203,13 +203,16 @@ fn four_soft_cubes_stack_at_the_linear_static_compression() {
 }
 
 /// The incline scene (gravity turned by 30 degrees against a level ground)
-/// with friction coefficient `mu` on both sides: the mean velocity of the
-/// cube along the slope at every step.
-fn slide(mu: f64) -> Vec<(f64, f64)> {
+/// with friction coefficient `mu` on both sides and at most `lagging`
+/// friction updates per step: the mean velocity of the cube along the
+/// slope and the friction updates made at every step.
+fn slide(mu: f64, lagging: usize) -> Vec<(f64, f64, usize)> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-incline.json");
     let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     scene["contact_materials"]["incline"]["friction"] = json!(mu);
     scene["bodies"][0]["contact"]["friction"] = json!(mu);
+    scene["settings"]["integrator"]["implicit"]["soft_contact"]["friction_iterations"] =
+        json!(lagging);
     let mut run = Run::new(
         SceneFile::parse(&scene.to_string(), &path)
             .unwrap()
@@ -224,9 +227,22 @@ fn slide(mu: f64) -> Vec<(f64, f64)> {
     for _ in 0..steps {
         run.step(dt).unwrap();
         assert_eq!(intersections(&run), 0, "mu {mu}, t = {}", run.state.time);
-        history.push((run.state.time, momentum(&run, 0).x / mass));
+        let updates = run.world().newton_reports()[0].friction_updates;
+        history.push((run.state.time, momentum(&run, 0).x / mass, updates));
     }
     history
+}
+
+/// The least-squares slope of the velocity over the second half second.
+fn acceleration(history: &[(f64, f64, usize)]) -> f64 {
+    let window: Vec<_> = history.iter().filter(|p| p.0 >= 0.5 - 1e-9).collect();
+    let n = window.len() as f64;
+    let (mt, mv) = (
+        window.iter().map(|p| p.0).sum::<f64>() / n,
+        window.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    window.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>()
+        / window.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>()
 }
 
 #[test]
@@ -234,25 +250,48 @@ fn soft_cube_on_an_incline_sticks_above_tan_theta_and_slides_below() {
     let theta = 30f64.to_radians();
     // mu = 0.6 > tan 30 = 0.577: static friction holds; what moves is the
     // creep of IPC's smoothed friction, below its speed eps_v = 1e-3 m/s.
-    let stick = slide(0.6);
+    let stick = slide(0.6, 1);
     let creep = stick.last().unwrap().1;
-    // mu = 0.5: slides at g (sin - mu cos) = 0.657 m/s^2, measured as the
-    // least-squares slope of the velocity over the second half second.
-    let sliding = slide(0.5);
-    let window: Vec<&(f64, f64)> = sliding.iter().filter(|(t, _)| *t >= 0.5 - 1e-9).collect();
-    let n = window.len() as f64;
-    let (mt, mv) = (
-        window.iter().map(|p| p.0).sum::<f64>() / n,
-        window.iter().map(|p| p.1).sum::<f64>() / n,
-    );
-    let slope = window.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>()
-        / window.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    // mu = 0.5: slides at g (sin - mu cos) = 0.657 m/s^2.
+    let slope = acceleration(&slide(0.5, 1));
     let expected = 9.81 * (theta.sin() - 0.5 * theta.cos());
     eprintln!(
         "mu 0.6: speed {creep:.3e} m/s after 1 s; mu 0.5: acceleration {slope:.4} m/s^2 vs {expected:.4} ({:+.2}%)",
         100.0 * (slope / expected - 1.0)
     );
     assert!(creep.abs() < 1e-3, "mu 0.6 does not stick: {creep} m/s");
+    assert!(
+        (slope / expected - 1.0).abs() < 0.02,
+        "acceleration {slope} vs {expected}"
+    );
+}
+
+#[test]
+fn lagged_friction_iterates_until_the_solution_stops_moving() {
+    // Friction frozen at the step's start, then at each solution until the
+    // solution moves by less than the Newton tolerance (1e-8) of the step,
+    // at most 8 times: each sliding step re-freezes it at least once (none
+    // in the air), and the cube slides at g (sin - mu cos) within 2%.
+    let history = slide(0.5, 8);
+    let updates: Vec<usize> = history.iter().map(|p| p.2).collect();
+    let slope = acceleration(&history);
+    let expected = 9.81 * (30f64.to_radians().sin() - 0.5 * 30f64.to_radians().cos());
+    eprintln!(
+        "friction updates per step {:?}; acceleration {slope:.4} vs {expected:.4} ({:+.2}%)",
+        &updates,
+        100.0 * (slope / expected - 1.0)
+    );
+    assert!(updates.iter().all(|&u| u <= 8), "{updates:?}");
+    assert!(
+        updates[10..].iter().all(|&u| u > 1),
+        "not re-lagged: {updates:?}"
+    );
+    // The criterion, not the cap, ends the late steps (each update shrinks
+    // the change about 8-fold from 1e-4 of the step).
+    assert!(
+        updates[50..].iter().all(|&u| u < 8),
+        "never settled: {updates:?}"
+    );
     assert!(
         (slope / expected - 1.0).abs() < 0.02,
         "acceleration {slope} vs {expected}"

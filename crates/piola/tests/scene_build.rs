@@ -795,6 +795,18 @@ fn barrier_contact_refuses_what_it_cannot_keep_apart() {
     let no_reach = r#""implicit": { "soft_contact": { "dhat": 0 } }"#;
     let bad_dhat = apart.replace(r#""implicit": {}"#, no_reach);
     assert!(error(bad_dhat).contains("dhat 0 must be a positive"));
+    // Friction lagging is bounded work: 1 to 100 solves per step.
+    for k in [0, 101] {
+        let lagging =
+            format!(r#""implicit": {{ "soft_contact": {{ "friction_iterations": {k} }} }}"#);
+        let bad = apart.replace(r#""implicit": {}"#, &lagging);
+        assert!(
+            error(bad).contains(&format!(
+                "friction_iterations {k} must be between 1 and 100"
+            )),
+            "{k}"
+        );
+    }
     // Separated cubes build, with the default dhat (1e-3 of the 0.3 m x
     // 0.1 m x 0.1 m box's diagonal).
     let built = parse(&apart).build::<3>().unwrap();

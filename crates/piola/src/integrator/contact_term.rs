@@ -26,17 +26,22 @@ pub(crate) struct ContactTerm<'a, const D: usize> {
     pub obstacles: &'a [(Vector<D>, f64, f64)],
     /// The friction coefficient of each body's contact material.
     pub friction: &'a [f64],
-    /// The positions friction is lagged at (the step's start), concatenated.
-    pub lagged: &'a [Vector<D>],
+    /// The positions friction's displacement is measured from (the step's
+    /// start), concatenated.
+    pub step_start: &'a [Vector<D>],
+    /// The positions its normal forces, tangent planes and closest points
+    /// are frozen at (the step's start, then the last solution).
+    pub lag_at: &'a [Vector<D>],
     /// The tangential displacement over which friction rises to its full
     /// value: `eps_v dt` (IPC's smoothing).
     pub friction_eps: f64,
 }
 
 /// Lagged friction of a contact (a surface pair, or a vertex on a static
-/// half-space): the pair's relative displacement `u = sum_a w_a x_a` (the
-/// closest-point weights at the lagged state), projected on the lagged
-/// tangent plane, resists sliding with `mu lambda f0(|P (u - u_lagged)|)`.
+/// half-space): the pair's relative position `r = sum_a w_a x_a` (the
+/// closest-point weights at the lagged state) moves over the step by
+/// `r - r_start`; projected on the lagged tangent plane, that sliding is
+/// resisted by `mu lambda f0(|P (r - r_start)|)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct FrictionContact<const D: usize> {
     /// Collision-mesh vertices and their weights; `count` of them are used.
@@ -46,8 +51,8 @@ struct FrictionContact<const D: usize> {
     /// Tangent projector `I - n n^T`.
     projector: Matrix<D>,
     mu_lambda: f64,
-    /// `sum_a w_a x_a` at the lagged positions.
-    lagged: Vector<D>,
+    /// `sum_a w_a x_a` at the step's start.
+    start: Vector<D>,
 }
 
 /// A surface vertex against a static half-space: its squared distance
@@ -424,8 +429,8 @@ where
         false
     }
 
-    /// Freezes friction at the lagged positions for the pairs within `dhat`
-    /// there and the vertices within `dhat` of an obstacle: normal force
+    /// Freezes friction at `term.lag_at` for the pairs within `dhat` there
+    /// and the vertices within `dhat` of an obstacle: normal force
     /// `lambda = -kappa m b'(d^2) 2 d` (m the edge–edge mollifier, which
     /// takes the friction of nearly parallel edges away with their barrier),
     /// coefficient `sqrt(mu_a mu_b)` of the two sides' contact materials
@@ -434,8 +439,9 @@ where
         let mesh = term.mesh;
         self.friction.clear();
         self.friction_eps = term.friction_eps;
-        let mut lagged = std::mem::take(&mut self.x1);
-        self.gather(term.lagged, &mut lagged);
+        let (mut lagged, mut start) = (std::mem::take(&mut self.x1), std::mem::take(&mut self.x0));
+        self.gather(term.lag_at, &mut lagged);
+        self.gather(term.step_start, &mut start);
         let (dhat, kappa) = (self.barrier.dhat, self.barrier.stiffness);
         let dhat2 = dhat * dhat;
         let normal_force = |d: f64| -kappa * barrier_first_derivative(d, dhat2) * 2.0 * d.sqrt();
@@ -450,6 +456,7 @@ where
                     let weights = closest_vector_weights(&form, &points);
                     let r: Vector<D> = (0..4).map(|a| points[a] * weights[a]).sum();
                     let n = r / d.sqrt();
+                    let from = c.points(&start);
                     self.friction.push(FrictionContact {
                         vertices: c.vertices,
                         weights,
@@ -458,7 +465,7 @@ where
                         mu_lambda: mu
                             * BarrierPotential::mollifier_value(&c, &points)
                             * normal_force(d),
-                        lagged: r,
+                        start: (0..4).map(|a| from[a] * weights[a]).sum(),
                     });
                 }
             }
@@ -474,12 +481,13 @@ where
                         count: 1,
                         projector: Matrix::<D>::identity() - o.normal * o.normal.transpose(),
                         mu_lambda: mu * normal_force(s * s),
-                        lagged: *p,
+                        start: start[v],
                     });
                 }
             }
         }
         self.x1 = lagged;
+        self.x0 = start;
         self.friction.len()
     }
 
@@ -495,7 +503,7 @@ where
             let r: Vector<D> = (0..c.count)
                 .map(|a| x1[c.vertices[a] as usize] * c.weights[a])
                 .sum();
-            let u = c.projector * (r - c.lagged);
+            let u = c.projector * (r - c.start);
             let (value, gradient, hessian) =
                 tangential(&u, &c.projector, c.mu_lambda, self.friction_eps);
             f(c, value, gradient, hessian);

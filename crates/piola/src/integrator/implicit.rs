@@ -49,6 +49,8 @@ where
     /// The positions the step starts from (prescribed axes at their new
     /// values), concatenated: where the collision-free path begins.
     start: Vec<Vector<D>>,
+    /// Where friction is frozen (the start, then the last solution).
+    lag_at: Vec<Vector<D>>,
     /// With barrier contact: the static half-spaces `(n, offset, mu)` in
     /// world space, and the friction coefficient of each body.
     obstacles: Vec<(Vector<D>, f64, f64)>,
@@ -103,6 +105,7 @@ where
                     mesh,
                     x: vec![Vector::<D>::zeros(); nodes],
                     start: vec![Vector::<D>::zeros(); nodes],
+                    lag_at: vec![Vector::<D>::zeros(); nodes],
                 })
             })
             .collect::<Result<_>>()?;
@@ -305,7 +308,8 @@ where
             stiffness: settings.stiffness,
             obstacles: &group.obstacles,
             friction: &group.friction,
-            lagged: &[],
+            step_start: &[],
+            lag_at: &[],
             friction_eps: 0.0,
         };
         // The prescribed motion alone must not make surfaces cross; the
@@ -327,18 +331,6 @@ where
         }
         group.solver.limit_to_collision_free(&term, start, path);
     }
-    let contact = match (&group.mesh, &model.soft_contact) {
-        (Some(mesh), Some(settings)) => Some(ContactTerm {
-            mesh,
-            dhat: settings.dhat,
-            stiffness: settings.stiffness,
-            obstacles: &group.obstacles,
-            friction: &group.friction,
-            lagged: &group.start,
-            friction_eps: settings.friction_velocity * dt,
-        }),
-        _ => None,
-    };
     let potentials: Vec<Potential<'_, D>> = group
         .bodies
         .iter()
@@ -360,9 +352,61 @@ where
             }
         })
         .collect();
-    let report = group
-        .solver
-        .minimise(&potentials, contact.as_ref(), &mut group.x, settings);
+    let report = match (&group.mesh, &model.soft_contact) {
+        (Some(mesh), Some(contact)) => {
+            // Friction frozen at the step's start, then at each solution
+            // while that moves the solution (IPC's lagged iterations).
+            group.lag_at.clone_from(&group.start);
+            let mut total: Option<NewtonReport> = None;
+            loop {
+                let term = ContactTerm {
+                    mesh,
+                    dhat: contact.dhat,
+                    stiffness: contact.stiffness,
+                    obstacles: &group.obstacles,
+                    friction: &group.friction,
+                    step_start: &group.start,
+                    lag_at: &group.lag_at,
+                    friction_eps: contact.friction_velocity * dt,
+                };
+                let report =
+                    group
+                        .solver
+                        .minimise(&potentials, Some(&term), &mut group.x, settings);
+                let Ok(report) = report else { break report };
+                let sum = total.map_or(report, |t| NewtonReport {
+                    iterations: t.iterations + report.iterations,
+                    factorisations: t.factorisations + report.factorisations,
+                    friction_updates: t.friction_updates + report.friction_updates,
+                    ..report
+                });
+                total = Some(sum);
+                // Settled: the last solve moved the nodes by at most the
+                // Newton tolerance times the step's own displacement.
+                let largest = |from: &[Vector<D>]| {
+                    group
+                        .x
+                        .iter()
+                        .zip(from)
+                        .map(|(a, b)| (a - b).amax())
+                        .fold(0.0, f64::max)
+                };
+                let settled = sum.friction_updates > 1
+                    && largest(&group.lag_at) <= settings.tolerance * largest(&group.start);
+                if !report.converged
+                    || report.friction_updates == 0
+                    || settled
+                    || sum.friction_updates >= contact.friction_iterations
+                {
+                    break Ok(sum);
+                }
+                group.lag_at.clone_from(&group.x);
+            }
+        }
+        _ => group
+            .solver
+            .minimise(&potentials, None, &mut group.x, settings),
+    };
     drop(potentials);
     for (b, &i) in group.bodies.iter().enumerate() {
         state.deformables[i]

@@ -58,6 +58,9 @@ pub struct NewtonReport {
     pub contact_pairs: usize,
     /// The barrier stiffness at the end (0 without barrier contact).
     pub barrier_stiffness: f64,
+    /// How many times friction was frozen and solved for (0 without
+    /// friction; see `SoftContact::friction_iterations`).
+    pub friction_updates: usize,
 }
 
 /// A one-sided penalty on a node against the plane `n . x = offset` (the
@@ -848,11 +851,12 @@ impl LinearSystem {
                 *g += b * kappa;
             }
         }
-        let mut active = active;
+        let (mut active, mut frictional) = (active, false);
         if let (Some(term), Some(scratch)) = (term, contact.as_mut()) {
-            // Friction is frozen at the step's start with the stiffness just
+            // Friction is frozen at `term.lag_at` with the stiffness just
             // chosen; the gradient then includes it.
-            if scratch.lag_friction(term) > 0 {
+            frictional = scratch.lag_friction(term) > 0;
+            if frictional {
                 active = Self::gradient(
                     potentials,
                     &mut contact,
@@ -901,6 +905,7 @@ impl LinearSystem {
             factorisations: 0,
             contact_pairs: active,
             barrier_stiffness: contact.as_ref().map_or(0.0, |c| c.barrier.stiffness),
+            friction_updates: usize::from(frictional),
         };
         if report.converged || self.matrix.dimension() == 0 {
             report.converged = true;

@@ -32,6 +32,10 @@ pub struct SoftContact {
     /// Friction's smoothing speed `eps_v` (m/s): tangential motion slower
     /// than this is static friction's creep, faster slides (section 5).
     pub friction_velocity: f64,
+    /// The most times a step freezes friction (normal forces, tangent
+    /// planes) and solves: first at the step's start, then at each solution
+    /// until the solution no longer moves (IPC's lagged iterations).
+    pub friction_iterations: usize,
 }
 
 impl SoftContact {
@@ -40,6 +44,10 @@ impl SoftContact {
     pub const DHAT_FRACTION: f64 = 1e-3;
     /// The default friction smoothing speed (m/s), IPC's.
     pub const FRICTION_VELOCITY: f64 = 1e-3;
+    /// The default number of friction lagging iterations (IPC's).
+    pub const FRICTION_ITERATIONS: usize = 1;
+    /// Bounds the work of one step: at most this many lagging iterations.
+    pub const MAX_FRICTION_ITERATIONS: usize = 100;
 
     pub fn validate(&self) -> Result<()> {
         if !(self.dhat.is_finite() && self.dhat > 0.0) {
@@ -52,6 +60,13 @@ impl SoftContact {
             return Err(PiolaError::InvalidInput(format!(
                 "soft contact: friction_velocity {} must be a positive finite speed",
                 self.friction_velocity
+            )));
+        }
+        if !(1..=Self::MAX_FRICTION_ITERATIONS).contains(&self.friction_iterations) {
+            return Err(PiolaError::InvalidInput(format!(
+                "soft contact: friction_iterations {} must be between 1 and {}",
+                self.friction_iterations,
+                Self::MAX_FRICTION_ITERATIONS
             )));
         }
         if let Some(k) = self.stiffness {

@@ -337,6 +337,9 @@ where
         friction_velocity: spec
             .friction_velocity
             .unwrap_or(SoftContact::FRICTION_VELOCITY),
+        friction_iterations: spec
+            .friction_iterations
+            .unwrap_or(SoftContact::FRICTION_ITERATIONS),
     };
     settings
         .validate()

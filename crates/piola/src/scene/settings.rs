@@ -80,6 +80,11 @@ pub struct SoftContactSpec {
     /// (creeps), above it slides with the full Coulomb force (default 1e-3).
     #[serde(default)]
     pub friction_velocity: Option<f64>,
+    /// How many times a step may freeze friction and solve again (1 to
+    /// 100, default 1): first at the step's start, then at each solution
+    /// until it no longer changes.
+    #[serde(default)]
+    pub friction_iterations: Option<usize>,
 }
 
 fn default_cfl() -> f64 {
