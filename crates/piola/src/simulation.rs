@@ -95,7 +95,7 @@ where
         };
         let mut contact = ContactSolver::new(model);
         if matches!(integrator, DeformableIntegrator::Implicit(_)) && model.soft_contact.is_some() {
-            contact.leave_half_spaces_to_barrier();
+            contact.leave_to_barrier(model.barrier_obstacle_bodies());
         }
         Self {
             integrator,

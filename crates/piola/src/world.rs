@@ -347,6 +347,64 @@ where
             rigid: self.rigid_bodies.iter().map(|b| b.initial).collect(),
         }
     }
+    /// The surfaces, in world space, of the static rigid bodies other than
+    /// half-spaces: the barrier obstacles of barrier contact (half-spaces
+    /// are exact ones, `integrator::implicit::barrier_obstacles`). A mesh
+    /// collider gives the surface it was made from; a primitive its
+    /// tessellation (`rigid::tessellation`: a sphere's icosphere lies
+    /// within 1.2% of its radius).
+    pub fn obstacle_surfaces(&self) -> Vec<crate::ipc::ObstacleSurface<D>> {
+        self.rigid_bodies
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.model.is_static())
+            .filter_map(|(i, b)| {
+                let collider = b.collider.as_ref()?;
+                let (vertices, faces) = match (&collider.geometry, &collider.surface) {
+                    (crate::contact::ColliderGeometry::Primitive(Shape::HalfSpace { .. }), _) => {
+                        return None
+                    }
+                    (crate::contact::ColliderGeometry::Grid(_), Some(surface)) => {
+                        (surface.vertices().to_vec(), surface.faces().to_vec())
+                    }
+                    (crate::contact::ColliderGeometry::Grid(_), None) => return None,
+                    (crate::contact::ColliderGeometry::Primitive(_), _) => {
+                        let t = crate::rigid::tessellate(collider).ok()?;
+                        (t.vertices, boundary_faces::<D>(&t.triangles))
+                    }
+                };
+                Some(crate::ipc::ObstacleSurface {
+                    rigid_body: i,
+                    vertices: vertices.iter().map(|v| b.initial.world_point(v)).collect(),
+                    faces,
+                    friction: collider.material.friction,
+                })
+            })
+            .collect()
+    }
+
+    /// Which rigid bodies are barrier obstacles: the static half-spaces and
+    /// the bodies of [`Self::obstacle_surfaces`].
+    pub fn barrier_obstacle_bodies(&self) -> Vec<bool> {
+        let mut flags: Vec<bool> = self
+            .rigid_bodies
+            .iter()
+            .map(|b| {
+                b.model.is_static()
+                    && b.collider.as_ref().is_some_and(|c| {
+                        matches!(
+                            c.geometry,
+                            crate::contact::ColliderGeometry::Primitive(Shape::HalfSpace { .. })
+                        )
+                    })
+            })
+            .collect();
+        for o in self.obstacle_surfaces() {
+            flags[o.rigid_body] = true;
+        }
+        flags
+    }
+
     /// Pairs of surface faces of the deformable bodies with a contact
     /// material that intersect in `state` (away from shared corners): the
     /// independent check of contact (`crate::ipc::intersection`).
@@ -356,13 +414,21 @@ where
     }
 
     /// The surfaces of the deformable bodies with a contact material (vertex
-    /// `(b, n)`: node n of `deformables[b]`) and their vertex positions in `state`.
+    /// `(b, n)`: node n of `deformables[b]`) and, with barrier contact, the
+    /// obstacle surfaces ([`Self::obstacle_surfaces`]), with their vertex
+    /// positions in `state`.
     pub fn contact_surface(
         &self,
         state: &State<D>,
     ) -> (crate::ipc::CollisionMesh<D>, Vec<Vector<D>>) {
         let bodies = (0..self.deformables.len()).filter(|&i| self.deformable_contact[i].is_some());
-        let mesh = crate::ipc::CollisionMesh::new(bodies.map(|i| (i, &self.deformables[i])));
+        let obstacles = if self.soft_contact.is_some() {
+            self.obstacle_surfaces()
+        } else {
+            Vec::new()
+        };
+        let mesh =
+            crate::ipc::CollisionMesh::new(bodies.map(|i| (i, &self.deformables[i])), &obstacles);
         let positions: Vec<&[Vector<D>]> = state
             .deformables
             .iter()
@@ -534,4 +600,25 @@ impl Model<3> {
         let collider = Collider::from_surface(&centred, resolution, material).map_err(fail)?;
         self.add_rigid_body(name, model, Some(collider), initial)
     }
+}
+
+/// The boundary faces of a tessellation: its triangles in 3D, in 2D the
+/// edges of its filled triangles that no other triangle shares.
+fn boundary_faces<const D: usize>(triangles: &[[u32; 3]]) -> Vec<u32> {
+    if D == 3 {
+        return triangles.iter().flatten().copied().collect();
+    }
+    let mut count = std::collections::BTreeMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .filter(|&(a, b)| count[&(a.min(b), a.max(b))] == 1)
+        .flat_map(|(a, b)| [a, b])
+        .collect()
 }

@@ -97,7 +97,25 @@ fn bottom_and_top(run: &Run<3>, body: usize, l: f64) -> (f64, f64) {
 
 #[test]
 fn soft_cube_rests_on_the_ground_at_the_linear_static_compression() {
-    let mut run = run("soft-cube-on-ground.json");
+    rests_at_the_linear_static_compression(run("soft-cube-on-ground.json"));
+}
+
+#[test]
+fn soft_cube_rests_on_a_static_box_at_the_linear_static_compression() {
+    // The ground plane replaced by a static rigid box, wider than the cube,
+    // with its top face at y = 0: the barrier now holds the cube off the
+    // box's triangles (point-face and edge-edge pairs), not a half-space.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-on-ground.json");
+    let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    scene["rigid_bodies"][0]["shape"] = json!({ "box": { "size": [0.3, 0.1, 0.3] } });
+    scene["rigid_bodies"][0]["position"] = json!([0.0, -0.05, 0.0]);
+    let scene = SceneFile::parse(&scene.to_string(), &path).unwrap();
+    rests_at_the_linear_static_compression(Run::new(scene.build::<3>().unwrap()).unwrap());
+}
+
+/// Runs a scene with the frictionless 10 cm rubber cube dropped 1 cm onto
+/// a support whose top is at y = 0, and checks the rest state.
+fn rests_at_the_linear_static_compression(mut run: Run<3>) {
     let dt = run.max_step();
     let steps = (run.schedule.frame_end(run.schedule.frame_count()) / dt).round() as usize;
     for _ in 0..steps {

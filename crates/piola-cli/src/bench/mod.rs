@@ -5,6 +5,7 @@ mod contact_scenes;
 mod dzhanibekov;
 mod fem_beam;
 mod json;
+mod soft_pile;
 
 use clap::Args;
 
@@ -12,7 +13,7 @@ pub use json::JsonLine;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
-    /// Benchmark: fem-beam | dzhanibekov | rigid-pile | pyramid | ball-bounce | cradle
+    /// Benchmark: fem-beam | dzhanibekov | rigid-pile | pyramid | ball-bounce | cradle | soft-pile
     pub name: String,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -53,8 +54,9 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         "pyramid" => contact_scenes::pyramid(args),
         "ball-bounce" => contact_scenes::ball_bounce(args),
         "cradle" => contact_scenes::cradle(args),
+        "soft-pile" => soft_pile::run(args, threads),
         other => Err(format!(
-            "unknown benchmark '{other}' (available: fem-beam, dzhanibekov, rigid-pile, pyramid, ball-bounce, cradle)"
+            "unknown benchmark '{other}' (available: fem-beam, dzhanibekov, rigid-pile, pyramid, ball-bounce, cradle, soft-pile)"
         )),
     })?;
     Ok(if args.json {

@@ -149,6 +149,8 @@ where
         // against all of their samples made the demo's ball in its bowl
         // several times slower.
         let faces = &self.faces;
+        let barrier_flags = &self.in_barrier;
+        let in_barrier = |r: u32| barrier_flags.get(r as usize).copied().unwrap_or(false);
         let face_excluded = |face: u32, rigid: u32| {
             if rigid >= rigid_count
                 || !movable(rigid)
@@ -180,10 +182,11 @@ where
                 // pairs of immovable bodies exchange no impulse; a node held
                 // to a rigid body does not collide with it, nor do two rigid
                 // bodies a joint connects.
+                // Nodes meet barrier obstacles in the implicit solve.
                 match (i >= rigid_count, j >= rigid_count) {
                     (true, true) => false,
-                    (true, false) => !held(i, j) && (movable(i) || movable(j)),
-                    (false, true) => !held(j, i) && (movable(i) || movable(j)),
+                    (true, false) => !held(i, j) && (movable(i) || movable(j)) && !in_barrier(j),
+                    (false, true) => !held(j, i) && (movable(i) || movable(j)) && !in_barrier(i),
                     (false, false) => !joined(i, j) && (movable(i) || movable(j)),
                 }
             },
@@ -197,8 +200,7 @@ where
             let Some(half_space) = &model.rigid_bodies[u as usize].collider else {
                 continue;
             };
-            let barrier =
-                self.half_spaces_in_barrier && model.rigid_bodies[u as usize].model.is_static();
+            let barrier = in_barrier(u);
             let (position_u, rotation_u) = (bodies[u as usize].position, rotations[u as usize]);
             for &o in owner.iter().filter(|&&o| o < face_base) {
                 let excluded = if o >= rigid_count {

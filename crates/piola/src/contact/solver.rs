@@ -130,19 +130,21 @@ where
     planes: Vec<Vec<ContactPlane<D>>>,
     plane_contacts: Vec<Vec<u32>>,
     max_penetration: f64,
-    /// The static half-spaces meet the deformable nodes through the barrier
-    /// of the implicit solve (`integrator/contact_term.rs`), not here.
-    pub(super) half_spaces_in_barrier: bool,
+    /// The rigid bodies (static half-spaces and obstacle surfaces) that
+    /// meet the deformable nodes through the barrier of the implicit solve
+    /// (`integrator/contact_term.rs`), not here; empty: none.
+    pub(super) in_barrier: Vec<bool>,
 }
 
 impl<const D: usize> ContactSolver<D>
 where
     Dim<D>: Spatial<D>,
 {
-    /// Leaves the contacts of deformable nodes with static half-spaces to
-    /// the barrier contact of the implicit solve.
-    pub fn leave_half_spaces_to_barrier(&mut self) {
-        self.half_spaces_in_barrier = true;
+    /// Leaves the contacts of deformable nodes with the rigid bodies
+    /// flagged in `bodies` (`Model::barrier_obstacle_bodies`) to the
+    /// barrier contact of the implicit solve.
+    pub fn leave_to_barrier(&mut self, bodies: Vec<bool>) {
+        self.in_barrier = bodies;
     }
 
     pub fn new(model: &Model<D>) -> Self {
@@ -214,7 +216,7 @@ where
             planes: vec![Vec::new(); model.deformables.len()],
             plane_contacts: vec![Vec::new(); model.deformables.len()],
             max_penetration: 0.0,
-            half_spaces_in_barrier: false,
+            in_barrier: Vec::new(),
         }
     }
 

@@ -51,6 +51,17 @@ pub struct NearestPoint<const D: usize> {
 /// diagonal to the power D - 1 are degenerate: their normal is rounding.
 const DEGENERATE_MEASURE: f64 = 1e-12;
 
+impl<const D: usize> SurfaceMesh<D> {
+    pub fn vertices(&self) -> &[Vector<D>] {
+        &self.vertices
+    }
+
+    /// Flat corner indices, D per face.
+    pub fn faces(&self) -> &[u32] {
+        &self.faces
+    }
+}
+
 impl<const D: usize> SurfaceMesh<D>
 where
     Dim<D>: SurfaceSpatial<D>,
@@ -179,15 +190,6 @@ where
             bvh,
             bounds,
         })
-    }
-
-    pub fn vertices(&self) -> &[Vector<D>] {
-        &self.vertices
-    }
-
-    /// Flat corner indices, D per face.
-    pub fn faces(&self) -> &[u32] {
-        &self.faces
     }
 
     pub fn face_count(&self) -> usize {

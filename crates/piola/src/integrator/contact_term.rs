@@ -3,6 +3,8 @@
 //! Hessian blocks over the candidate pairs, the collision-free step bound of
 //! the line search (additive CCD), and the adaptive barrier stiffness.
 
+use std::time::Instant;
+
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::ipc::barrier::{barrier, barrier_first_derivative, barrier_second_derivative};
 use crate::ipc::ccd::{additive_ccd, CONSERVATIVE_RESCALING};
@@ -69,6 +71,9 @@ impl<const D: usize> Obstacle<D> {
     }
 }
 
+/// The node of an obstacle vertex: none.
+const FIXED: usize = usize::MAX;
+
 /// Scale of the smallest barrier stiffness relative to the node mass
 /// (IPC's supplement, section 4.3: kappa_min = 1e11 m / (4 d0 b''(d0))).
 const STIFFNESS_SCALE: f64 = 1e11;
@@ -80,8 +85,12 @@ const CLOSE: f64 = 1e-9;
 
 /// What the contact term keeps between the evaluations of a minimisation.
 pub(crate) struct ContactScratch<const D: usize> {
-    /// Global node index (over the concatenated bodies) of each mesh vertex.
+    /// Global node index (over the concatenated bodies) of each mesh
+    /// vertex; `FIXED` for obstacle vertices, which have no node.
     vertex_node: Vec<usize>,
+    /// The obstacle vertices' positions (mesh vertices from `fixed_start` on).
+    fixed: Vec<Vector<D>>,
+    fixed_start: usize,
     /// Mesh vertex positions at the current point and at a trial point.
     pub x0: Vec<Vector<D>>,
     pub x1: Vec<Vector<D>>,
@@ -99,6 +108,9 @@ pub(crate) struct ContactScratch<const D: usize> {
     /// obstacle, and its smoothing.
     friction: Vec<FrictionContact<D>>,
     friction_eps: f64,
+    /// Wall time (s) in the contact terms and in CCD since `start`.
+    contact_seconds: f64,
+    ccd_seconds: f64,
 }
 
 impl<const D: usize> ContactScratch<D>
@@ -110,8 +122,17 @@ where
             vertex_node: mesh
                 .vertices
                 .iter()
-                .map(|&(b, n)| node_offsets[b as usize] + n as usize)
+                .enumerate()
+                .map(|(v, &(b, n))| {
+                    if mesh.is_fixed(v as u32) {
+                        FIXED
+                    } else {
+                        node_offsets[b as usize] + n as usize
+                    }
+                })
                 .collect(),
+            fixed: mesh.fixed.clone(),
+            fixed_start: mesh.fixed_start,
             x0: vec![Vector::<D>::zeros(); mesh.vertices.len()],
             x1: vec![Vector::<D>::zeros(); mesh.vertices.len()],
             candidates: Vec::new(),
@@ -125,26 +146,38 @@ where
             obstacles: Vec::new(),
             friction: Vec::new(),
             friction_eps: 0.0,
+            contact_seconds: 0.0,
+            ccd_seconds: 0.0,
         }
     }
 
-    /// The global node of each of a candidate's four points.
+    /// Wall time (s) in the contact terms and in CCD since `start`.
+    pub fn times(&self) -> (f64, f64) {
+        (self.contact_seconds, self.ccd_seconds)
+    }
+
+    /// The global node of each of a candidate's four points (`FIXED` for
+    /// an obstacle's).
     pub fn nodes(&self, c: &Candidate) -> [usize; 4] {
         c.vertices.map(|v| self.vertex_node[v as usize])
     }
 
     fn gather(&self, x: &[Vector<D>], out: &mut [Vector<D>]) {
-        for (o, &n) in out.iter_mut().zip(&self.vertex_node) {
+        let (moving, fixed) = out.split_at_mut(self.fixed_start);
+        for (o, &n) in moving.iter_mut().zip(&self.vertex_node) {
             *o = x[n];
         }
+        fixed.copy_from_slice(&self.fixed);
     }
 
     /// The candidates at `x` alone (pairs within `dhat` of each other's boxes).
     pub fn find_at(&mut self, term: &ContactTerm<'_, D>, x: &[Vector<D>]) {
+        let began = Instant::now();
         let mut x0 = std::mem::take(&mut self.x0);
         self.gather(x, &mut x0);
         self.candidates = find_candidates(term.mesh, &x0, None, term.dhat);
         self.x0 = x0;
+        self.contact_seconds += began.elapsed().as_secs_f64();
     }
 
     /// The candidates along the segment from `x` to `x + dx`, and the
@@ -156,12 +189,16 @@ where
         x: &[Vector<D>],
         dx: &[Vector<D>],
     ) -> f64 {
+        let began = Instant::now();
         let (mut x0, mut x1) = (std::mem::take(&mut self.x0), std::mem::take(&mut self.x1));
         self.gather(x, &mut x0);
-        for (o, &n) in x1.iter_mut().zip(&self.vertex_node) {
+        for (o, &n) in x1[..self.fixed_start].iter_mut().zip(&self.vertex_node) {
             *o = x[n] + dx[n];
         }
+        x1[self.fixed_start..].copy_from_slice(&self.fixed);
         self.candidates = find_candidates(term.mesh, &x0, Some(&x1), term.dhat);
+        let ccd_began = Instant::now();
+        self.contact_seconds += (ccd_began - began).as_secs_f64();
         let mut bound = 1.0f64;
         for c in &self.candidates {
             let t = additive_ccd(c.kind, &c.points(&x0), &c.points(&x1), 0.0, bound);
@@ -170,7 +207,7 @@ where
         // A vertex moving towards a half-space along a line: its gap is
         // linear in t, so it keeps (1 - s) of its gap up to an exact time.
         for o in &self.obstacles {
-            for (p0, p1) in x0.iter().zip(x1.iter()) {
+            for (p0, p1) in x0[..self.fixed_start].iter().zip(&x1[..self.fixed_start]) {
                 let (s0, s1) = (o.gap(p0), o.gap(p1));
                 if s1 < (1.0 - CONSERVATIVE_RESCALING) * s0 {
                     bound = bound.min(CONSERVATIVE_RESCALING * s0 / (s0 - s1));
@@ -179,11 +216,13 @@ where
         }
         self.x0 = x0;
         self.x1 = x1;
+        self.ccd_seconds += ccd_began.elapsed().as_secs_f64();
         bound
     }
 
     /// The barrier energy at `x` over the current candidates and obstacles.
     pub fn energy(&mut self, x: &[Vector<D>]) -> f64 {
+        let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
         let e = crate::integrator::newton::chunked_sum(self.candidates.len(), |k| {
@@ -193,7 +232,7 @@ where
         let dhat2 = self.barrier.dhat * self.barrier.dhat;
         let mut obstacles = 0.0;
         for o in &self.obstacles {
-            for p in &x1 {
+            for p in &x1[..self.fixed_start] {
                 let s = o.gap(p);
                 if s < self.barrier.dhat {
                     obstacles += if s > 0.0 {
@@ -207,6 +246,7 @@ where
         let mut friction = 0.0;
         self.for_each_friction(&x1, |_, value, _, _| friction += value);
         self.x1 = x1;
+        self.contact_seconds += began.elapsed().as_secs_f64();
         e + self.barrier.stiffness * obstacles + friction
     }
 
@@ -219,7 +259,7 @@ where
     ) {
         let (dhat, k) = (self.barrier.dhat, self.barrier.stiffness);
         for o in &self.obstacles {
-            for (v, p) in x1.iter().enumerate() {
+            for (v, p) in x1[..self.fixed_start].iter().enumerate() {
                 let s = o.gap(p);
                 if s < dhat {
                     let d = s * s;
@@ -239,6 +279,7 @@ where
     /// returns the number of pairs within `dhat` and records the smallest
     /// squared distance.
     pub fn add_gradient(&mut self, x: &[Vector<D>], grad: &mut [Vector<D>]) -> usize {
+        let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
         let (mut active, mut min_distance) = (0, f64::INFINITY);
@@ -249,7 +290,9 @@ where
                 active += 1;
                 let nodes = self.nodes(c);
                 for a in 0..c.kind.point_count(D) {
-                    grad[nodes[a]] += f.gradient[a];
+                    if nodes[a] != FIXED {
+                        grad[nodes[a]] += f.gradient[a];
+                    }
                 }
             }
         }
@@ -262,31 +305,39 @@ where
         });
         self.for_each_friction(&x1, |c, _, g, _| {
             for a in 0..c.count {
-                grad[vertex_node[c.vertices[a] as usize]] += g * c.weights[a];
+                let n = vertex_node[c.vertices[a] as usize];
+                if n != FIXED {
+                    grad[n] += g * c.weights[a];
+                }
             }
         });
         self.min_distance = min_distance;
         self.x1 = x1;
+        self.contact_seconds += began.elapsed().as_secs_f64();
         active
     }
 
-    /// Calls `block(node_a, node_b, H_ab)` with every projected Hessian
-    /// block of the pairs within `dhat` at `x`.
+    /// Calls `block(node_a, node_b, H_ab)` with every Hessian block of the
+    /// pairs within `dhat` at `x`, each pair's projected to PSD if `project`.
     pub fn for_each_hessian_block(
         &mut self,
         x: &[Vector<D>],
+        project: bool,
         mut block: impl FnMut(usize, usize, &Matrix<D>),
     ) {
+        let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
         for c in &self.candidates {
             if let Some(f) = self.barrier.pair_derivatives(c, &c.points(&x1)) {
-                let h = project_psd(&f);
+                let h = if project { project_psd(&f) } else { f.hessian };
                 let nodes = self.nodes(c);
                 let n = c.kind.point_count(D);
                 for a in 0..n {
                     for b in 0..n {
-                        block(nodes[a], nodes[b], &h[a][b]);
+                        if nodes[a] != FIXED && nodes[b] != FIXED {
+                            block(nodes[a], nodes[b], &h[a][b]);
+                        }
                     }
                 }
             }
@@ -295,7 +346,8 @@ where
         self.for_each_obstacle_contact(&x1, |v, o, s, b1, b2| {
             // Hessian of b(s^2): (4 s^2 b'' + 2 b') n n^T, rank one: its
             // projection to PSD clamps the coefficient at zero.
-            let c = (4.0 * s * s * b2 + 2.0 * b1).max(0.0);
+            let c = 4.0 * s * s * b2 + 2.0 * b1;
+            let c = if project { c.max(0.0) } else { c };
             block(
                 vertex_node[v],
                 vertex_node[v],
@@ -306,20 +358,24 @@ where
         self.for_each_friction(&x1, |c, _, _, h| {
             for a in 0..c.count {
                 for b in 0..c.count {
-                    block(
+                    let (na, nb) = (
                         vertex_node[c.vertices[a] as usize],
                         vertex_node[c.vertices[b] as usize],
-                        &(h * (c.weights[a] * c.weights[b])),
                     );
+                    if na != FIXED && nb != FIXED {
+                        block(na, nb, &(h * (c.weights[a] * c.weights[b])));
+                    }
                 }
             }
         });
         self.x1 = x1;
+        self.contact_seconds += began.elapsed().as_secs_f64();
     }
 
     /// Calls `pair(node_a, node_b)` for every pair of nodes that a barrier
     /// Hessian block joins at `x` (the matrix pattern the contacts need).
     pub fn for_each_coupling(&mut self, x: &[Vector<D>], mut pair: impl FnMut(usize, usize)) {
+        let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
         let dhat2 = self.barrier.dhat * self.barrier.dhat;
@@ -329,7 +385,9 @@ where
                 let n = c.kind.point_count(D);
                 for a in 0..n {
                     for b in 0..n {
-                        pair(nodes[a], nodes[b]);
+                        if nodes[a] != FIXED && nodes[b] != FIXED {
+                            pair(nodes[a], nodes[b]);
+                        }
                     }
                 }
             }
@@ -337,14 +395,18 @@ where
         for c in &self.friction {
             for a in 0..c.count {
                 for b in 0..c.count {
-                    pair(
+                    let (na, nb) = (
                         self.vertex_node[c.vertices[a] as usize],
                         self.vertex_node[c.vertices[b] as usize],
                     );
+                    if na != FIXED && nb != FIXED {
+                        pair(na, nb);
+                    }
                 }
             }
         }
         self.x1 = x1;
+        self.contact_seconds += began.elapsed().as_secs_f64();
     }
 
     /// Sets the barrier for a new minimisation starting at `x`: `dhat`, the
@@ -365,6 +427,7 @@ where
             .map(|&(normal, offset, _)| Obstacle { normal, offset })
             .collect();
         self.friction.clear();
+        (self.contact_seconds, self.ccd_seconds) = (0.0, 0.0);
         self.find_at(term, x);
         let mut lo = Vector::<D>::repeat(f64::INFINITY);
         let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
@@ -436,6 +499,7 @@ where
     /// coefficient `sqrt(mu_a mu_b)` of the two sides' contact materials
     /// (`ContactMaterial::combine`). Returns the number of frictional contacts.
     pub fn lag_friction(&mut self, term: &ContactTerm<'_, D>) -> usize {
+        let began = Instant::now();
         let mesh = term.mesh;
         self.friction.clear();
         self.friction_eps = term.friction_eps;
@@ -445,7 +509,7 @@ where
         let (dhat, kappa) = (self.barrier.dhat, self.barrier.stiffness);
         let dhat2 = dhat * dhat;
         let normal_force = |d: f64| -kappa * barrier_first_derivative(d, dhat2) * 2.0 * d.sqrt();
-        let mu_of = |v: u32| term.friction[mesh.vertices[v as usize].0 as usize];
+        let mu_of = |v: u32| mesh.friction_at(v, term.friction);
         if term.friction.iter().any(|&mu| mu > 0.0) {
             for c in find_candidates(mesh, &lagged, None, dhat) {
                 let mu = (mu_of(c.vertices[0]) * mu_of(c.vertices[c.kind.first_side()])).sqrt();
@@ -471,7 +535,7 @@ where
             }
         }
         for (o, &(_, _, mu_o)) in self.obstacles.iter().zip(term.obstacles) {
-            for (v, p) in lagged.iter().enumerate() {
+            for (v, p) in lagged[..self.fixed_start].iter().enumerate() {
                 let s = o.gap(p);
                 let mu = (mu_of(v as u32) * mu_o).sqrt();
                 if s < dhat && s > 0.0 && mu > 0.0 {
@@ -488,6 +552,7 @@ where
         }
         self.x1 = lagged;
         self.x0 = start;
+        self.contact_seconds += began.elapsed().as_secs_f64();
         self.friction.len()
     }
 

@@ -87,7 +87,12 @@ where
             .map(|(bodies, contact)| {
                 let models: Vec<&DeformableModel<D>> =
                     bodies.iter().map(|&i| &model.deformables[i]).collect();
-                let mesh = contact.then(|| CollisionMesh::new(models.iter().copied().enumerate()));
+                let mesh = contact.then(|| {
+                    CollisionMesh::new(
+                        models.iter().copied().enumerate(),
+                        &model.obstacle_surfaces(),
+                    )
+                });
                 let nodes: usize = models.iter().map(|b| b.node_count()).sum();
                 let obstacles = if contact {
                     barrier_obstacles(model)
@@ -378,6 +383,7 @@ where
                     iterations: t.iterations + report.iterations,
                     factorisations: t.factorisations + report.factorisations,
                     friction_updates: t.friction_updates + report.friction_updates,
+                    times: t.times.plus(&report.times),
                     ..report
                 });
                 total = Some(sum);

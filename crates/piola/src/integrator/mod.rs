@@ -10,7 +10,7 @@ mod sparse;
 
 pub use explicit::{stable_time_step, ExplicitIntegrator};
 pub use implicit::ImplicitIntegrator;
-pub use newton::{NewtonReport, NewtonSettings};
+pub use newton::{NewtonReport, NewtonSettings, NewtonTimes};
 pub use quasistatic::solve_static;
 
 /// A time step must be a positive finite number of seconds.

@@ -8,6 +8,8 @@
 //! Prescribed degrees of freedom are eliminated. The same minimiser serves
 //! backward Euler (with the inertia term) and quasistatics (without).
 
+use std::time::Instant;
+
 use rayon::prelude::*;
 
 use super::contact_term::{ContactScratch, ContactTerm};
@@ -61,7 +63,57 @@ pub struct NewtonReport {
     /// How many times friction was frozen and solved for (0 without
     /// friction; see `SoftContact::friction_iterations`).
     pub friction_updates: usize,
+    /// Wall time of the minimisation by part.
+    pub times: NewtonTimes,
 }
+
+/// Wall time (s) of a minimisation by part: the barrier contact (broad
+/// phase, barrier and friction terms), its CCD, the linear solves
+/// (factorisations included), and the rest (elastic, inertial and
+/// external terms, assembly, line search).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NewtonTimes {
+    pub contact: f64,
+    pub ccd: f64,
+    pub solve: f64,
+    pub total: f64,
+}
+
+impl NewtonTimes {
+    /// The time outside contact, CCD and the linear solves.
+    pub fn rest(&self) -> f64 {
+        self.total - self.contact - self.ccd - self.solve
+    }
+
+    /// These times with the total since `began` and the contact and CCD
+    /// times the contact term measured.
+    fn finish<const D: usize>(self, began: Instant, contact: Option<&ContactScratch<D>>) -> Self
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let (contact, ccd) = contact.map_or((0.0, 0.0), |c| c.times());
+        Self {
+            contact,
+            ccd,
+            total: began.elapsed().as_secs_f64(),
+            ..self
+        }
+    }
+
+    /// The part-wise sum of two timings.
+    pub fn plus(&self, other: &Self) -> Self {
+        Self {
+            contact: self.contact + other.contact,
+            ccd: self.ccd + other.ccd,
+            solve: self.solve + other.solve,
+            total: self.total + other.total,
+        }
+    }
+}
+
+/// Below this relative residual, after a full step, Newton tries the
+/// barrier's exact Hessian before the projected one.
+const EXACT_RESIDUAL: f64 = 1e-3;
 
 /// A one-sided penalty on a node against the plane `n . x = offset` (the
 /// linearised surface of an immovable body it touches):
@@ -318,6 +370,8 @@ struct LinearSystem {
     /// (`u32::MAX` when it is prescribed or in the upper triangle).
     entries: Vec<u32>,
     element_hessians: Vec<f64>,
+    /// The matrix values of the potentials alone (without the barrier).
+    elastic_values: Vec<f64>,
     /// Start of each body's elements in `element_hessians`, in elements.
     element_offsets: Vec<usize>,
     rhs: Vec<f64>,
@@ -394,6 +448,7 @@ where
         let mut system = LinearSystem {
             dof,
             element_hessians: vec![0.0; element_offsets.last().unwrap() * local2],
+            elastic_values: Vec::new(),
             entries: Vec::new(),
             element_offsets,
             matrix,
@@ -664,17 +719,14 @@ impl LinearSystem {
             .iter()
             .flat_map(|p| p.body.mesh.positions.iter().copied())
             .collect();
-        self.assemble(&reference, None, &rest);
+        self.assemble(&reference, &rest);
         self.matrix.set_reference();
         self.reference_key = Some(key);
     }
 
-    fn assemble<const D: usize>(
-        &mut self,
-        potentials: &[Potential<'_, D>],
-        contact: Option<&mut ContactScratch<D>>,
-        x: &[Vector<D>],
-    ) where
+    /// The Hessian of the potentials at `x` into the matrix.
+    fn assemble<const D: usize>(&mut self, potentials: &[Potential<'_, D>], x: &[Vector<D>])
+    where
         Dim<D>: Spatial<D>,
     {
         let local2 = ((D + 1) * D).pow(2);
@@ -725,9 +777,19 @@ impl LinearSystem {
             }
             offset += body.node_count();
         }
-        if let Some(scratch) = contact {
-            scratch.for_each_hessian_block(x, |a, b, h| self.add_block(a, b, h));
-        }
+    }
+
+    /// Adds the barrier's Hessian at `x` (with `project`, each pair's
+    /// projected to PSD) to the matrix.
+    fn add_contact<const D: usize>(
+        &mut self,
+        scratch: &mut ContactScratch<D>,
+        x: &[Vector<D>],
+        project: bool,
+    ) where
+        Dim<D>: Spatial<D>,
+    {
+        scratch.for_each_hessian_block(x, project, |a, b, h| self.add_block(a, b, h));
     }
 
     /// Adds the lower-triangle part of the block `h` joining nodes a and b.
@@ -805,6 +867,7 @@ impl LinearSystem {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
+        let began = Instant::now();
         let factorisations_before = self.factorisations();
         self.matrix.forget_factor();
         let (term, mut contact) = match contact {
@@ -906,21 +969,23 @@ impl LinearSystem {
             contact_pairs: active,
             barrier_stiffness: contact.as_ref().map_or(0.0, |c| c.barrier.stiffness),
             friction_updates: usize::from(frictional),
+            times: NewtonTimes::default(),
         };
         if report.converged || self.matrix.dimension() == 0 {
             report.converged = true;
+            report.times = report.times.finish(began, contact.as_deref());
             return Ok(report);
         }
         if contact.is_none() {
             self.update_reference(potentials, rest_activations, rest_deformation);
         }
         let mut energy = Self::energy(potentials, &mut contact, x);
+        let mut full_step = false;
         while report.iterations < settings.max_iterations {
             report.iterations += 1;
             if let Some(c) = contact.as_mut() {
                 self.fit_pattern(potentials, node_offsets, c, x)?;
             }
-            self.assemble(potentials, contact.as_deref_mut(), x);
             for (n, g) in grad.iter().enumerate() {
                 for k in 0..D {
                     let i = self.dof[n * D + k];
@@ -929,7 +994,38 @@ impl LinearSystem {
                     }
                 }
             }
-            self.matrix.solve(&mut self.rhs).map_err(|e| match e {
+            // With contact, near the solution (the last full step taken and
+            // the residual below EXACT_RESIDUAL) the barrier's exact Hessian
+            // first: near a stable equilibrium the whole matrix is definite
+            // without projecting each pair (which drops their tangential
+            // curvature and makes Newton converge only linearly); where it
+            // is not, and farther away, the pairs' projected Hessians.
+            self.assemble(potentials, x);
+            let mut exact = false;
+            let near = full_step && report.relative_residual < EXACT_RESIDUAL;
+            if let Some(c) = contact.as_deref_mut() {
+                if near {
+                    self.elastic_values.clone_from(&self.matrix.values);
+                    self.add_contact(c, x, false);
+                    let solve_start = Instant::now();
+                    exact = self.matrix.solve_if_definite(&mut self.rhs);
+                    report.times.solve += solve_start.elapsed().as_secs_f64();
+                    if !exact {
+                        self.matrix.values.clone_from(&self.elastic_values);
+                    }
+                }
+                if !exact {
+                    self.add_contact(c, x, true);
+                }
+            }
+            let solve_start = Instant::now();
+            let solved = if exact {
+                Ok(0.0)
+            } else {
+                self.matrix.solve(&mut self.rhs)
+            };
+            report.times.solve += solve_start.elapsed().as_secs_f64();
+            solved.map_err(|e| match e {
                 PiolaError::NotConverged { solver, detail } => PiolaError::NotConverged {
                     solver,
                     detail: format!("body {}: {detail}", name()),
@@ -998,6 +1094,7 @@ impl LinearSystem {
                 report.relative_residual = gradient_norm / g0;
                 break;
             }
+            full_step = alpha == 1.0;
             x.copy_from_slice(trial);
             let previous_min_distance =
                 contact.as_ref().map_or(f64::INFINITY, |c| c.min_distance());
@@ -1023,6 +1120,7 @@ impl LinearSystem {
         }
         report.barrier_stiffness = contact.as_ref().map_or(0.0, |c| c.barrier.stiffness);
         report.factorisations = self.factorisations() - factorisations_before;
+        report.times = report.times.finish(began, contact.as_deref());
         Ok(report)
     }
 }

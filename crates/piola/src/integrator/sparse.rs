@@ -298,6 +298,16 @@ impl SparseSpd {
                 .expect("entry is in the sparsity pattern")
     }
 
+    /// Solves `A x = rhs` in place by a new factorisation if `A` is
+    /// positive definite; returns false (and leaves `rhs`) if it is not.
+    pub fn solve_if_definite(&mut self, rhs: &mut [f64]) -> bool {
+        self.factored = self.factorize(Factor::Latest, 0.0);
+        if self.factored {
+            self.precondition(Factor::Latest, rhs);
+        }
+        self.factored
+    }
+
     /// Solves `A x = rhs` in place: by conjugate gradients preconditioned
     /// with a held factor (the latest one if any, else the reference) when
     /// they converge quickly, by a new factorisation otherwise. If the

@@ -47,7 +47,7 @@ fn swept_box<const D: usize>(
 
 /// Every point–face pair (the point not a corner of the face) and, in 3D,
 /// every edge–edge pair without a shared vertex, whose swept boxes grown by
-/// `margin` overlap. Sorted by kind, then first primitive, then second.
+/// `margin` overlap, except pairs of two obstacles' primitives. Sorted by kind, then first primitive, then second.
 pub fn find_candidates<const D: usize>(
     mesh: &CollisionMesh<D>,
     x0: &[Vector<D>],
@@ -66,8 +66,9 @@ where
         .map(|v| {
             let query = swept_box(&[v], x0, x1, 0.0);
             let mut hits = Vec::new();
+            let fixed = mesh.is_fixed(v);
             faces.for_each_overlap(&query, |f| {
-                if !mesh.face(f).contains(&v) {
+                if !mesh.face(f).contains(&v) && !(fixed && mesh.is_obstacle_face(f)) {
                     hits.push(f);
                 }
             });
@@ -102,7 +103,8 @@ where
                 let query = swept_box(&ea, x0, x1, 0.0);
                 edges.for_each_overlap(&query, |b| {
                     let eb = mesh.edges[b];
-                    if b > a && !eb.contains(&ea[0]) && !eb.contains(&ea[1]) {
+                    let both_fixed = mesh.is_fixed(ea[0]) && mesh.is_fixed(eb[0]);
+                    if b > a && !eb.contains(&ea[0]) && !eb.contains(&ea[1]) && !both_fixed {
                         hits.push(b);
                     }
                 });

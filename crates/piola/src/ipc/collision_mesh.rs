@@ -1,26 +1,48 @@
 //! The surfaces that take part in deformable contact, as one indexed
 //! surface over all bodies: its vertices are (body, node) pairs, its faces
 //! the bodies' boundary facets (triangles in 3D, segments in 2D) and, in
-//! 3D, its edges those of the faces, each once.
+//! 3D, its edges those of the faces, each once. Static obstacle surfaces
+//! (the surfaces of immovable rigid bodies) follow, with vertices at fixed
+//! positions.
 
 use std::collections::BTreeSet;
 
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Spatial, Vector};
 
+/// A static surface in world space that the bodies' surfaces are kept
+/// apart from: faces of D vertex indices, flat.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObstacleSurface<const D: usize> {
+    /// The immovable rigid body it is the surface of.
+    pub rigid_body: usize,
+    pub vertices: Vec<Vector<D>>,
+    pub faces: Vec<u32>,
+    /// The friction coefficient of the body's contact material.
+    pub friction: f64,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollisionMesh<const D: usize> {
-    /// `(body, node)` of each vertex, grouped by body in body order.
+    /// `(body, node)` of each body vertex, grouped by body in body order,
+    /// then `(obstacle, vertex)` of each obstacle vertex from `fixed_start` on.
     pub vertices: Vec<(u32, u32)>,
+    /// The first obstacle vertex: vertices from here on never move.
+    pub fixed_start: usize,
+    /// Positions of the obstacle vertices (vertex `fixed_start + j` at `fixed[j]`).
+    pub fixed: Vec<Vector<D>>,
+    /// The rigid body and friction coefficient of each obstacle.
+    pub obstacles: Vec<(usize, f64)>,
     /// D vertex indices per face, flat: face f is `faces[f * D..(f + 1) * D]`.
     pub faces: Vec<u32>,
     /// Two vertex indices per edge, lower first, sorted (3D; empty in 2D).
     pub edges: Vec<[u32; 2]>,
     /// Squared rest length of each edge: the edge–edge mollifier's scale.
     pub edge_rest_squared: Vec<f64>,
-    /// The body of each face.
+    /// The body (or, for obstacle faces, the obstacle) of each face.
     pub face_body: Vec<u32>,
-    /// The element each face is a facet of, for naming it in errors.
+    /// The element each face is a facet of (for obstacle faces, the face's
+    /// index in its surface), for naming it in errors.
     pub face_element: Vec<u32>,
 }
 
@@ -28,10 +50,17 @@ impl<const D: usize> CollisionMesh<D>
 where
     Dim<D>: Spatial<D>,
 {
-    /// The boundary surfaces of `bodies` (`(body index, model)` pairs).
-    pub fn new<'a>(bodies: impl IntoIterator<Item = (usize, &'a DeformableModel<D>)>) -> Self {
+    /// The boundary surfaces of `bodies` (`(body index, model)` pairs) and
+    /// the static `obstacles`.
+    pub fn new<'a>(
+        bodies: impl IntoIterator<Item = (usize, &'a DeformableModel<D>)>,
+        obstacles: &[ObstacleSurface<D>],
+    ) -> Self {
         let mut mesh = Self {
             vertices: Vec::new(),
+            fixed_start: 0,
+            fixed: Vec::new(),
+            obstacles: Vec::new(),
             faces: Vec::new(),
             edges: Vec::new(),
             edge_rest_squared: Vec::new(),
@@ -63,6 +92,19 @@ where
                 mesh.face_element.push(f.element);
             }
         }
+        mesh.fixed_start = mesh.vertices.len();
+        for (k, o) in obstacles.iter().enumerate() {
+            let base = mesh.vertices.len() as u32;
+            mesh.vertices
+                .extend((0..o.vertices.len() as u32).map(|j| (k as u32, j)));
+            mesh.fixed.extend_from_slice(&o.vertices);
+            rest.extend_from_slice(&o.vertices);
+            mesh.faces.extend(o.faces.iter().map(|&v| base + v));
+            mesh.face_body
+                .extend(std::iter::repeat_n(k as u32, o.faces.len() / D));
+            mesh.face_element.extend(0..(o.faces.len() / D) as u32);
+            mesh.obstacles.push((o.rigid_body, o.friction));
+        }
         if D == 3 {
             let edges: BTreeSet<[u32; 2]> = mesh
                 .faces
@@ -84,10 +126,34 @@ where
         mesh
     }
 
-    /// Positions of the vertices gathered from per-body node positions.
+    /// Positions of the vertices gathered from per-body node positions
+    /// (the obstacles' from their fixed positions).
     pub fn gather(&self, positions: &[&[Vector<D>]], out: &mut [Vector<D>]) {
-        for (o, &(b, n)) in out.iter_mut().zip(&self.vertices) {
+        let (moving, fixed) = out.split_at_mut(self.fixed_start);
+        for (o, &(b, n)) in moving.iter_mut().zip(&self.vertices) {
             *o = positions[b as usize][n as usize];
+        }
+        fixed.copy_from_slice(&self.fixed);
+    }
+
+    /// Whether vertex `v` belongs to an obstacle (it never moves).
+    pub fn is_fixed(&self, v: u32) -> bool {
+        v as usize >= self.fixed_start
+    }
+
+    /// Whether face `f` belongs to an obstacle.
+    pub fn is_obstacle_face(&self, f: usize) -> bool {
+        self.is_fixed(self.faces[f * D])
+    }
+
+    /// The friction coefficient of the material at vertex `v`, given each
+    /// body's (`body_friction`, indexed like the mesh's bodies).
+    pub fn friction_at(&self, v: u32, body_friction: &[f64]) -> f64 {
+        let (b, _) = self.vertices[v as usize];
+        if self.is_fixed(v) {
+            self.obstacles[b as usize].1
+        } else {
+            body_friction[b as usize]
         }
     }
 

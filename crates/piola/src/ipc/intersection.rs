@@ -26,7 +26,11 @@ where
         .map(|f| Aabb::around(mesh.face(f).iter().map(|&v| &x[v as usize])))
         .collect();
     let bvh = Bvh::new(&boxes);
-    intersecting_faces(&mesh.faces, &boxes, &bvh, &corners, limit)
+    let mut found = intersecting_faces(&mesh.faces, &boxes, &bvh, &corners, usize::MAX);
+    // Obstacles may touch each other: only pairs with a body face count.
+    found.retain(|&(a, b)| !(mesh.is_obstacle_face(a) && mesh.is_obstacle_face(b)));
+    found.truncate(limit);
+    found
 }
 
 #[cfg(test)]
@@ -56,6 +60,9 @@ mod tests {
             }
             let mesh = CollisionMesh::<3> {
                 vertices: (0..x.len() as u32).map(|v| (0, v)).collect(),
+                fixed_start: x.len(),
+                fixed: Vec::new(),
+                obstacles: Vec::new(),
                 faces: faces.clone(),
                 edges: Vec::new(),
                 edge_rest_squared: Vec::new(),

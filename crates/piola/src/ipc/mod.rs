@@ -13,7 +13,7 @@ pub mod local;
 pub mod potential;
 
 pub use candidates::{find_candidates, Candidate};
-pub use collision_mesh::CollisionMesh;
+pub use collision_mesh::{CollisionMesh, ObstacleSurface};
 pub use distance::{DistanceForm, PairKind};
 pub use local::Local;
 pub use potential::BarrierPotential;

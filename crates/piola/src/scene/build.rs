@@ -357,10 +357,18 @@ where
     if let Some(&(a, b)) = face_intersections(&mesh, &x, 1).first() {
         let name = |f: usize| {
             let body = mesh.face_body[f] as usize;
-            format!(
-                "body '{}' (bodies[{body}], element {})",
-                model.deformables[body].name, mesh.face_element[f]
-            )
+            if mesh.is_obstacle_face(f) {
+                let r = mesh.obstacles[body].0;
+                format!(
+                    "rigid body '{}' (rigid_bodies[{r}], surface face {})",
+                    model.rigid_bodies[r].name, mesh.face_element[f]
+                )
+            } else {
+                format!(
+                    "body '{}' (bodies[{body}], element {})",
+                    model.deformables[body].name, mesh.face_element[f]
+                )
+            }
         };
         return Err(at(
             "bodies",
@@ -372,7 +380,10 @@ where
         ));
     }
     for (n, offset, _) in crate::integrator::implicit::barrier_obstacles(model) {
-        if let Some(v) = x.iter().position(|p| n.dot(p) <= offset) {
+        if let Some(v) = x[..mesh.fixed_start]
+            .iter()
+            .position(|p| n.dot(p) <= offset)
+        {
             let (body, node) = mesh.vertices[v];
             return Err(at(
                 format!("bodies[{body}]"),
