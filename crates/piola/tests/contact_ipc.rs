@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use piola::scene::{Run, SceneFile};
-use piola::Vector;
+use piola::{Dim, Spatial, Vector};
 use serde_json::{json, Value};
 
 fn run(name: &str) -> Run<3> {
@@ -75,11 +75,14 @@ fn soft_cubes_meeting_head_on_keep_momentum_and_separate() {
 /// The mean heights of the bottom and top faces of a cube of side `l`
 /// (the nodes within `l / 10` of its lowest and highest): in uniaxial
 /// stress the faces stay flat.
-fn bottom_and_top(run: &Run<3>, body: usize, l: f64) -> (f64, f64) {
+fn bottom_and_top<const D: usize>(run: &Run<D>, body: usize, l: f64) -> (f64, f64)
+where
+    Dim<D>: Spatial<D>,
+{
     let y: Vec<f64> = run.state.deformables[body]
         .positions
         .iter()
-        .map(|p| p.y)
+        .map(|p| p[1])
         .collect();
     let mean = |near: f64| {
         let face: Vec<f64> = y
@@ -113,18 +116,47 @@ fn soft_cube_rests_on_a_static_box_at_the_linear_static_compression() {
     rests_at_the_linear_static_compression(Run::new(scene.build::<3>().unwrap()).unwrap());
 }
 
-/// Runs a scene with the frictionless 10 cm rubber cube dropped 1 cm onto
-/// a support whose top is at y = 0, and checks the rest state.
-fn rests_at_the_linear_static_compression(mut run: Run<3>) {
+#[test]
+fn soft_square_rests_on_a_static_box_in_2d_at_the_linear_static_compression() {
+    // The 2D obstacle path (a box's boundary segments as fixed faces): a
+    // 0.1 m square, plane strain with nu = 0 so that uniaxial stress is
+    // exact, dropped 1 cm onto a static box whose top is at y = 0.
+    let text = r#"{ "settings": { "dimension": 2, "duration": 2.0, "frame_rate": 20,
+          "dt": 0.016666666666666666,
+          "integrator": { "implicit": { "tolerance": 1e-8, "max_iterations": 100, "soft_contact": {} } } },
+        "materials": { "rubber": { "density": 1000, "plane_mode": "plane_strain",
+          "model": { "neo_hookean": { "youngs_modulus": 3e5, "poisson_ratio": 0.0 } } } },
+        "contact_materials": { "ground": { "restitution": 0.0, "friction": 0.0 } },
+        "bodies": [ { "name": "square", "material": "rubber",
+          "mesh": { "rectangle": { "size": [0.1, 0.1], "cells": [8, 8] } },
+          "transform": { "translation": [-0.05, 0.01] }, "contact": { "friction": 0.0 } } ],
+        "rigid_bodies": [ { "name": "table", "kind": "static", "shape": { "box": { "size": [0.3, 0.1] } },
+          "position": [0.0, -0.05], "contact_material": "ground" } ] }"#;
+    let scene = SceneFile::parse(text, Path::new("square-on-box-2d.json")).unwrap();
+    rests_at_the_linear_static_compression(Run::new(scene.build::<2>().unwrap()).unwrap());
+}
+
+/// Runs a scene with a frictionless 10 cm rubber cube (or square, E = 3e5
+/// Pa, 1000 kg/m^3, uniaxial) dropped 1 cm onto a support whose top is at
+/// y = 0, and checks the rest state.
+fn rests_at_the_linear_static_compression<const D: usize>(mut run: Run<D>)
+where
+    Dim<D>: Spatial<D>,
+{
     let dt = run.max_step();
     let steps = (run.schedule.frame_end(run.schedule.frame_count()) / dt).round() as usize;
     for _ in 0..steps {
         run.step(dt).unwrap();
-        assert_eq!(intersections(&run), 0, "t = {}", run.state.time);
+        assert_eq!(
+            run.model.surface_intersections(&run.state),
+            0,
+            "t = {}",
+            run.state.time
+        );
         let lowest = run.state.deformables[0]
             .positions
             .iter()
-            .map(|p| p.y)
+            .map(|p| p[1])
             .fold(f64::MAX, f64::min);
         assert!(
             lowest > 0.0,

@@ -5,7 +5,7 @@
 //! (the surfaces of immovable rigid bodies) follow, with vertices at fixed
 //! positions.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Spatial, Vector};
@@ -35,7 +35,12 @@ pub struct CollisionMesh<const D: usize> {
     pub obstacles: Vec<(usize, f64)>,
     /// D vertex indices per face, flat: face f is `faces[f * D..(f + 1) * D]`.
     pub faces: Vec<u32>,
-    /// Two vertex indices per edge, lower first, sorted (3D; empty in 2D).
+    /// Two vertex indices per edge, lower first, sorted (3D; empty in 2D),
+    /// without the obstacle edges between coplanar faces: points and the
+    /// flat region's boundary edges already keep any edge from crossing
+    /// it, and the distance between the lines of a tilted edge and a flat
+    /// interior edge is not its distance to the plane, so such pairs
+    /// would push a resting edge sideways.
     pub edges: Vec<[u32; 2]>,
     /// Squared rest length of each edge: the edge–edge mollifier's scale.
     pub edge_rest_squared: Vec<f64>,
@@ -116,7 +121,8 @@ where
                     })
                 })
                 .collect();
-            mesh.edges = edges.into_iter().collect();
+            let flat = flat_obstacle_edges(&mesh.faces, mesh.fixed_start, &rest);
+            mesh.edges = edges.difference(&flat).copied().collect();
             mesh.edge_rest_squared = mesh
                 .edges
                 .iter()
@@ -165,4 +171,41 @@ where
     pub fn face(&self, f: usize) -> &[u32] {
         &self.faces[f * D..(f + 1) * D]
     }
+}
+
+/// The edges (lower vertex first) shared by two coplanar obstacle faces of
+/// the same orientation: faces with every vertex from `fixed_start` on.
+fn flat_obstacle_edges<const D: usize>(
+    faces: &[u32],
+    fixed_start: usize,
+    rest: &[Vector<D>],
+) -> BTreeSet<[u32; 2]>
+where
+    Dim<D>: Spatial<D>,
+{
+    let point = |v: u32| {
+        let p = &rest[v as usize];
+        nalgebra::Vector3::new(p[0], p[1], p[2])
+    };
+    let mut normals: BTreeMap<[u32; 2], Vec<nalgebra::Vector3<f64>>> = BTreeMap::new();
+    for f in faces.chunks_exact(3) {
+        if (f[0] as usize) < fixed_start {
+            continue;
+        }
+        let n = (point(f[1]) - point(f[0])).cross(&(point(f[2]) - point(f[0])));
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            normals.entry([a.min(b), a.max(b)]).or_default().push(n);
+        }
+    }
+    normals
+        .into_iter()
+        .filter(|(_, n)| {
+            // Parallel to rounding: |n0 x n1| = |n0| |n1| sin(angle).
+            n.len() == 2
+                && n[0].dot(&n[1]) > 0.0
+                && n[0].cross(&n[1]).norm() <= 1e-12 * n[0].norm() * n[1].norm()
+        })
+        .map(|(e, _)| e)
+        .collect()
 }
