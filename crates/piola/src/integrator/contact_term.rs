@@ -100,7 +100,8 @@ pub(crate) struct ContactScratch<const D: usize> {
     stiffness_max: f64,
     /// Smallest squared distance over the candidates at the last accepted point.
     min_distance: f64,
-    /// The diagonal of the surface's bounding box at the start.
+    /// The diagonal of the bodies' surfaces' bounding box at the start
+    /// (obstacles left out: their extent is not the scene's scale).
     size: f64,
     /// The static half-spaces of the minimisation.
     obstacles: Vec<Obstacle<D>>,
@@ -431,7 +432,7 @@ where
         self.find_at(term, x);
         let mut lo = Vector::<D>::repeat(f64::INFINITY);
         let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
-        for p in &self.x0 {
+        for p in &self.x0[..self.fixed_start] {
             lo = lo.inf(p);
             hi = hi.sup(p);
         }

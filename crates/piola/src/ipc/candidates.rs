@@ -68,7 +68,9 @@ where
             let mut hits = Vec::new();
             let fixed = mesh.is_fixed(v);
             faces.for_each_overlap(&query, |f| {
-                if !mesh.face(f).contains(&v) && !(fixed && mesh.is_obstacle_face(f)) {
+                let own_face = mesh.face(f).contains(&v);
+                let both_fixed = fixed && mesh.is_obstacle_face(f);
+                if !own_face && !both_fixed {
                     hits.push(f);
                 }
             });

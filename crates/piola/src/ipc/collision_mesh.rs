@@ -209,3 +209,36 @@ where
         .map(|(e, _)| e)
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edges_between_coplanar_obstacle_faces_leave_the_edge_list() {
+        // A unit square in y = 0 split along its diagonal 0-2, and a
+        // vertical triangle on its edge 1-2.
+        let v = |x: f64, y: f64, z: f64| Vector::<3>::new(x, y, z);
+        let obstacle = ObstacleSurface {
+            rigid_body: 0,
+            vertices: vec![
+                v(0.0, 0.0, 0.0),
+                v(1.0, 0.0, 0.0),
+                v(1.0, 0.0, 1.0),
+                v(0.0, 0.0, 1.0),
+                v(1.0, 1.0, 0.5),
+            ],
+            faces: vec![0, 2, 1, 0, 3, 2, 1, 2, 4],
+            friction: 0.0,
+        };
+        let mesh = CollisionMesh::new(
+            std::iter::empty::<(usize, &DeformableModel<3>)>(),
+            &[obstacle],
+        );
+        assert_eq!(
+            mesh.edges,
+            vec![[0, 1], [0, 3], [1, 2], [1, 4], [2, 3], [2, 4]],
+            "all but the flat diagonal"
+        );
+    }
+}
