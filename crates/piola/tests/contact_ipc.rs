@@ -119,8 +119,28 @@ fn soft_cube_rests_on_a_static_box_at_the_linear_static_compression() {
     rests_at_the_linear_static_compression(Run::new(scene.build::<3>().unwrap()).unwrap());
 }
 
-/// Runs a scene with a frictionless 10 cm rubber cube (E = 3e5 Pa,
-/// 1000 kg/m^3, uniaxial) dropped 1 cm onto a support whose top is at
+#[test]
+fn soft_square_rests_on_a_static_box_in_2d_at_the_linear_static_compression() {
+    // The 2D obstacle path (a box's boundary segments as fixed faces): a
+    // 0.1 m square, plane strain with nu = 0 so that uniaxial stress is
+    // exact, dropped 1 cm onto a static box whose top is at y = 0.
+    let text = r#"{ "settings": { "dimension": 2, "duration": 2.0, "frame_rate": 20,
+          "dt": 0.016666666666666666,
+          "integrator": { "implicit": { "tolerance": 1e-8, "max_iterations": 100, "soft_contact": {} } } },
+        "materials": { "rubber": { "density": 1000, "plane_mode": "plane_strain",
+          "model": { "neo_hookean": { "youngs_modulus": 3e5, "poisson_ratio": 0.0 } } } },
+        "contact_materials": { "ground": { "restitution": 0.0, "friction": 0.0 } },
+        "bodies": [ { "name": "square", "material": "rubber",
+          "mesh": { "rectangle": { "size": [0.1, 0.1], "cells": [8, 8] } },
+          "transform": { "translation": [-0.05, 0.01] }, "contact": { "friction": 0.0 } } ],
+        "rigid_bodies": [ { "name": "table", "kind": "static", "shape": { "box": { "size": [0.3, 0.1] } },
+          "position": [0.0, -0.05], "contact_material": "ground" } ] }"#;
+    let scene = SceneFile::parse(text, Path::new("square-on-box-2d.json")).unwrap();
+    rests_at_the_linear_static_compression(Run::new(scene.build::<2>().unwrap()).unwrap());
+}
+
+/// Runs a scene with a frictionless 10 cm rubber cube or square (E = 3e5
+/// Pa, 1000 kg/m^3, uniaxial) dropped 1 cm onto a support whose top is at
 /// y = 0, and checks the rest state.
 fn rests_at_the_linear_static_compression<const D: usize>(mut run: Run<D>)
 where

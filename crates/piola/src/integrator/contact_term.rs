@@ -331,8 +331,12 @@ where
         self.gather(x, &mut x1);
         for c in &self.candidates {
             if let Some(f) = self.barrier.pair_derivatives(c, &c.points(&x1)) {
-                let h = if project { project_psd(&f) } else { f.hessian };
                 let nodes = self.nodes(c);
+                let h = if project {
+                    project_psd(&f, nodes.map(|n| n != FIXED))
+                } else {
+                    f.hessian
+                };
                 let n = c.kind.point_count(D);
                 for a in 0..n {
                     for b in 0..n {

@@ -84,7 +84,11 @@ pub fn point_point<const D: usize>(w: &Vector<D>) -> Local<D, 1> {
 }
 
 /// `f = |w|^2 - s^2/q`, `s = w.u`, `q = u.u`: the squared distance from
-/// `w` to the line through the origin along `u` (any dimension).
+/// `w` to the line through the origin along `u` (any dimension), evaluated
+/// as `|w - (s/q) u|^2`: the difference form loses `|w|^2/f` of its
+/// precision (1e-6 relative for a point 1.6 um from a 0.3 m segment, where
+/// the barrier's derivatives at that distance stalled Newton at a relative
+/// residual of 3.5e-6), the rejection only `|w|/sqrt(f)`.
 pub fn point_line<const D: usize>(w: &Vector<D>, u: &Vector<D>) -> Local<D, 2> {
     let (s, q) = (w.dot(u), u.norm_squared());
     let (r, r2) = (s / q, s * s / (q * q));
@@ -93,7 +97,7 @@ pub fn point_line<const D: usize>(w: &Vector<D>, u: &Vector<D>) -> Local<D, 2> {
     // d/du of -2 s u / q = -2/q (u w^T + s I) + 4 s / q^2 u u^T.
     let h_wu = (uw + i * s) * (-2.0 / q) + u * u.transpose() * (4.0 * s / (q * q));
     Local {
-        value: w.norm_squared() - s * r,
+        value: (w - u * r).norm_squared(),
         gradient: [w * 2.0 - u * (2.0 * r), w * (-2.0 * r) + u * (2.0 * r2)],
         hessian: [
             [i * 2.0 - u * u.transpose() * (2.0 / q), h_wu],
@@ -236,9 +240,9 @@ pub fn distance_squared<const D: usize>(form: &DistanceForm, x: &[Vector<D>; 4])
     match *form {
         DistanceForm::PointPoint([w]) => d(w).norm_squared(),
         DistanceForm::PointLine([w, u]) => {
+            // The rejection of w from u, as in `point_line`.
             let (w, u) = (d(w), d(u));
-            let s = w.dot(&u);
-            w.norm_squared() - s * s / u.norm_squared()
+            (w - u * (w.dot(&u) / u.norm_squared())).norm_squared()
         }
         DistanceForm::Plane([u, v, w]) => {
             let n = to3(&d(u)).cross(&to3(&d(v)));

@@ -80,11 +80,15 @@ impl BarrierPotential {
     }
 }
 
-/// The local Hessian with its negative eigenvalues set to zero.
-pub fn project_psd<const D: usize>(f: &Local<D, 4>) -> [[Matrix<D>; 4]; 4] {
+/// The local Hessian over the `moving` points (the blocks of the others
+/// zero) with its negative eigenvalues set to zero: the projection of the
+/// Hessian of the pair's energy as a function of its free points (the
+/// whole pair's projection, restricted, is PSD too but keeps curvature
+/// that only the fixed obstacle points' directions had).
+pub fn project_psd<const D: usize>(f: &Local<D, 4>, moving: [bool; 4]) -> [[Matrix<D>; 4]; 4] {
     let mut h = Dense::zeros();
-    for a in 0..4 {
-        for b in 0..4 {
+    for a in (0..4).filter(|&a| moving[a]) {
+        for b in (0..4).filter(|&b| moving[b]) {
             for i in 0..D {
                 for k in 0..D {
                     h[(a * D + i, b * D + k)] = f.hessian[a][b][(i, k)];
@@ -193,7 +197,7 @@ mod tests {
                 }
             }
             // The projection keeps the matrix symmetric and removes negative directions.
-            let q = project_psd(&f);
+            let q = project_psd(&f, [true; 4]);
             let mut dense = Dense::zeros();
             for (a, row) in q.iter().enumerate() {
                 for (b, block) in row.iter().enumerate() {
