@@ -107,14 +107,13 @@ fn soft_cube_rests_on_the_ground_at_the_linear_static_compression() {
 fn soft_cube_rests_on_a_static_box_at_the_linear_static_compression() {
     // The ground plane replaced by a static rigid box, wider than the cube,
     // with its top face at y = 0: the barrier now holds the cube off the
-    // box's two top triangles, not a half-space. The box is shifted 13 mm
-    // so that no cube node lies over the top face's diagonal: a node right
-    // above an interior edge of a flat obstacle has two point-face pairs
-    // and is kicked sideways off it (docs/contact.md, "Flat obstacles").
+    // box's two top triangles, not a half-space. Five bottom nodes lie right
+    // above the top face's diagonal, where a point has a pair with either
+    // triangle (docs/contact.md, "Flat obstacles").
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-on-ground.json");
     let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     scene["rigid_bodies"][0]["shape"] = json!({ "box": { "size": [0.3, 0.1, 0.3] } });
-    scene["rigid_bodies"][0]["position"] = json!([0.013, -0.05, 0.0]);
+    scene["rigid_bodies"][0]["position"] = json!([0.0, -0.05, 0.0]);
     let scene = SceneFile::parse(&scene.to_string(), &path).unwrap();
     rests_at_the_linear_static_compression(Run::new(scene.build::<3>().unwrap()).unwrap());
 }

@@ -11,7 +11,9 @@ use crate::ipc::ccd::{additive_ccd, CONSERVATIVE_RESCALING};
 use crate::ipc::distance::{closest_vector_weights, distance_squared};
 use crate::ipc::friction::tangential;
 use crate::ipc::potential::project_psd;
-use crate::ipc::{find_candidates, BarrierPotential, Candidate, CollisionMesh};
+use crate::ipc::{
+    count_nearest_in_patches, find_candidates, BarrierPotential, Candidate, CollisionMesh,
+};
 
 /// Barrier contact among the bodies of one minimisation.
 pub(crate) struct ContactTerm<'a, const D: usize> {
@@ -96,6 +98,8 @@ pub(crate) struct ContactScratch<const D: usize> {
     pub x1: Vec<Vector<D>>,
     /// Pairs that may come within `dhat` on the current search segment.
     pub candidates: Vec<Candidate>,
+    /// Which candidates enter the potential at `x1` (`count_nearest_in_patches`).
+    counted: Vec<bool>,
     pub barrier: BarrierPotential,
     stiffness_max: f64,
     /// Smallest squared distance over the candidates at the last accepted point.
@@ -137,6 +141,7 @@ where
             x0: vec![Vector::<D>::zeros(); mesh.vertices.len()],
             x1: vec![Vector::<D>::zeros(); mesh.vertices.len()],
             candidates: Vec::new(),
+            counted: Vec::new(),
             barrier: BarrierPotential {
                 dhat: 0.0,
                 stiffness: 0.0,
@@ -226,9 +231,14 @@ where
         let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
+        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
         let e = crate::integrator::newton::chunked_sum(self.candidates.len(), |k| {
             let c = &self.candidates[k];
-            self.barrier.pair_energy(c, &c.points(&x1))
+            if self.counted[k] {
+                self.barrier.pair_energy(c, &c.points(&x1))
+            } else {
+                0.0
+            }
         });
         let dhat2 = self.barrier.dhat * self.barrier.dhat;
         let mut obstacles = 0.0;
@@ -283,10 +293,14 @@ where
         let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
+        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
         let (mut active, mut min_distance) = (0, f64::INFINITY);
-        for c in &self.candidates {
+        for (c, &counted) in self.candidates.iter().zip(&self.counted) {
             let points = c.points(&x1);
             min_distance = min_distance.min(c.kind.distance_squared(&points));
+            if !counted {
+                continue;
+            }
             if let Some(f) = self.barrier.pair_derivatives(c, &points) {
                 active += 1;
                 let nodes = self.nodes(c);
@@ -329,7 +343,8 @@ where
         let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
-        for c in &self.candidates {
+        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
+        for (c, _) in self.candidates.iter().zip(&self.counted).filter(|p| *p.1) {
             if let Some(f) = self.barrier.pair_derivatives(c, &c.points(&x1)) {
                 let nodes = self.nodes(c);
                 let h = if project {
@@ -384,7 +399,8 @@ where
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
         let dhat2 = self.barrier.dhat * self.barrier.dhat;
-        for c in &self.candidates {
+        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
+        for (c, _) in self.candidates.iter().zip(&self.counted).filter(|p| *p.1) {
             if c.kind.distance_squared(&c.points(&x1)) < dhat2 {
                 let nodes = self.nodes(c);
                 let n = c.kind.point_count(D);
@@ -516,7 +532,10 @@ where
         let normal_force = |d: f64| -kappa * barrier_first_derivative(d, dhat2) * 2.0 * d.sqrt();
         let mu_of = |v: u32| mesh.friction_at(v, term.friction);
         if term.friction.iter().any(|&mu| mu > 0.0) {
-            for c in find_candidates(mesh, &lagged, None, dhat) {
+            let candidates = find_candidates(mesh, &lagged, None, dhat);
+            let mut counted = Vec::new();
+            count_nearest_in_patches(&candidates, &lagged, &mut counted);
+            for (c, _) in candidates.iter().zip(&counted).filter(|p| *p.1) {
                 let mu = (mu_of(c.vertices[0]) * mu_of(c.vertices[c.kind.first_side()])).sqrt();
                 let points = c.points(&lagged);
                 let form = c.kind.form(&points);
@@ -532,7 +551,7 @@ where
                         count: c.kind.point_count(D),
                         projector: Matrix::<D>::identity() - n * n.transpose(),
                         mu_lambda: mu
-                            * BarrierPotential::mollifier_value(&c, &points)
+                            * BarrierPotential::mollifier_value(c, &points)
                             * normal_force(d),
                         start: (0..4).map(|a| from[a] * weights[a]).sum(),
                     });

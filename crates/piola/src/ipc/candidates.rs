@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use super::barrier::mollifier_threshold;
-use super::collision_mesh::CollisionMesh;
+use super::collision_mesh::{CollisionMesh, NO_PATCH};
 use super::distance::PairKind;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::geometry::{Aabb, Bvh};
@@ -22,6 +22,9 @@ pub struct Candidate {
     pub vertices: [u32; 4],
     /// The edge–edge mollifier threshold `eps_x` (zero for point–face).
     pub mollifier: f64,
+    /// The flat obstacle patch of a point–face pair's face (`NO_PATCH` for
+    /// the bodies' faces and edge–edge pairs).
+    pub patch: u32,
 }
 
 impl Candidate {
@@ -82,6 +85,7 @@ where
                         kind: PairKind::PointFace,
                         vertices: [v, c[0], c[1], c[D - 1]],
                         mollifier: 0.0,
+                        patch: mesh.face_patch[f],
                     }
                 })
                 .collect::<Vec<_>>()
@@ -121,6 +125,7 @@ where
                                 mesh.edge_rest_squared[a],
                                 mesh.edge_rest_squared[b],
                             ),
+                            patch: NO_PATCH,
                         }
                     })
                     .collect::<Vec<_>>()
@@ -130,4 +135,115 @@ where
         out.extend(pairs);
     }
     out
+}
+
+/// Marks in `counted` the candidates that enter the contact potential at
+/// `x`: all but the point–face pairs of a point with a flat obstacle patch
+/// other than the nearest face of that patch (the lowest index among
+/// equals). A point above a patch is then held by its distance to the
+/// patch, the minimum over its faces, once: the sum over the faces would
+/// count a point above an interior edge twice and push it sideways off
+/// the edge (its pair with the face it is not above measures an oblique
+/// distance to the edge).
+pub fn count_nearest_in_patches<const D: usize>(
+    candidates: &[Candidate],
+    x: &[Vector<D>],
+    counted: &mut Vec<bool>,
+) where
+    Dim<D>: Spatial<D>,
+{
+    counted.clear();
+    counted.resize(candidates.len(), true);
+    let distance = |c: &Candidate| c.kind.distance_squared(&c.points(x));
+    let mut start = 0;
+    while start < candidates.len() {
+        // Point-face pairs are sorted by point: one run per point.
+        let c = &candidates[start];
+        let mut end = start + 1;
+        if c.kind == PairKind::PointFace {
+            while end < candidates.len()
+                && candidates[end].kind == PairKind::PointFace
+                && candidates[end].vertices[0] == c.vertices[0]
+            {
+                end += 1;
+            }
+        }
+        let run = &candidates[start..end];
+        for (i, a) in run.iter().enumerate() {
+            let others = |j: usize, b: &Candidate| j != i && b.patch == a.patch;
+            if a.patch == NO_PATCH || !run.iter().enumerate().any(|(j, b)| others(j, b)) {
+                continue;
+            }
+            let da = distance(a);
+            counted[start + i] = run.iter().enumerate().all(|(j, b)| {
+                !others(j, b) || {
+                    let db = distance(b);
+                    da < db || (da == db && i < j)
+                }
+            });
+        }
+        start = end;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::deformable::DeformableModel;
+    use crate::ipc::ObstacleSurface;
+
+    /// A unit square in the plane y = 0 split along its diagonal 0-2, and a
+    /// vertical triangle on its edge 1-2.
+    fn square_and_wall() -> CollisionMesh<3> {
+        let v = |x: f64, y: f64, z: f64| Vector::<3>::new(x, y, z);
+        let obstacle = ObstacleSurface {
+            rigid_body: 0,
+            vertices: vec![
+                v(0.0, 0.0, 0.0),
+                v(1.0, 0.0, 0.0),
+                v(1.0, 0.0, 1.0),
+                v(0.0, 0.0, 1.0),
+                v(1.0, 1.0, 0.5),
+            ],
+            faces: vec![0, 2, 1, 0, 3, 2, 1, 2, 4],
+            friction: 0.0,
+        };
+        CollisionMesh::new(
+            std::iter::empty::<(usize, &DeformableModel<3>)>(),
+            &[obstacle],
+        )
+    }
+
+    #[test]
+    fn a_point_above_a_flat_patch_counts_once_at_its_plane_distance() {
+        let mesh = square_and_wall();
+        let h = 1e-3;
+        let pair = |f: usize| Candidate {
+            kind: PairKind::PointFace,
+            vertices: [5, mesh.face(f)[0], mesh.face(f)[1], mesh.face(f)[2]],
+            mollifier: 0.0,
+            patch: mesh.face_patch[f],
+        };
+        let candidates = [pair(0), pair(1), pair(2)];
+        let mut counted = Vec::new();
+        // Across the diagonal x = z, on it and on either side of it.
+        for delta in [-2e-4, -1e-9, 0.0, 1e-9, 2e-4] {
+            let mut x = mesh.fixed.clone();
+            x.push(Vector::<3>::new(0.5 + delta, h, 0.5 - delta));
+            count_nearest_in_patches(&candidates, &x, &mut counted);
+            let held: Vec<f64> = candidates
+                .iter()
+                .zip(&counted)
+                .filter(|(c, &on)| on && c.patch == mesh.face_patch[0])
+                .map(|(c, _)| c.kind.distance_squared(&c.points(&x)))
+                .collect();
+            assert_eq!(held.len(), 1, "delta {delta}: {counted:?}");
+            // The plane distance, to rounding of the squared distance.
+            assert!(
+                (held[0] - h * h).abs() <= 1e-15 * h * h,
+                "delta {delta}: {held:?}"
+            );
+            assert!(counted[2], "the wall is its own patch");
+        }
+    }
 }

@@ -44,6 +44,10 @@ pub struct CollisionMesh<const D: usize> {
     pub edges: Vec<[u32; 2]>,
     /// Squared rest length of each edge: the edge–edge mollifier's scale.
     pub edge_rest_squared: Vec<f64>,
+    /// The flat patch of each obstacle face (`NO_PATCH` for the bodies'
+    /// faces): the connected sets of coplanar obstacle faces of one
+    /// orientation, joined across shared edges (3D) or vertices (2D).
+    pub face_patch: Vec<u32>,
     /// The body (or, for obstacle faces, the obstacle) of each face.
     pub face_body: Vec<u32>,
     /// The element each face is a facet of (for obstacle faces, the face's
@@ -69,6 +73,7 @@ where
             faces: Vec::new(),
             edges: Vec::new(),
             edge_rest_squared: Vec::new(),
+            face_patch: Vec::new(),
             face_body: Vec::new(),
             face_element: Vec::new(),
         };
@@ -110,6 +115,8 @@ where
             mesh.face_element.extend(0..(o.faces.len() / D) as u32);
             mesh.obstacles.push((o.rigid_body, o.friction));
         }
+        let (face_patch, flat) = flat_patches::<D>(&mesh.faces, mesh.fixed_start, &rest);
+        mesh.face_patch = face_patch;
         if D == 3 {
             let edges: BTreeSet<[u32; 2]> = mesh
                 .faces
@@ -121,7 +128,6 @@ where
                     })
                 })
                 .collect();
-            let flat = flat_obstacle_edges(&mesh.faces, mesh.fixed_start, &rest);
             mesh.edges = edges.difference(&flat).copied().collect();
             mesh.edge_rest_squared = mesh
                 .edges
@@ -173,41 +179,78 @@ where
     }
 }
 
-/// The edges (lower vertex first) shared by two coplanar obstacle faces of
-/// the same orientation: faces with every vertex from `fixed_start` on.
-fn flat_obstacle_edges<const D: usize>(
+/// No flat patch: the face belongs to a body.
+pub const NO_PATCH: u32 = u32::MAX;
+
+/// The flat patch of each face (`NO_PATCH` below `fixed_start`) and the
+/// facets (edges in 3D, lower vertex first; vertices `[v, v]` in 2D) shared
+/// by two faces of one patch.
+fn flat_patches<const D: usize>(
     faces: &[u32],
     fixed_start: usize,
     rest: &[Vector<D>],
-) -> BTreeSet<[u32; 2]>
+) -> (Vec<u32>, BTreeSet<[u32; 2]>)
 where
     Dim<D>: Spatial<D>,
 {
     let point = |v: u32| {
         let p = &rest[v as usize];
-        nalgebra::Vector3::new(p[0], p[1], p[2])
+        nalgebra::Vector3::new(p[0], p[1], if D == 3 { p[2] } else { 0.0 })
     };
-    let mut normals: BTreeMap<[u32; 2], Vec<nalgebra::Vector3<f64>>> = BTreeMap::new();
-    for f in faces.chunks_exact(3) {
-        if (f[0] as usize) < fixed_start {
+    let count = faces.len() / D;
+    let mut sides: BTreeMap<[u32; 2], Vec<usize>> = BTreeMap::new();
+    let mut normals = vec![nalgebra::Vector3::zeros(); count];
+    for (f, face) in faces.chunks_exact(D).enumerate() {
+        if (face[0] as usize) < fixed_start {
             continue;
         }
-        let n = (point(f[1]) - point(f[0])).cross(&(point(f[2]) - point(f[0])));
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            normals.entry([a.min(b), a.max(b)]).or_default().push(n);
+        let u = point(face[1]) - point(face[0]);
+        normals[f] = if D == 3 {
+            u.cross(&(point(face[2]) - point(face[0])))
+        } else {
+            nalgebra::Vector3::new(-u.y, u.x, 0.0)
+        };
+        for k in 0..D {
+            let (a, b) = if D == 3 {
+                (face[k], face[(k + 1) % 3])
+            } else {
+                (face[k], face[k])
+            };
+            sides.entry([a.min(b), a.max(b)]).or_default().push(f);
         }
     }
-    normals
-        .into_iter()
-        .filter(|(_, n)| {
-            // Parallel to rounding: |n0 x n1| = |n0| |n1| sin(angle).
-            n.len() == 2
-                && n[0].dot(&n[1]) > 0.0
-                && n[0].cross(&n[1]).norm() <= 1e-12 * n[0].norm() * n[1].norm()
+    // Union-find over the faces, joined across flat shared facets.
+    let mut parent: Vec<usize> = (0..count).collect();
+    fn root(parent: &mut [usize], mut f: usize) -> usize {
+        while parent[f] != f {
+            parent[f] = parent[parent[f]];
+            f = parent[f];
+        }
+        f
+    }
+    let mut flat = BTreeSet::new();
+    for (side, f) in &sides {
+        let (n0, n1) = (normals[f[0]], normals[*f.last().unwrap()]);
+        // Parallel to rounding: |n0 x n1| = |n0| |n1| sin(angle).
+        if f.len() == 2
+            && n0.dot(&n1) > 0.0
+            && n0.cross(&n1).norm() <= 1e-12 * n0.norm() * n1.norm()
+        {
+            flat.insert(*side);
+            let (a, b) = (root(&mut parent, f[0]), root(&mut parent, f[1]));
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let patch = (0..count)
+        .map(|f| {
+            if (faces[f * D] as usize) < fixed_start {
+                NO_PATCH
+            } else {
+                root(&mut parent, f) as u32
+            }
         })
-        .map(|(e, _)| e)
-        .collect()
+        .collect();
+    (patch, flat)
 }
 
 #[cfg(test)]
@@ -215,7 +258,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn edges_between_coplanar_obstacle_faces_leave_the_edge_list() {
+    fn coplanar_obstacle_faces_form_one_patch_without_their_shared_edge() {
         // A unit square in y = 0 split along its diagonal 0-2, and a
         // vertical triangle on its edge 1-2.
         let v = |x: f64, y: f64, z: f64| Vector::<3>::new(x, y, z);
@@ -240,5 +283,7 @@ mod tests {
             vec![[0, 1], [0, 3], [1, 2], [1, 4], [2, 3], [2, 4]],
             "all but the flat diagonal"
         );
+        assert_eq!(mesh.face_patch[0], mesh.face_patch[1]);
+        assert_ne!(mesh.face_patch[0], mesh.face_patch[2]);
     }
 }

@@ -66,6 +66,7 @@ mod tests {
                 faces: faces.clone(),
                 edges: Vec::new(),
                 edge_rest_squared: Vec::new(),
+                face_patch: vec![crate::ipc::NO_PATCH; n],
                 face_body: vec![0; n],
                 face_element: (0..n as u32).collect(),
             };

@@ -12,8 +12,8 @@ pub mod intersection;
 pub mod local;
 pub mod potential;
 
-pub use candidates::{find_candidates, Candidate};
-pub use collision_mesh::{CollisionMesh, ObstacleSurface};
+pub use candidates::{count_nearest_in_patches, find_candidates, Candidate};
+pub use collision_mesh::{CollisionMesh, ObstacleSurface, NO_PATCH};
 pub use distance::{DistanceForm, PairKind};
 pub use local::Local;
 pub use potential::BarrierPotential;

@@ -157,6 +157,7 @@ mod tests {
                 kind,
                 vertices: [0, 1, 2, 3],
                 mollifier: eps,
+                patch: crate::ipc::collision_mesh::NO_PATCH,
             };
             let f = p.pair_derivatives(&c, &x).expect("within dhat");
             assert!((f.value - p.pair_energy(&c, &x)).abs() <= 1e-12 * f.value.abs());
