@@ -110,12 +110,7 @@ fn soft_cube_rests_on_a_static_box_at_the_linear_static_compression() {
     // box's two top triangles, not a half-space. Five bottom nodes lie right
     // above the top face's diagonal, where a point has a pair with either
     // triangle (docs/contact.md, "Flat obstacles").
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-on-ground.json");
-    let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    scene["rigid_bodies"][0]["shape"] = json!({ "box": { "size": [0.3, 0.1, 0.3] } });
-    scene["rigid_bodies"][0]["position"] = json!([0.0, -0.05, 0.0]);
-    let scene = SceneFile::parse(&scene.to_string(), &path).unwrap();
-    rests_at_the_linear_static_compression(Run::new(scene.build::<3>().unwrap()).unwrap());
+    rests_at_the_linear_static_compression(run("soft-cube-on-box.json"));
 }
 
 #[test]

@@ -189,30 +189,7 @@ pub fn count_nearest_in_patches<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::deformable::DeformableModel;
-    use crate::ipc::ObstacleSurface;
-
-    /// A unit square in the plane y = 0 split along its diagonal 0-2, and a
-    /// vertical triangle on its edge 1-2.
-    fn square_and_wall() -> CollisionMesh<3> {
-        let v = |x: f64, y: f64, z: f64| Vector::<3>::new(x, y, z);
-        let obstacle = ObstacleSurface {
-            rigid_body: 0,
-            vertices: vec![
-                v(0.0, 0.0, 0.0),
-                v(1.0, 0.0, 0.0),
-                v(1.0, 0.0, 1.0),
-                v(0.0, 0.0, 1.0),
-                v(1.0, 1.0, 0.5),
-            ],
-            faces: vec![0, 2, 1, 0, 3, 2, 1, 2, 4],
-            friction: 0.0,
-        };
-        CollisionMesh::new(
-            std::iter::empty::<(usize, &DeformableModel<3>)>(),
-            &[obstacle],
-        )
-    }
+    use crate::ipc::collision_mesh::tests::square_and_wall;
 
     #[test]
     fn a_point_above_a_flat_patch_counts_once_at_its_plane_distance() {

@@ -254,13 +254,12 @@ where
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    #[test]
-    fn coplanar_obstacle_faces_form_one_patch_without_their_shared_edge() {
-        // A unit square in y = 0 split along its diagonal 0-2, and a
-        // vertical triangle on its edge 1-2.
+    /// A unit square in the plane y = 0 split along its diagonal 0-2, and a
+    /// vertical triangle on its edge 1-2, as one obstacle.
+    pub(crate) fn square_and_wall() -> CollisionMesh<3> {
         let v = |x: f64, y: f64, z: f64| Vector::<3>::new(x, y, z);
         let obstacle = ObstacleSurface {
             rigid_body: 0,
@@ -274,10 +273,15 @@ mod tests {
             faces: vec![0, 2, 1, 0, 3, 2, 1, 2, 4],
             friction: 0.0,
         };
-        let mesh = CollisionMesh::new(
+        CollisionMesh::new(
             std::iter::empty::<(usize, &DeformableModel<3>)>(),
             &[obstacle],
-        );
+        )
+    }
+
+    #[test]
+    fn coplanar_obstacle_faces_form_one_patch_without_their_shared_edge() {
+        let mesh = square_and_wall();
         assert_eq!(
             mesh.edges,
             vec![[0, 1], [0, 3], [1, 2], [1, 4], [2, 3], [2, 4]],
