@@ -347,6 +347,7 @@ where
             rigid: self.rigid_bodies.iter().map(|b| b.initial).collect(),
         }
     }
+
     /// The surfaces, in world space, of the static rigid bodies other than
     /// half-spaces: the barrier obstacles of barrier contact (half-spaces
     /// are exact ones, `integrator::implicit::barrier_obstacles`). A mesh

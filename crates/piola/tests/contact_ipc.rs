@@ -114,6 +114,24 @@ fn soft_cube_rests_on_a_static_box_at_the_linear_static_compression() {
 }
 
 #[test]
+fn a_soft_body_that_starts_inside_a_static_box_is_refused_naming_both() {
+    // The cube of soft-cube-on-box.json lowered 2 cm into the table.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-on-box.json");
+    let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    scene["bodies"][0]["transform"]["translation"] = json!([-0.05, -0.02, -0.05]);
+    let error = SceneFile::parse(&scene.to_string(), &path)
+        .unwrap()
+        .build::<3>()
+        .err()
+        .expect("an intersecting start is refused")
+        .to_string();
+    assert!(
+        error.contains("body 'cube'") && error.contains("rigid body 'table'"),
+        "{error}"
+    );
+}
+
+#[test]
 fn soft_square_rests_on_a_static_box_in_2d_at_the_linear_static_compression() {
     // The 2D obstacle path (a box's boundary segments as fixed faces): a
     // 0.1 m square, plane strain with nu = 0 so that uniaxial stress is
