@@ -119,12 +119,13 @@ fn a_soft_body_that_starts_inside_a_static_box_is_refused_naming_both() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/soft-cube-on-box.json");
     let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     scene["bodies"][0]["transform"]["translation"] = json!([-0.05, -0.02, -0.05]);
-    let error = SceneFile::parse(&scene.to_string(), &path)
+    let Err(error) = SceneFile::parse(&scene.to_string(), &path)
         .unwrap()
         .build::<3>()
-        .err()
-        .expect("an intersecting start is refused")
-        .to_string();
+    else {
+        panic!("an intersecting start is refused");
+    };
+    let error = error.to_string();
     assert!(
         error.contains("body 'cube'") && error.contains("rigid body 'table'"),
         "{error}"
