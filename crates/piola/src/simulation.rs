@@ -63,6 +63,9 @@ where
     /// acceleration is not the free-flight one, so the position update
     /// leaves out its ballistic `-a dt^2 / 2` correction for them.
     jointed: Vec<bool>,
+    /// Rigid bodies the implicit solve moves (affine bodies of barrier
+    /// contact): kicked by their loads only, not drifted here.
+    in_solve: Vec<bool>,
     backup: State<D>,
     /// The Newton report of each implicit group in the last step.
     newton_reports: Vec<NewtonReport>,
@@ -94,8 +97,12 @@ where
             DeformableIntegrator::Implicit(_) => ForceForm::FrozenViscous,
         };
         let mut contact = ContactSolver::new(model);
+        let mut in_solve = vec![false; model.rigid_bodies.len()];
         if matches!(integrator, DeformableIntegrator::Implicit(_)) && model.soft_contact.is_some() {
-            contact.leave_to_barrier(model.barrier_obstacle_bodies());
+            contact.leave_to_barrier(model.barrier_bodies());
+            for s in model.barrier_rigid_surfaces() {
+                in_solve[s.rigid_body] = true;
+            }
         }
         Self {
             integrator,
@@ -104,11 +111,9 @@ where
             attachments: AttachmentCoupling::new(model, form),
             rigid_models: model.rigid_bodies.iter().map(|b| b.model).collect(),
             jointed: (0..model.rigid_bodies.len())
-                .map(|i| {
-                    model.joints.iter().any(|j| j.body_a == i || j.body_b == i)
-                        || model.attachments.iter().any(|a| a.rigid == i)
-                })
+                .map(|i| model.is_jointed(i))
                 .collect(),
+            in_solve,
             backup: model.initial_state(),
             newton_reports: Vec::new(),
         }
@@ -179,6 +184,7 @@ where
         let consistent = state.rigid.len() == model.rigid_bodies.len()
             && self.rigid_models.len() == model.rigid_bodies.len()
             && self.jointed.len() == model.rigid_bodies.len()
+            && self.in_solve.len() == model.rigid_bodies.len()
             && self.loads.len() == model.rigid_bodies.len()
             && state.deformables.len() == model.deformables.len()
             && model.deformable_contact.len() == model.deformables.len();
@@ -206,9 +212,15 @@ where
             .zip(state.rigid.iter_mut())
             .enumerate()
         {
+            // The implicit solve adds gravity to the bodies it moves.
+            let gravity = if self.in_solve[i] {
+                crate::dim::Vector::<D>::zeros()
+            } else {
+                model.gravity
+            };
             s.kick(
                 &body.model,
-                &model.gravity,
+                &gravity,
                 &self.loads.force(i),
                 &self.loads.torque(i),
                 dt,
@@ -246,6 +258,7 @@ where
             .iter()
             .zip(state.rigid.iter_mut())
             .enumerate()
+            .filter(|(i, _)| !self.in_solve[*i])
         {
             s.drift(&body.model, dt)?;
             s.position += self.contact.displacement(i);

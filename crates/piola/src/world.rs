@@ -350,33 +350,67 @@ where
 
     /// The surfaces, in world space, of the static rigid bodies other than
     /// half-spaces: the barrier obstacles of barrier contact (half-spaces
-    /// are exact ones, `integrator::implicit::barrier_obstacles`). A mesh
-    /// collider gives the surface it was made from; a primitive its
-    /// tessellation (`rigid::tessellation`: a sphere's icosphere lies
-    /// within 1.2% of its radius).
-    pub fn obstacle_surfaces(&self) -> Vec<crate::ipc::ObstacleSurface<D>> {
+    /// are exact ones, `integrator::implicit::barrier_obstacles`).
+    pub fn obstacle_surfaces(&self) -> Vec<crate::ipc::RigidSurface<D>> {
+        self.rigid_surfaces(|b| b.model.is_static())
+            .into_iter()
+            .map(|mut s| {
+                let pose = &self.rigid_bodies[s.rigid_body].initial;
+                s.vertices = s.vertices.iter().map(|v| pose.world_point(v)).collect();
+                s
+            })
+            .collect()
+    }
+
+    /// The surfaces, in object space, of the dynamic rigid bodies that are
+    /// degrees of freedom of the barrier's Newton solve: with barrier
+    /// contact, every dynamic body with a bounded collider and no joint or
+    /// attachment (`integrator/affine_body.rs`).
+    pub fn barrier_rigid_surfaces(&self) -> Vec<crate::ipc::RigidSurface<D>> {
+        if self.soft_contact.is_none() {
+            return Vec::new();
+        }
+        self.rigid_surfaces(|b| b.model.is_dynamic())
+            .into_iter()
+            .filter(|s| !self.is_jointed(s.rigid_body))
+            .collect()
+    }
+
+    /// Whether a joint or an attachment holds rigid body `i`.
+    pub fn is_jointed(&self, i: usize) -> bool {
+        self.joints.iter().any(|j| j.body_a == i || j.body_b == i)
+            || self.attachments.iter().any(|a| a.rigid == i)
+    }
+
+    /// The object-space surfaces of the rigid bodies `keep` selects that
+    /// have a bounded collider: a mesh collider gives the surface it was
+    /// made from, a primitive its tessellation (`rigid::tessellation`: a
+    /// sphere's icosphere lies within 1.2% of its radius).
+    fn rigid_surfaces(
+        &self,
+        keep: impl Fn(&RigidBody<D>) -> bool,
+    ) -> Vec<crate::ipc::RigidSurface<D>> {
+        use crate::contact::ColliderGeometry;
         self.rigid_bodies
             .iter()
             .enumerate()
-            .filter(|(_, b)| b.model.is_static())
+            .filter(|(_, b)| keep(b))
             .filter_map(|(i, b)| {
                 let collider = b.collider.as_ref()?;
                 let (vertices, faces) = match (&collider.geometry, &collider.surface) {
-                    (crate::contact::ColliderGeometry::Primitive(Shape::HalfSpace { .. }), _) => {
-                        return None
-                    }
-                    (crate::contact::ColliderGeometry::Grid(_), Some(surface)) => {
+                    (ColliderGeometry::Primitive(Shape::HalfSpace { .. }), _) => return None,
+                    (ColliderGeometry::Grid(_), Some(surface)) => {
                         (surface.vertices().to_vec(), surface.faces().to_vec())
                     }
-                    (crate::contact::ColliderGeometry::Grid(_), None) => return None,
-                    (crate::contact::ColliderGeometry::Primitive(_), _) => {
+                    (ColliderGeometry::Grid(_), None) => return None,
+                    (ColliderGeometry::Primitive(_), _) => {
                         let t = crate::rigid::tessellate(collider).ok()?;
                         (t.vertices, boundary_faces::<D>(&t.triangles))
                     }
                 };
-                Some(crate::ipc::ObstacleSurface {
+                Some(crate::ipc::RigidSurface {
                     rigid_body: i,
-                    vertices: vertices.iter().map(|v| b.initial.world_point(v)).collect(),
+                    vertices,
                     faces,
                     friction: collider.material.friction,
                 })
@@ -384,9 +418,10 @@ where
             .collect()
     }
 
-    /// Which rigid bodies are barrier obstacles: the static half-spaces and
-    /// the bodies of [`Self::obstacle_surfaces`].
-    pub fn barrier_obstacle_bodies(&self) -> Vec<bool> {
+    /// Which rigid bodies meet the deformable bodies in contact through the
+    /// barrier: the static half-spaces and the bodies of
+    /// [`Self::obstacle_surfaces`] and [`Self::barrier_rigid_surfaces`].
+    pub fn barrier_bodies(&self) -> Vec<bool> {
         let mut flags: Vec<bool> = self
             .rigid_bodies
             .iter()
@@ -400,7 +435,11 @@ where
                     })
             })
             .collect();
-        for o in self.obstacle_surfaces() {
+        for o in self
+            .obstacle_surfaces()
+            .into_iter()
+            .chain(self.barrier_rigid_surfaces())
+        {
             flags[o.rigid_body] = true;
         }
         flags
@@ -416,8 +455,9 @@ where
 
     /// The surfaces of the deformable bodies with a contact material (vertex
     /// `(b, n)`: node n of `deformables[b]`) and, with barrier contact, the
-    /// obstacle surfaces ([`Self::obstacle_surfaces`]), with their vertex
-    /// positions in `state`.
+    /// rigid bodies' ([`Self::barrier_rigid_surfaces`]) and the obstacle
+    /// surfaces ([`Self::obstacle_surfaces`]), with their vertex positions
+    /// in `state`.
     pub fn contact_surface(
         &self,
         state: &State<D>,
@@ -428,15 +468,23 @@ where
         } else {
             Vec::new()
         };
-        let mesh =
-            crate::ipc::CollisionMesh::new(bodies.map(|i| (i, &self.deformables[i])), &obstacles);
+        let mesh = crate::ipc::CollisionMesh::new(
+            bodies.map(|i| (i, &self.deformables[i])),
+            &self.barrier_rigid_surfaces(),
+            &obstacles,
+        );
         let positions: Vec<&[Vector<D>]> = state
             .deformables
             .iter()
             .map(|s| s.positions.as_slice())
             .collect();
+        let poses: Vec<_> = state
+            .rigid
+            .iter()
+            .map(|r| (r.position, r.rotation_matrix()))
+            .collect();
         let mut x = vec![Vector::<D>::zeros(); mesh.vertices.len()];
-        mesh.gather(&positions, &mut x);
+        mesh.gather(&positions, &poses, &mut x);
         (mesh, x)
     }
 

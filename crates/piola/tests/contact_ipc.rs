@@ -189,19 +189,26 @@ where
     let shortening = l - (top - bottom);
     let speed = s.velocities.iter().map(|v| v.norm()).fold(0.0, f64::max);
     let dhat = run.model.soft_contact.unwrap().dhat;
+    // The bottom strain is rho g L / E = 0.33%.
+    rests_at("shortening", shortening, expected, bottom, dhat, speed);
+}
+
+/// Prints and checks a body at rest on a support: every node (and rigid
+/// body) slower than 0.1 mm/s, held off the support by the barrier within
+/// its reach, and its shortening (or sink) within 1% of the linear
+/// estimate: at strains of a few tenths of a percent Neo-Hookean departs
+/// from linear elasticity by that order, and 1% (the issue's target)
+/// allows it.
+fn rests_at(what: &str, measured: f64, expected: f64, gap: f64, dhat: f64, speed: f64) {
     eprintln!(
-        "shortening {shortening:.4e} m vs linear {expected:.4e} m ({:+.2}%), gap to the ground {bottom:.3e} m (dhat {dhat:.3e}), fastest node {speed:.2e} m/s",
-        100.0 * (shortening / expected - 1.0)
+        "{what} {measured:.4e} m vs linear {expected:.4e} m ({:+.2}%), gap to the support {gap:.3e} m (dhat {dhat:.3e}), fastest {speed:.2e} m/s",
+        100.0 * (measured / expected - 1.0)
     );
-    // At rest: every node slower than 0.1 mm/s.
     assert!(speed < 1e-4, "still moving at {speed} m/s");
-    // Held off the ground by the barrier, within its reach.
-    assert!(bottom > 0.0 && bottom < dhat, "gap {bottom} (dhat {dhat})");
-    // The bottom strain is rho g L / E = 0.33%: Neo-Hookean departs from
-    // linear elasticity by that order; 1% allows it.
+    assert!(gap > 0.0 && gap < dhat, "gap {gap} (dhat {dhat})");
     assert!(
-        (shortening / expected - 1.0).abs() < 0.01,
-        "shortening {shortening} vs {expected}"
+        (measured / expected - 1.0).abs() < 0.01,
+        "{what} {measured} vs {expected}"
     );
 }
 
@@ -424,5 +431,131 @@ fn soft_squares_meeting_head_on_in_2d_keep_momentum_and_separate() {
     assert!(
         momentum(&run, 0).x < 0.0 && min_right - max_left > 0.0,
         "they did not bounce apart"
+    );
+}
+
+#[test]
+fn rigid_box_rests_on_a_soft_block_at_the_linear_static_sink() {
+    rigid_box_rests_on_the_soft_block(run("rigid-box-on-soft-block.json"));
+}
+
+#[test]
+fn rigid_box_rests_on_a_soft_block_in_2d_at_the_linear_static_sink() {
+    // The scene of rigid-box-on-soft-block.json in the plane (plane strain,
+    // nu = 0: uniaxial stress exactly), the box's mass per unit depth the
+    // 3D box's per unit area times the block's width.
+    let text = r#"{ "settings": { "dimension": 2, "duration": 2.0, "frame_rate": 20,
+          "dt": 0.016666666666666666,
+          "integrator": { "implicit": { "tolerance": 1e-8, "max_iterations": 100, "soft_contact": {} } } },
+        "materials": { "stiff rubber": { "density": 1000, "plane_mode": "plane_strain",
+          "model": { "neo_hookean": { "youngs_modulus": 1e6, "poisson_ratio": 0.0 } } } },
+        "contact_materials": { "rough": { "restitution": 0.0, "friction": 0.5 } },
+        "bodies": [ { "name": "soft block", "material": "stiff rubber",
+          "mesh": { "rectangle": { "size": [0.2, 0.2], "cells": [4, 4] } },
+          "transform": { "translation": [-0.1, 0.001] }, "contact": { "friction": 0.5 } } ],
+        "rigid_bodies": [
+          { "name": "ground", "kind": "static", "shape": { "plane": { "normal": [0, 1] } },
+            "contact_material": "rough" },
+          { "name": "rigid box", "shape": { "box": { "size": [0.3, 0.1] } }, "density": 906.25,
+            "position": [0.0, 0.252], "contact_material": "rough" } ] }"#;
+    let scene = SceneFile::parse(text, Path::new("rigid-box-on-soft-block-2d.json")).unwrap();
+    rigid_box_rests_on_the_soft_block(Run::new(scene.build::<2>().unwrap()).unwrap());
+}
+
+/// The mean heights of the bottom and top faces of the structured block
+/// `deformables[0]` (side `h`, its lowest rest face at its lowest node),
+/// each node weighted by its share of the face (1/2 per side of the face
+/// it lies on): by Betti's theorem their difference under any loads with
+/// the same resultants is the linear shortening of uniaxial stress.
+fn tributary_bottom_and_top<const D: usize>(run: &Run<D>, h: f64) -> (f64, f64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let rest = &run.model.deformables[0].mesh.positions;
+    let low = Vector::<D>::from_fn(|k, _| rest.iter().map(|p| p[k]).fold(f64::MAX, f64::min));
+    let on = |a: f64, b: f64| (a - b).abs() < 1e-9 * h;
+    let mean = |level: f64| {
+        let (mut sum, mut weight) = (0.0, 0.0);
+        for (x, r) in run.state.deformables[0].positions.iter().zip(rest) {
+            if on(r[1], level) {
+                let w: f64 = (0..D)
+                    .filter(|&k| k != 1 && (on(r[k], low[k]) || on(r[k], low[k] + h)))
+                    .map(|_| 0.5)
+                    .product();
+                sum += w * x[1];
+                weight += w;
+            }
+        }
+        sum / weight
+    };
+    (mean(low[1]), mean(low[1] + h))
+}
+
+/// A dynamic rigid box (wider than the block, rigid body 1) dropped 1 mm
+/// onto a soft block (0.2 m, E = 1e6 Pa, nu = 0, 1000 kg/m^3) at
+/// dt = 1/60 s, both degrees of freedom of one Newton solve (the box an
+/// affine body): after 2 s it rests, and the block has shortened by the
+/// linear static amount `m g H / (E A) + rho g H^2 / (2 E)` (uniaxial stress
+/// under the box's weight and its own), measured between the faces'
+/// tributary means: the barrier's nodal loads are not the consistent ones
+/// of a uniform pressure (the corners, less loaded, sit 20 um farther from
+/// the box than the middle), and the plain means of the coarse faces
+/// differ from the tributary ones by 1%.
+fn rigid_box_rests_on_the_soft_block<const D: usize>(mut run: Run<D>)
+where
+    Dim<D>: Spatial<D>,
+{
+    let dt = run.max_step();
+    assert!((dt - 1.0 / 60.0).abs() < 1e-12);
+    let steps = (run.schedule.frame_end(run.schedule.frame_count()) / dt).round() as usize;
+    for _ in 0..steps {
+        run.step(dt).unwrap();
+        assert_eq!(
+            run.model.surface_intersections(&run.state),
+            0,
+            "t = {}",
+            run.state.time
+        );
+    }
+    let (rho, g, h, e): (f64, f64, f64, f64) = (1000.0, 9.81, 0.2, 1e6);
+    let area = h.powi(D as i32 - 1);
+    let mass = run.model.rigid_bodies[1].model.mass;
+    let expected = mass * g * h / (e * area) + rho * g * h * h / (2.0 * e);
+    let (bottom, top) = tributary_bottom_and_top(&run, h);
+    let sink = h - (top - bottom);
+    let body = &run.state.rigid[1];
+    let gap = body.position[1] - 0.05 - top;
+    let dhat = run.model.soft_contact.unwrap().dhat;
+    let speed = run.state.deformables[0]
+        .velocities
+        .iter()
+        .map(|v| v.norm())
+        .fold(body.velocity.norm(), f64::max);
+    // Strain 0.3% at the bottom.
+    rests_at("sink", sink, expected, gap, dhat, speed);
+}
+
+#[test]
+fn a_kinematic_collider_beside_barrier_rigid_bodies_is_refused_naming_it() {
+    // rigid-box-on-soft-block.json with a kinematic paddle: it would meet
+    // the box (a degree of freedom of the implicit solve) outside the solve.
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/rigid-box-on-soft-block.json");
+    let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    scene["rigid_bodies"].as_array_mut().unwrap().push(json!({
+        "name": "paddle", "kind": "kinematic", "shape": { "box": { "size": [0.1, 0.02, 0.1] } },
+        "position": [0.5, 0.5, 0.0], "velocity": [0.0, 0.0, 0.0]
+    }));
+    let built = SceneFile::parse(&scene.to_string(), &path)
+        .unwrap()
+        .build::<3>()
+        .unwrap();
+    let Err(error) = Run::new(built) else {
+        panic!("a kinematic collider beside barrier rigid bodies is refused");
+    };
+    let error = error.to_string();
+    assert!(
+        error.contains("rigid body 'paddle'") && error.contains("kinematic"),
+        "{error}"
     );
 }

@@ -151,9 +151,13 @@ where
         let faces = &self.faces;
         let barrier_flags = &self.in_barrier;
         let in_barrier = |r: u32| barrier_flags.get(r as usize).copied().unwrap_or(false);
+        // A moving body in the barrier is a degree of freedom of the
+        // implicit solve: it meets everything there (or not at all).
+        let solved = |r: u32| in_barrier(r) && movable(r);
         let face_excluded = |face: u32, rigid: u32| {
             if rigid >= rigid_count
                 || !movable(rigid)
+                || solved(rigid)
                 || model.rigid_bodies[rigid as usize].collider.is_none()
             {
                 return true;
@@ -187,7 +191,9 @@ where
                     (true, true) => false,
                     (true, false) => !held(i, j) && (movable(i) || movable(j)) && !in_barrier(j),
                     (false, true) => !held(j, i) && (movable(i) || movable(j)) && !in_barrier(i),
-                    (false, false) => !joined(i, j) && (movable(i) || movable(j)),
+                    (false, false) => {
+                        !joined(i, j) && (movable(i) || movable(j)) && !solved(i) && !solved(j)
+                    }
                 }
             },
             &mut self.pairs,
@@ -209,7 +215,7 @@ where
                     joined(o, u)
                 };
                 // Deformable nodes meet a static half-space in the barrier.
-                if !movable(o) || excluded || (barrier && o >= rigid_count) {
+                if !movable(o) || excluded || (barrier && (o >= rigid_count || solved(o))) {
                     continue;
                 }
                 // Every sample of `o` lies within its bounding radius of its

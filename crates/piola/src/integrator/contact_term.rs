@@ -73,8 +73,93 @@ impl<const D: usize> Obstacle<D> {
     }
 }
 
-/// The node of an obstacle vertex: none.
-const FIXED: usize = usize::MAX;
+/// Where a collision-mesh vertex is, in terms of the minimisation's nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Embedding<const D: usize> {
+    /// A deformable body's node.
+    Node(usize),
+    /// `t + A p` of an affine body (`affine_body.rs`): t is node `offset`,
+    /// column k of A node `offset + 1 + k`, p the object-space `point`.
+    Affine { offset: usize, point: Vector<D> },
+    /// An obstacle vertex, which never moves.
+    Fixed(Vector<D>),
+}
+
+impl<const D: usize> Embedding<D> {
+    #[inline]
+    fn position(&self, x: &[Vector<D>]) -> Vector<D> {
+        match *self {
+            Self::Node(n) => x[n],
+            Self::Affine { offset, point } => {
+                let mut p = x[offset];
+                for k in 0..D {
+                    p += x[offset + 1 + k] * point[k];
+                }
+                p
+            }
+            Self::Fixed(p) => p,
+        }
+    }
+
+    /// The vertex's motion for the nodes' motion `dx` (linear in it).
+    #[inline]
+    fn displacement(&self, dx: &[Vector<D>]) -> Vector<D> {
+        match self {
+            Self::Fixed(_) => Vector::<D>::zeros(),
+            Self::Node(_) | Self::Affine { .. } => self.position(dx),
+        }
+    }
+
+    fn is_fixed(&self) -> bool {
+        matches!(self, Self::Fixed(_))
+    }
+
+    /// Calls `f(node, weight)` for each node the vertex's position is the
+    /// weighted sum of (none for an obstacle vertex).
+    #[inline]
+    fn for_each_node(&self, mut f: impl FnMut(usize, f64)) {
+        match *self {
+            Self::Node(n) => f(n, 1.0),
+            Self::Affine { offset, point } => {
+                f(offset, 1.0);
+                for k in 0..D {
+                    f(offset + 1 + k, point[k]);
+                }
+            }
+            Self::Fixed(_) => {}
+        }
+    }
+}
+
+/// Adds the vertex gradient `g` of vertex `v` to the nodes' `grad`.
+fn scatter<const D: usize>(
+    embedding: &[Embedding<D>],
+    v: u32,
+    g: &Vector<D>,
+    grad: &mut [Vector<D>],
+) {
+    embedding[v as usize].for_each_node(|n, w| grad[n] += g * w);
+}
+
+/// Calls `block(node_a, node_b, w_a w_b h)` for the vertex block `h`
+/// joining vertices `a` and `b`.
+fn spread_block<const D: usize>(
+    embedding: &[Embedding<D>],
+    a: u32,
+    b: u32,
+    h: &Matrix<D>,
+    block: &mut impl FnMut(usize, usize, &Matrix<D>),
+) {
+    embedding[a as usize].for_each_node(|na, wa| {
+        embedding[b as usize].for_each_node(|nb, wb| {
+            if wa * wb == 1.0 {
+                block(na, nb, h);
+            } else {
+                block(na, nb, &(h * (wa * wb)));
+            }
+        });
+    });
+}
 
 /// Scale of the smallest barrier stiffness relative to the node mass
 /// (IPC's supplement, section 4.3: kappa_min = 1e11 m / (4 d0 b''(d0))).
@@ -87,11 +172,8 @@ const CLOSE: f64 = 1e-9;
 
 /// What the contact term keeps between the evaluations of a minimisation.
 pub(crate) struct ContactScratch<const D: usize> {
-    /// Global node index (over the concatenated bodies) of each mesh
-    /// vertex; `FIXED` for obstacle vertices, which have no node.
-    vertex_node: Vec<usize>,
-    /// The obstacle vertices' positions (mesh vertices from `fixed_start` on).
-    fixed: Vec<Vector<D>>,
+    /// Each mesh vertex in terms of the nodes (over the concatenated bodies).
+    embedding: Vec<Embedding<D>>,
     fixed_start: usize,
     /// Mesh vertex positions at the current point and at a trial point.
     pub x0: Vec<Vector<D>>,
@@ -122,21 +204,28 @@ impl<const D: usize> ContactScratch<D>
 where
     Dim<D>: Spatial<D>,
 {
-    pub fn new(mesh: &CollisionMesh<D>, node_offsets: &[usize]) -> Self {
+    /// The scratch of `mesh`, whose body b's nodes start at
+    /// `node_offsets[b]` and whose rigid body k's affine nodes at
+    /// `affine_offsets[k]` in the concatenated nodes.
+    pub fn new(mesh: &CollisionMesh<D>, node_offsets: &[usize], affine_offsets: &[usize]) -> Self {
         Self {
-            vertex_node: mesh
+            embedding: mesh
                 .vertices
                 .iter()
                 .enumerate()
                 .map(|(v, &(b, n))| {
                     if mesh.is_fixed(v as u32) {
-                        FIXED
+                        Embedding::Fixed(mesh.fixed[v - mesh.fixed_start])
+                    } else if v >= mesh.rigid_start {
+                        Embedding::Affine {
+                            offset: affine_offsets[b as usize],
+                            point: mesh.rigid_points[v - mesh.rigid_start],
+                        }
                     } else {
-                        node_offsets[b as usize] + n as usize
+                        Embedding::Node(node_offsets[b as usize] + n as usize)
                     }
                 })
                 .collect(),
-            fixed: mesh.fixed.clone(),
             fixed_start: mesh.fixed_start,
             x0: vec![Vector::<D>::zeros(); mesh.vertices.len()],
             x1: vec![Vector::<D>::zeros(); mesh.vertices.len()],
@@ -162,18 +251,10 @@ where
         (self.contact_seconds, self.ccd_seconds)
     }
 
-    /// The global node of each of a candidate's four points (`FIXED` for
-    /// an obstacle's).
-    pub fn nodes(&self, c: &Candidate) -> [usize; 4] {
-        c.vertices.map(|v| self.vertex_node[v as usize])
-    }
-
     fn gather(&self, x: &[Vector<D>], out: &mut [Vector<D>]) {
-        let (moving, fixed) = out.split_at_mut(self.fixed_start);
-        for (o, &n) in moving.iter_mut().zip(&self.vertex_node) {
-            *o = x[n];
+        for (o, e) in out.iter_mut().zip(&self.embedding) {
+            *o = e.position(x);
         }
-        fixed.copy_from_slice(&self.fixed);
     }
 
     /// The candidates at `x` alone (pairs within `dhat` of each other's boxes).
@@ -198,10 +279,9 @@ where
         let began = Instant::now();
         let (mut x0, mut x1) = (std::mem::take(&mut self.x0), std::mem::take(&mut self.x1));
         self.gather(x, &mut x0);
-        for (o, &n) in x1[..self.fixed_start].iter_mut().zip(&self.vertex_node) {
-            *o = x[n] + dx[n];
+        for ((o, p), e) in x1.iter_mut().zip(&x0).zip(&self.embedding) {
+            *o = p + e.displacement(dx);
         }
-        x1[self.fixed_start..].copy_from_slice(&self.fixed);
         self.candidates = find_candidates(term.mesh, &x0, Some(&x1), term.dhat);
         let ccd_began = Instant::now();
         self.contact_seconds += (ccd_began - began).as_secs_f64();
@@ -303,27 +383,21 @@ where
             }
             if let Some(f) = self.barrier.pair_derivatives(c, &points) {
                 active += 1;
-                let nodes = self.nodes(c);
                 for a in 0..c.kind.point_count(D) {
-                    if nodes[a] != FIXED {
-                        grad[nodes[a]] += f.gradient[a];
-                    }
+                    scatter(&self.embedding, c.vertices[a], &f.gradient[a], grad);
                 }
             }
         }
-        let vertex_node = &self.vertex_node;
+        let embedding = &self.embedding;
         self.for_each_obstacle_contact(&x1, |v, o, s, b1, _| {
             active += 1;
             min_distance = min_distance.min(s * s);
             // d(s^2)/dx = 2 s n.
-            grad[vertex_node[v]] += o.normal * (b1 * 2.0 * s);
+            scatter(embedding, v as u32, &(o.normal * (b1 * 2.0 * s)), grad);
         });
         self.for_each_friction(&x1, |c, _, g, _| {
             for a in 0..c.count {
-                let n = vertex_node[c.vertices[a] as usize];
-                if n != FIXED {
-                    grad[n] += g * c.weights[a];
-                }
+                scatter(embedding, c.vertices[a], &(g * c.weights[a]), grad);
             }
         });
         self.min_distance = min_distance;
@@ -346,45 +420,45 @@ where
         count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
         for (c, _) in self.candidates.iter().zip(&self.counted).filter(|p| *p.1) {
             if let Some(f) = self.barrier.pair_derivatives(c, &c.points(&x1)) {
-                let nodes = self.nodes(c);
                 let h = if project {
-                    project_psd(&f, nodes.map(|n| n != FIXED))
+                    project_psd(
+                        &f,
+                        c.vertices.map(|v| !self.embedding[v as usize].is_fixed()),
+                    )
                 } else {
                     f.hessian
                 };
+                // The vertices are linear in the nodes: the nodes' Hessian
+                // is J^T H J, PSD when H is.
                 let n = c.kind.point_count(D);
-                for a in 0..n {
-                    for b in 0..n {
-                        if nodes[a] != FIXED && nodes[b] != FIXED {
-                            block(nodes[a], nodes[b], &h[a][b]);
-                        }
+                for (row, &va) in h.iter().zip(&c.vertices).take(n) {
+                    for (hab, &vb) in row.iter().zip(&c.vertices).take(n) {
+                        spread_block(&self.embedding, va, vb, hab, &mut block);
                     }
                 }
             }
         }
-        let vertex_node = &self.vertex_node;
+        let embedding = &self.embedding;
         self.for_each_obstacle_contact(&x1, |v, o, s, b1, b2| {
             // Hessian of b(s^2): (4 s^2 b'' + 2 b') n n^T, rank one: its
             // projection to PSD clamps the coefficient at zero.
             let c = 4.0 * s * s * b2 + 2.0 * b1;
             let c = if project { c.max(0.0) } else { c };
-            block(
-                vertex_node[v],
-                vertex_node[v],
+            let v = v as u32;
+            spread_block(
+                embedding,
+                v,
+                v,
                 &(o.normal * o.normal.transpose() * c),
+                &mut block,
             );
         });
         // The friction Hessian of u, PSD, becomes w_a w_b H: PSD too.
         self.for_each_friction(&x1, |c, _, _, h| {
             for a in 0..c.count {
                 for b in 0..c.count {
-                    let (na, nb) = (
-                        vertex_node[c.vertices[a] as usize],
-                        vertex_node[c.vertices[b] as usize],
-                    );
-                    if na != FIXED && nb != FIXED {
-                        block(na, nb, &(h * (c.weights[a] * c.weights[b])));
-                    }
+                    let h = h * (c.weights[a] * c.weights[b]);
+                    spread_block(embedding, c.vertices[a], c.vertices[b], &h, &mut block);
                 }
             }
         });
@@ -402,13 +476,10 @@ where
         count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
         for (c, _) in self.candidates.iter().zip(&self.counted).filter(|p| *p.1) {
             if c.kind.distance_squared(&c.points(&x1)) < dhat2 {
-                let nodes = self.nodes(c);
                 let n = c.kind.point_count(D);
                 for a in 0..n {
                     for b in 0..n {
-                        if nodes[a] != FIXED && nodes[b] != FIXED {
-                            pair(nodes[a], nodes[b]);
-                        }
+                        self.couple(c.vertices[a], c.vertices[b], &mut pair);
                     }
                 }
             }
@@ -416,18 +487,19 @@ where
         for c in &self.friction {
             for a in 0..c.count {
                 for b in 0..c.count {
-                    let (na, nb) = (
-                        self.vertex_node[c.vertices[a] as usize],
-                        self.vertex_node[c.vertices[b] as usize],
-                    );
-                    if na != FIXED && nb != FIXED {
-                        pair(na, nb);
-                    }
+                    self.couple(c.vertices[a], c.vertices[b], &mut pair);
                 }
             }
         }
         self.x1 = x1;
         self.contact_seconds += began.elapsed().as_secs_f64();
+    }
+
+    /// Calls `pair(node_a, node_b)` for the nodes of vertices `a` and `b`.
+    fn couple(&self, a: u32, b: u32, pair: &mut impl FnMut(usize, usize)) {
+        self.embedding[a as usize].for_each_node(|na, _| {
+            self.embedding[b as usize].for_each_node(|nb, _| pair(na, nb));
+        });
     }
 
     /// Sets the barrier for a new minimisation starting at `x`: `dhat`, the

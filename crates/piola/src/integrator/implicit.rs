@@ -7,8 +7,12 @@
 //! With barrier contact ([`crate::ipc::SoftContact`]) the deformable bodies
 //! that have a contact material are minimised together, the barrier of
 //! their surfaces added to the sum of their potentials (Li et al. 2020);
-//! every other body is minimised on its own.
+//! every other body is minimised on its own. The dynamic rigid bodies in
+//! barrier contact are affine bodies of that minimisation
+//! (`affine_body.rs`): their step is this solve's, from the velocities in
+//! the state (applied loads already kicked in, gravity added here).
 
+use super::affine_body::{AffinePotential, ORTHOGONALITY_STIFFNESS};
 use super::contact_term::ContactTerm;
 use super::explicit::apply_constraints;
 use super::newton::{ContactPlane, NewtonReport, NewtonSettings, NewtonSolver, Potential};
@@ -55,6 +59,18 @@ where
     /// world space, and the friction coefficient of each body.
     obstacles: Vec<(Vector<D>, f64, f64)>,
     friction: Vec<f64>,
+    /// The dynamic rigid bodies minimised with the bodies, as affine bodies.
+    rigid: Vec<AffineRigid<D>>,
+}
+
+/// A dynamic rigid body of a group: its model index, the constant terms of
+/// its affine potential, and its pose at the step's start.
+struct AffineRigid<const D: usize> {
+    body: usize,
+    second_moment: Matrix<D>,
+    /// `kappa V`.
+    orthogonality: f64,
+    start: (Vector<D>, Matrix<D>),
 }
 
 struct StepScratch<const D: usize> {
@@ -87,19 +103,39 @@ where
             .map(|(bodies, contact)| {
                 let models: Vec<&DeformableModel<D>> =
                     bodies.iter().map(|&i| &model.deformables[i]).collect();
+                let rigid_surfaces = if contact {
+                    model.barrier_rigid_surfaces()
+                } else {
+                    Vec::new()
+                };
                 let mesh = contact.then(|| {
                     CollisionMesh::new(
                         models.iter().copied().enumerate(),
+                        &rigid_surfaces,
                         &model.obstacle_surfaces(),
                     )
                 });
-                let nodes: usize = models.iter().map(|b| b.node_count()).sum();
+                let rigid = rigid_surfaces
+                    .iter()
+                    .map(|surface| {
+                        let body = &model.rigid_bodies[surface.rigid_body].model;
+                        AffineRigid {
+                            body: surface.rigid_body,
+                            second_moment: Dim::<D>::second_moment(&body.inertia_object_space),
+                            orthogonality: ORTHOGONALITY_STIFFNESS * surface.enclosed_measure(),
+                            start: (Vector::<D>::zeros(), Matrix::<D>::identity()),
+                        }
+                    })
+                    .collect();
+                let nodes: usize = models.iter().map(|b| b.node_count()).sum::<usize>()
+                    + rigid_surfaces.len() * (D + 1);
                 let obstacles = if contact {
                     barrier_obstacles(model)
                 } else {
                     Vec::new()
                 };
                 Ok(Group {
+                    rigid,
                     obstacles,
                     friction: bodies
                         .iter()
@@ -113,7 +149,10 @@ where
                     lag_at: vec![Vector::<D>::zeros(); nodes],
                 })
             })
-            .collect::<Result<_>>()?;
+            .collect::<Result<Vec<Group<D>>>>()?;
+        if groups.iter().any(|g| !g.rigid.is_empty()) {
+            check_movable_colliders(model)?;
+        }
         Ok(Self {
             backup: model.initial_state(),
             settings,
@@ -240,6 +279,93 @@ where
         .collect()
 }
 
+/// With dynamic rigid bodies in the barrier, every other moving rigid
+/// body with a collider (held by a joint or an attachment, or kinematic)
+/// would meet them outside the solve: refused.
+fn check_movable_colliders<const D: usize>(model: &Model<D>) -> Result<()>
+where
+    Dim<D>: Spatial<D>,
+{
+    for (i, b) in model.rigid_bodies.iter().enumerate() {
+        let held = b.model.is_dynamic() && model.is_jointed(i);
+        let kinematic = !b.model.is_dynamic() && !b.model.is_static();
+        if b.collider.is_some() && (held || kinematic) {
+            return Err(PiolaError::InvalidInput(format!(
+                "rigid body '{}' (rigid_bodies[{i}]) has a collider and is {}: with barrier contact, the free dynamic rigid bodies are part of the implicit solve and a {} collider cannot meet them yet; remove its collider or turn barrier contact off",
+                b.name,
+                if held { "held by a joint or an attachment" } else { "kinematic" },
+                if held { "jointed" } else { "kinematic" },
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The affine body of `rigid` for the step: its pose at the start and
+/// `(t_hat, A_hat) = (x + dt v + dt^2 g, R + dt w* R)`.
+fn affine_potential<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    rigid: &mut AffineRigid<D>,
+    offset: usize,
+    dt: f64,
+) -> AffinePotential<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    let body = &model.rigid_bodies[rigid.body].model;
+    let s = &state.rigid[rigid.body];
+    let r = s.rotation_matrix();
+    let omega = s.angular_velocity(body);
+    let rate = Matrix::<D>::from_columns(&std::array::from_fn::<_, D, _>(|k| {
+        Dim::<D>::angular_cross(&omega, &r.column(k).into_owned())
+    }));
+    rigid.start = (s.position, r);
+    AffinePotential {
+        offset,
+        mass: body.mass,
+        second_moment: rigid.second_moment,
+        orthogonality: rigid.orthogonality,
+        predicted: (
+            s.position + s.velocity * dt + model.gravity * (dt * dt),
+            r + rate * dt,
+        ),
+        inertia: 1.0 / (dt * dt),
+    }
+}
+
+/// Writes the affine nodes `q = (t, A)` into `x` from `offset` on.
+fn put_pose<const D: usize>(x: &mut [Vector<D>], offset: usize, t: &Vector<D>, a: &Matrix<D>) {
+    x[offset] = *t;
+    for k in 0..D {
+        x[offset + 1 + k] = a.column(k).into_owned();
+    }
+}
+
+/// The rigid state after the step from its affine solution `(t, A)`: the
+/// pose `(t, R)`, R the rotation nearest to A, the velocity `(t - t_n)/dt`
+/// and the angular momentum of the affine rate `W = (A - R_n)/dt`,
+/// `L* = W S R^T - R S W^T` (for `W = w* R` it is `(I w)*`).
+fn finish_rigid<const D: usize>(
+    state: &mut State<D>,
+    rigid: &AffineRigid<D>,
+    pose: (Vector<D>, Matrix<D>),
+    dt: f64,
+) where
+    Dim<D>: Spatial<D>,
+{
+    let (t, a) = pose;
+    let (t_n, r_n) = rigid.start;
+    let s = &mut state.rigid[rigid.body];
+    s.orientation = Dim::<D>::orientation_from_matrix(&a);
+    let r = s.rotation_matrix();
+    s.velocity = (t - t_n) / dt;
+    s.position = t;
+    let rate = (a - r_n) / dt;
+    s.angular_momentum =
+        Dim::<D>::angular_of_skew(&(rate * rigid.second_moment * r.transpose())) * 2.0;
+}
+
 /// Prepares body `i` for the step: activation at `t1`, `x_n`, `x_hat`,
 /// external forces and the frozen `F_n`; leaves its positions at `x_n`.
 fn prepare_body<const D: usize>(
@@ -306,6 +432,16 @@ where
         apply_constraints(&model.deformables[i], s, t0, dt);
         group.x[range].copy_from_slice(&s.positions);
     }
+    let affine: Vec<AffinePotential<D>> = group
+        .rigid
+        .iter_mut()
+        .enumerate()
+        .map(|(k, r)| {
+            let potential = affine_potential(model, state, r, group.solver.affine_offset(k), dt);
+            put_pose(&mut group.start, potential.offset, &r.start.0, &r.start.1);
+            potential
+        })
+        .collect();
     if let (Some(mesh), Some(settings)) = (&group.mesh, &model.soft_contact) {
         let term = ContactTerm {
             mesh,
@@ -324,6 +460,9 @@ where
         for (b, &i) in group.bodies.iter().enumerate() {
             path[group.solver.nodes_of(b)].copy_from_slice(&scratch[i].x_n);
         }
+        for (a, r) in affine.iter().zip(&group.rigid) {
+            put_pose(path, a.offset, &r.start.0, &r.start.1);
+        }
         let kept = group.solver.limit_to_collision_free(&term, path, start);
         if kept < 1.0 {
             return Err(PiolaError::InvalidInput(format!(
@@ -333,6 +472,9 @@ where
         // The initial guess, from the state, pulled back towards the start.
         for (b, &i) in group.bodies.iter().enumerate() {
             path[group.solver.nodes_of(b)].copy_from_slice(&state.deformables[i].positions);
+        }
+        for a in &affine {
+            put_pose(path, a.offset, &a.predicted.0, &a.predicted.1);
         }
         group.solver.limit_to_collision_free(&term, start, path);
     }
@@ -374,10 +516,13 @@ where
                     lag_at: &group.lag_at,
                     friction_eps: contact.friction_velocity * dt,
                 };
-                let report =
-                    group
-                        .solver
-                        .minimise(&potentials, Some(&term), &mut group.x, settings);
+                let report = group.solver.minimise(
+                    &potentials,
+                    &affine,
+                    Some(&term),
+                    &mut group.x,
+                    settings,
+                );
                 let Ok(report) = report else { break report };
                 let sum = total.map_or(report, |t| NewtonReport {
                     iterations: t.iterations + report.iterations,
@@ -411,13 +556,17 @@ where
         }
         _ => group
             .solver
-            .minimise(&potentials, None, &mut group.x, settings),
+            .minimise(&potentials, &affine, None, &mut group.x, settings),
     };
     drop(potentials);
     for (b, &i) in group.bodies.iter().enumerate() {
         state.deformables[i]
             .positions
             .copy_from_slice(&group.x[group.solver.nodes_of(b)]);
+    }
+    for (a, r) in affine.iter().zip(&group.rigid) {
+        let pose = a.pose(&group.x);
+        finish_rigid(state, r, pose, dt);
     }
     let report = report?;
     for &i in &group.bodies {

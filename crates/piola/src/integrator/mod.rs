@@ -1,6 +1,7 @@
 //! Time integration: explicit symplectic Euler, implicit backward Euler as
 //! incremental-potential minimisation, and quasistatic equilibrium.
 
+mod affine_body;
 mod contact_term;
 pub mod explicit;
 pub mod implicit;

@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::affine_body::AffinePotential;
 use super::contact_term::{ContactScratch, ContactTerm};
 use super::sparse::SparseSpd;
 use crate::deformable::forces::{accumulate_forces, per_element, ForceScratch};
@@ -353,6 +354,9 @@ pub(crate) struct NewtonSolver<const D: usize> {
     /// `node_offsets[b]..node_offsets[b + 1]`: body b's nodes in the
     /// concatenated position array.
     node_offsets: Vec<usize>,
+    /// The first node of each affine body (its D + 1 nodes follow the
+    /// bodies' nodes).
+    affine_offsets: Vec<usize>,
     contact: Option<ContactScratch<D>>,
 }
 
@@ -412,13 +416,19 @@ where
     Dim<D>: Spatial<D>,
 {
     /// A solver for `bodies` minimised together; `contact`: their surfaces,
-    /// when barrier contact joins them (vertex `(b, n)` is node n of `bodies[b]`).
+    /// when barrier contact joins them (vertex `(b, n)` is node n of
+    /// `bodies[b]`), with the affine bodies of the mesh's dynamic rigid
+    /// surfaces (D + 1 nodes each, after the bodies' nodes).
     pub fn new(bodies: &[&DeformableModel<D>], contact: Option<&CollisionMesh<D>>) -> Result<Self> {
         let mut node_offsets = vec![0];
         for body in bodies {
             node_offsets.push(node_offsets.last().unwrap() + body.node_count());
         }
-        let nodes = *node_offsets.last().unwrap();
+        let body_nodes = *node_offsets.last().unwrap();
+        let affine_offsets: Vec<usize> = (0..contact.map_or(0, |m| m.rigid.len()))
+            .map(|k| body_nodes + k * (D + 1))
+            .collect();
+        let nodes = body_nodes + affine_offsets.len() * (D + 1);
         let mut dof = vec![u32::MAX; nodes * D];
         let mut free = 0u32;
         for (body, &offset) in bodies.iter().zip(&node_offsets) {
@@ -431,8 +441,22 @@ where
                 }
             }
         }
+        for d in &mut dof[body_nodes * D..] {
+            *d = free;
+            free += 1;
+        }
         let free = free as usize;
         let mut element_columns: Vec<Vec<usize>> = (0..free).map(|j| vec![j]).collect();
+        // An affine body's D + 1 nodes are coupled to each other.
+        for &offset in &affine_offsets {
+            let (first, end) = (
+                dof[offset * D] as usize,
+                dof[offset * D] as usize + (D + 1) * D,
+            );
+            for (j, column) in element_columns[first..end].iter_mut().enumerate() {
+                column.extend(first + j + 1..end);
+            }
+        }
         let mut element_offsets = vec![0];
         for (b, body) in bodies.iter().enumerate() {
             for (i, j) in element_pairs(body, &dof, node_offsets[b])
@@ -500,9 +524,15 @@ where
                     })
                     .collect(),
             },
-            contact: contact.map(|mesh| ContactScratch::new(mesh, &node_offsets)),
+            contact: contact.map(|mesh| ContactScratch::new(mesh, &node_offsets, &affine_offsets)),
             node_offsets,
+            affine_offsets,
         })
+    }
+
+    /// The first of affine body k's D + 1 nodes in the concatenated array.
+    pub fn affine_offset(&self, k: usize) -> usize {
+        self.affine_offsets[k]
     }
 
     /// Body b's nodes within the concatenated position array.
@@ -536,19 +566,21 @@ where
     }
 
     /// Minimises the potentials (one per body, in the solver's body order)
-    /// plus the barrier over the free DOFs, starting from `x` (the bodies'
-    /// positions concatenated; prescribed DOFs must already hold their
-    /// values and, with contact, `x` must be free of intersections).
+    /// and the affine bodies' plus the barrier over the free DOFs, starting
+    /// from `x` (the bodies' positions concatenated, then the affine
+    /// bodies' nodes; prescribed DOFs must already hold their values and,
+    /// with contact, `x` must be free of intersections).
     pub fn minimise(
         &mut self,
         potentials: &[Potential<'_, D>],
+        affine: &[AffinePotential<D>],
         contact: Option<&ContactTerm<'_, D>>,
         x: &mut [Vector<D>],
         settings: &NewtonSettings,
     ) -> Result<NewtonReport> {
         let contact = contact.and_then(|c| self.contact.as_mut().map(|s| (c, s)));
         self.system.minimise(
-            potentials,
+            Terms { potentials, affine },
             contact,
             &self.node_offsets,
             x,
@@ -578,6 +610,14 @@ where
             (i != u32::MAX && j != u32::MAX).then_some((i as usize, j as usize))
         })
     })
+}
+
+/// The terms of a minimisation besides the barrier: the deformable bodies'
+/// potentials and the affine bodies'.
+#[derive(Clone, Copy)]
+struct Terms<'t, 'a, const D: usize> {
+    potentials: &'t [Potential<'a, D>],
+    affine: &'t [AffinePotential<D>],
 }
 
 /// The barrier term of a minimisation with its scratch.
@@ -719,16 +759,24 @@ impl LinearSystem {
             .iter()
             .flat_map(|p| p.body.mesh.positions.iter().copied())
             .collect();
-        self.assemble(&reference, &rest);
+        self.assemble(
+            Terms {
+                potentials: &reference,
+                affine: &[],
+            },
+            &rest,
+        );
         self.matrix.set_reference();
         self.reference_key = Some(key);
     }
 
-    /// The Hessian of the potentials at `x` into the matrix.
-    fn assemble<const D: usize>(&mut self, potentials: &[Potential<'_, D>], x: &[Vector<D>])
+    /// The Hessian of the potentials at `x` into the matrix (the affine
+    /// bodies' orthogonality projected to PSD).
+    fn assemble<const D: usize>(&mut self, terms: Terms<'_, '_, D>, x: &[Vector<D>])
     where
         Dim<D>: Spatial<D>,
     {
+        let potentials = terms.potentials;
         let local2 = ((D + 1) * D).pow(2);
         let mut offset = 0;
         for (b, potential) in potentials.iter().enumerate() {
@@ -777,6 +825,9 @@ impl LinearSystem {
             }
             offset += body.node_count();
         }
+        for a in terms.affine {
+            a.hessian_blocks(x, true, |i, j, h| self.add_block(i, j, h));
+        }
     }
 
     /// Adds the barrier's Hessian at `x` (with `project`, each pair's
@@ -807,7 +858,7 @@ impl LinearSystem {
 
     /// `E(x)`: the potentials of the bodies plus the barrier.
     fn energy<const D: usize>(
-        potentials: &[Potential<'_, D>],
+        terms: Terms<'_, '_, D>,
         contact: &mut Option<&mut ContactScratch<D>>,
         x: &[Vector<D>],
     ) -> f64
@@ -816,9 +867,12 @@ impl LinearSystem {
     {
         let mut offset = 0;
         let mut e = 0.0;
-        for p in potentials {
+        for p in terms.potentials {
             e += p.energy(&x[offset..offset + p.body.node_count()]);
             offset += p.body.node_count();
+        }
+        for a in terms.affine {
+            e += a.energy(x);
         }
         if let Some(scratch) = contact {
             e += scratch.energy(x);
@@ -829,7 +883,7 @@ impl LinearSystem {
     /// `grad E(x)` into `grad`, the internal forces into `forces`; returns
     /// the number of barrier pairs within `dhat`.
     fn gradient<const D: usize>(
-        potentials: &[Potential<'_, D>],
+        terms: Terms<'_, '_, D>,
         contact: &mut Option<&mut ContactScratch<D>>,
         x: &[Vector<D>],
         scratch: &mut [ForceScratch<D>],
@@ -840,17 +894,21 @@ impl LinearSystem {
         Dim<D>: Spatial<D>,
     {
         let mut offset = 0;
-        for (p, s) in potentials.iter().zip(scratch.iter_mut()) {
+        for (p, s) in terms.potentials.iter().zip(scratch.iter_mut()) {
             let r = offset..offset + p.body.node_count();
             p.gradient(&x[r.clone()], s, &mut forces[r.clone()], &mut grad[r]);
             offset += p.body.node_count();
+        }
+        grad[offset..].fill(Vector::<D>::zeros());
+        for a in terms.affine {
+            a.add_gradient(x, grad);
         }
         contact.as_mut().map_or(0, |c| c.add_gradient(x, grad))
     }
 
     fn minimise<const D: usize>(
         &mut self,
-        potentials: &[Potential<'_, D>],
+        terms: Terms<'_, '_, D>,
         contact: Contact<'_, '_, D>,
         node_offsets: &[usize],
         x: &mut [Vector<D>],
@@ -860,6 +918,7 @@ impl LinearSystem {
     where
         Dim<D>: Spatial<D>,
     {
+        let potentials = terms.potentials;
         let name = || {
             potentials
                 .iter()
@@ -876,18 +935,20 @@ impl LinearSystem {
         };
         let mut adaptive = false;
         if let (Some(term), Some(scratch)) = (term, contact.as_mut()) {
+            // The mean mass of the bodies' nodes (IPC's kappa scale).
             let mass: f64 = potentials
                 .iter()
                 .map(|p| p.body.mass.iter().sum::<f64>())
                 .sum();
+            let nodes: usize = potentials.iter().map(|p| p.body.node_count()).sum();
             let inertia = potentials
                 .iter()
                 .filter_map(|p| p.inertia.map(|(_, c)| c))
                 .fold(1.0f64, f64::max);
-            adaptive = scratch.start(term, x, mass / x.len() as f64, inertia);
+            adaptive = scratch.start(term, x, mass / nodes as f64, inertia);
         }
         let active = Self::gradient(
-            potentials,
+            terms,
             &mut contact,
             x,
             &mut buffers.scratch,
@@ -921,7 +982,7 @@ impl LinearSystem {
             frictional = scratch.lag_friction(term) > 0;
             if frictional {
                 active = Self::gradient(
-                    potentials,
+                    terms,
                     &mut contact,
                     x,
                     &mut buffers.scratch,
@@ -979,7 +1040,7 @@ impl LinearSystem {
         if contact.is_none() {
             self.update_reference(potentials, rest_activations, rest_deformation);
         }
-        let mut energy = Self::energy(potentials, &mut contact, x);
+        let mut energy = Self::energy(terms, &mut contact, x);
         let mut full_step = false;
         while report.iterations < settings.max_iterations {
             report.iterations += 1;
@@ -1000,7 +1061,7 @@ impl LinearSystem {
             // without projecting each pair (which drops their tangential
             // curvature and makes Newton converge only linearly); where it
             // is not, and farther away, the pairs' projected Hessians.
-            self.assemble(potentials, x);
+            self.assemble(terms, x);
             let mut exact = false;
             let near = full_step && report.relative_residual < EXACT_RESIDUAL;
             if let Some(c) = contact.as_deref_mut() {
@@ -1062,7 +1123,7 @@ impl LinearSystem {
                 for (t, (xn, s)) in trial.iter_mut().zip(x.iter().zip(step.iter())) {
                     *t = xn + s * alpha;
                 }
-                let e = Self::energy(potentials, &mut contact, trial);
+                let e = Self::energy(terms, &mut contact, trial);
                 if e.is_finite() && e <= energy + 1e-4 * alpha * slope {
                     energy = e;
                     accepted = true;
@@ -1072,14 +1133,8 @@ impl LinearSystem {
                     && e.is_finite()
                     && -slope <= ENERGY_RESOLUTION * energy.abs() + self.energy_floor
                 {
-                    report.contact_pairs = Self::gradient(
-                        potentials,
-                        &mut contact,
-                        trial,
-                        scratch,
-                        forces,
-                        trial_grad,
-                    );
+                    report.contact_pairs =
+                        Self::gradient(terms, &mut contact, trial, scratch, forces, trial_grad);
                     if self.free_norm(trial_grad) < gradient_norm {
                         energy = e;
                         accepted = true;
@@ -1100,16 +1155,16 @@ impl LinearSystem {
                 contact.as_ref().map_or(f64::INFINITY, |c| c.min_distance());
             if !gradient_updated {
                 report.contact_pairs =
-                    Self::gradient(potentials, &mut contact, x, scratch, forces, grad);
+                    Self::gradient(terms, &mut contact, x, scratch, forces, grad);
             }
             if adaptive
                 && contact
                     .as_mut()
                     .is_some_and(|c| c.stiffen(previous_min_distance))
             {
-                energy = Self::energy(potentials, &mut contact, x);
+                energy = Self::energy(terms, &mut contact, x);
                 report.contact_pairs =
-                    Self::gradient(potentials, &mut contact, x, scratch, forces, grad);
+                    Self::gradient(terms, &mut contact, x, scratch, forces, grad);
             }
             let g = self.free_norm(grad);
             report.relative_residual = g / g0;

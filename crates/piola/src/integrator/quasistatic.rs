@@ -56,6 +56,7 @@ where
             };
             let r = solver.minimise(
                 std::slice::from_ref(&potential),
+                &[],
                 None,
                 &mut s.positions,
                 settings,

@@ -50,7 +50,8 @@ fn swept_box<const D: usize>(
 
 /// Every point–face pair (the point not a corner of the face) and, in 3D,
 /// every edge–edge pair without a shared vertex, whose swept boxes grown by
-/// `margin` overlap, except pairs of two obstacles' primitives. Sorted by kind, then first primitive, then second.
+/// `margin` overlap, except pairs within one rigid surface or of two
+/// obstacles. Sorted by kind, then first primitive, then second.
 pub fn find_candidates<const D: usize>(
     mesh: &CollisionMesh<D>,
     x0: &[Vector<D>],
@@ -69,11 +70,9 @@ where
         .map(|v| {
             let query = swept_box(&[v], x0, x1, 0.0);
             let mut hits = Vec::new();
-            let fixed = mesh.is_fixed(v);
             faces.for_each_overlap(&query, |f| {
                 let own_face = mesh.face(f).contains(&v);
-                let both_fixed = fixed && mesh.is_obstacle_face(f);
-                if !own_face && !both_fixed {
+                if !own_face && !mesh.same_rigid(v, mesh.face(f)[0]) {
                     hits.push(f);
                 }
             });
@@ -109,8 +108,11 @@ where
                 let query = swept_box(&ea, x0, x1, 0.0);
                 edges.for_each_overlap(&query, |b| {
                     let eb = mesh.edges[b];
-                    let both_fixed = mesh.is_fixed(ea[0]) && mesh.is_fixed(eb[0]);
-                    if b > a && !eb.contains(&ea[0]) && !eb.contains(&ea[1]) && !both_fixed {
+                    if b > a
+                        && !eb.contains(&ea[0])
+                        && !eb.contains(&ea[1])
+                        && !mesh.same_rigid(ea[0], eb[0])
+                    {
                         hits.push(b);
                     }
                 });

@@ -1,20 +1,23 @@
 //! The surfaces that take part in deformable contact, as one indexed
 //! surface over all bodies: its vertices are (body, node) pairs, its faces
 //! the bodies' boundary facets (triangles in 3D, segments in 2D) and, in
-//! 3D, its edges those of the faces, each once. Static obstacle surfaces
-//! (the surfaces of immovable rigid bodies) follow, with vertices at fixed
-//! positions.
+//! 3D, its edges those of the faces, each once. The surfaces of the dynamic
+//! rigid bodies in the solve follow (vertices at object-space points that
+//! move with the body's affine degrees of freedom), then the static
+//! obstacle surfaces (the surfaces of immovable rigid bodies), with
+//! vertices at fixed positions.
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::deformable::DeformableModel;
-use crate::dim::{Dim, Spatial, Vector};
+use crate::dim::{Dim, Matrix, Spatial, Vector};
 
-/// A static surface in world space that the bodies' surfaces are kept
-/// apart from: faces of D vertex indices, flat.
+/// The surface of a rigid body: faces of D vertex indices, flat; vertices
+/// in world space for a static obstacle, in object space (centre of mass
+/// at the origin) for a dynamic body.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ObstacleSurface<const D: usize> {
-    /// The immovable rigid body it is the surface of.
+pub struct RigidSurface<const D: usize> {
+    /// The rigid body it is the surface of.
     pub rigid_body: usize,
     pub vertices: Vec<Vector<D>>,
     pub faces: Vec<u32>,
@@ -22,21 +25,60 @@ pub struct ObstacleSurface<const D: usize> {
     pub friction: f64,
 }
 
+impl<const D: usize> RigidSurface<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    /// The volume (area in 2D) the closed surface encloses (divergence theorem).
+    pub fn enclosed_measure(&self) -> f64 {
+        let v = |k: u32| self.vertices[k as usize];
+        let signed: f64 = self
+            .faces
+            .chunks_exact(D)
+            .map(|f| {
+                let m = Matrix::<D>::from_fn(|i, k| v(f[k])[i]);
+                Dim::<D>::determinant(&m) * Dim::<D>::SIMPLEX_FACTOR
+            })
+            .sum();
+        signed.abs()
+    }
+}
+
+/// What a face or vertex of a collision mesh belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SurfaceOwner {
+    /// A deformable body (its index among the mesh's bodies).
+    Body(usize),
+    /// A dynamic rigid body (its index in the model).
+    Rigid(usize),
+    /// A static obstacle (its rigid body's index in the model).
+    Obstacle(usize),
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollisionMesh<const D: usize> {
     /// `(body, node)` of each body vertex, grouped by body in body order,
-    /// then `(obstacle, vertex)` of each obstacle vertex from `fixed_start` on.
+    /// then `(rigid, vertex)` of each dynamic rigid body's vertex from
+    /// `rigid_start` on, then `(obstacle, vertex)` of each obstacle vertex
+    /// from `fixed_start` on.
     pub vertices: Vec<(u32, u32)>,
+    /// The first vertex of a dynamic rigid body.
+    pub rigid_start: usize,
     /// The first obstacle vertex: vertices from here on never move.
     pub fixed_start: usize,
+    /// Object-space points of the rigid bodies' vertices (vertex
+    /// `rigid_start + j` at `rigid_points[j]`).
+    pub rigid_points: Vec<Vector<D>>,
     /// Positions of the obstacle vertices (vertex `fixed_start + j` at `fixed[j]`).
     pub fixed: Vec<Vector<D>>,
+    /// The model index and friction coefficient of each dynamic rigid body.
+    pub rigid: Vec<(usize, f64)>,
     /// The rigid body and friction coefficient of each obstacle.
     pub obstacles: Vec<(usize, f64)>,
     /// D vertex indices per face, flat: face f is `faces[f * D..(f + 1) * D]`.
     pub faces: Vec<u32>,
     /// Two vertex indices per edge, lower first, sorted (3D; empty in 2D),
-    /// without the obstacle edges between coplanar faces: points and the
+    /// without the rigid edges between coplanar faces: points and the
     /// flat region's boundary edges already keep any edge from crossing
     /// it, and the distance between the lines of a tilted edge and a flat
     /// interior edge is not its distance to the plane, so such pairs
@@ -44,13 +86,14 @@ pub struct CollisionMesh<const D: usize> {
     pub edges: Vec<[u32; 2]>,
     /// Squared rest length of each edge: the edge–edge mollifier's scale.
     pub edge_rest_squared: Vec<f64>,
-    /// The flat patch of each obstacle face (`NO_PATCH` for the bodies'
-    /// faces): the connected sets of coplanar obstacle faces of one
-    /// orientation, joined across shared edges (3D) or vertices (2D).
+    /// The flat patch of each rigid (dynamic or obstacle) face
+    /// (`NO_PATCH` for the deformable bodies' faces): the connected sets of
+    /// coplanar faces of one surface and orientation, joined across shared
+    /// edges (3D) or vertices (2D).
     pub face_patch: Vec<u32>,
-    /// The body (or, for obstacle faces, the obstacle) of each face.
+    /// The body, rigid body or obstacle (by its index in `vertices`) of each face.
     pub face_body: Vec<u32>,
-    /// The element each face is a facet of (for obstacle faces, the face's
+    /// The element each face is a facet of (for rigid faces, the face's
     /// index in its surface), for naming it in errors.
     pub face_element: Vec<u32>,
 }
@@ -59,16 +102,21 @@ impl<const D: usize> CollisionMesh<D>
 where
     Dim<D>: Spatial<D>,
 {
-    /// The boundary surfaces of `bodies` (`(body index, model)` pairs) and
-    /// the static `obstacles`.
+    /// The boundary surfaces of `bodies` (`(body index, model)` pairs), the
+    /// dynamic rigid bodies' `rigid` (object space) and the static
+    /// `obstacles` (world space).
     pub fn new<'a>(
         bodies: impl IntoIterator<Item = (usize, &'a DeformableModel<D>)>,
-        obstacles: &[ObstacleSurface<D>],
+        rigid: &[RigidSurface<D>],
+        obstacles: &[RigidSurface<D>],
     ) -> Self {
         let mut mesh = Self {
             vertices: Vec::new(),
+            rigid_start: 0,
             fixed_start: 0,
+            rigid_points: Vec::new(),
             fixed: Vec::new(),
+            rigid: Vec::new(),
             obstacles: Vec::new(),
             faces: Vec::new(),
             edges: Vec::new(),
@@ -102,20 +150,19 @@ where
                 mesh.face_element.push(f.element);
             }
         }
+        mesh.rigid_start = mesh.vertices.len();
+        for (k, r) in rigid.iter().enumerate() {
+            mesh.push_surface(k, r, &mut rest);
+            mesh.rigid_points.extend_from_slice(&r.vertices);
+            mesh.rigid.push((r.rigid_body, r.friction));
+        }
         mesh.fixed_start = mesh.vertices.len();
         for (k, o) in obstacles.iter().enumerate() {
-            let base = mesh.vertices.len() as u32;
-            mesh.vertices
-                .extend((0..o.vertices.len() as u32).map(|j| (k as u32, j)));
+            mesh.push_surface(k, o, &mut rest);
             mesh.fixed.extend_from_slice(&o.vertices);
-            rest.extend_from_slice(&o.vertices);
-            mesh.faces.extend(o.faces.iter().map(|&v| base + v));
-            mesh.face_body
-                .extend(std::iter::repeat_n(k as u32, o.faces.len() / D));
-            mesh.face_element.extend(0..(o.faces.len() / D) as u32);
             mesh.obstacles.push((o.rigid_body, o.friction));
         }
-        let (face_patch, flat) = flat_patches::<D>(&mesh.faces, mesh.fixed_start, &rest);
+        let (face_patch, flat) = flat_patches::<D>(&mesh.faces, mesh.rigid_start, &rest);
         mesh.face_patch = face_patch;
         if D == 3 {
             let edges: BTreeSet<[u32; 2]> = mesh
@@ -138,24 +185,74 @@ where
         mesh
     }
 
-    /// Positions of the vertices gathered from per-body node positions
-    /// (the obstacles' from their fixed positions).
-    pub fn gather(&self, positions: &[&[Vector<D>]], out: &mut [Vector<D>]) {
+    /// Appends the vertices and faces of rigid surface `k` of its kind.
+    fn push_surface(&mut self, k: usize, surface: &RigidSurface<D>, rest: &mut Vec<Vector<D>>) {
+        let base = self.vertices.len() as u32;
+        self.vertices
+            .extend((0..surface.vertices.len() as u32).map(|j| (k as u32, j)));
+        rest.extend_from_slice(&surface.vertices);
+        self.faces.extend(surface.faces.iter().map(|&v| base + v));
+        self.face_body
+            .extend(std::iter::repeat_n(k as u32, surface.faces.len() / D));
+        self.face_element
+            .extend(0..(surface.faces.len() / D) as u32);
+    }
+
+    /// Positions of the vertices gathered from per-body node positions, the
+    /// rigid bodies' poses `(x, R)` (indexed like the model's rigid bodies)
+    /// and the obstacles' fixed positions.
+    pub fn gather(
+        &self,
+        positions: &[&[Vector<D>]],
+        poses: &[(Vector<D>, Matrix<D>)],
+        out: &mut [Vector<D>],
+    ) {
         let (moving, fixed) = out.split_at_mut(self.fixed_start);
-        for (o, &(b, n)) in moving.iter_mut().zip(&self.vertices) {
-            *o = positions[b as usize][n as usize];
+        for (v, (o, &(b, n))) in moving.iter_mut().zip(&self.vertices).enumerate() {
+            *o = if v < self.rigid_start {
+                positions[b as usize][n as usize]
+            } else {
+                let (x, r) = &poses[self.rigid[b as usize].0];
+                x + r * self.rigid_points[v - self.rigid_start]
+            };
         }
         fixed.copy_from_slice(&self.fixed);
+    }
+
+    /// What vertex `v` belongs to.
+    pub fn vertex_owner(&self, v: u32) -> SurfaceOwner {
+        let k = self.vertices[v as usize].0 as usize;
+        if (v as usize) < self.rigid_start {
+            SurfaceOwner::Body(k)
+        } else if !self.is_fixed(v) {
+            SurfaceOwner::Rigid(self.rigid[k].0)
+        } else {
+            SurfaceOwner::Obstacle(self.obstacles[k].0)
+        }
+    }
+
+    /// What face `f` belongs to.
+    pub fn face_owner(&self, f: usize) -> SurfaceOwner {
+        self.vertex_owner(self.faces[f * D])
+    }
+
+    /// Whether `v` and `w` are vertices of one rigid surface (dynamic or
+    /// obstacle), which never meet each other.
+    pub fn same_rigid(&self, v: u32, w: u32) -> bool {
+        let rigid = |u: u32| u as usize >= self.rigid_start;
+        rigid(v) && rigid(w) && {
+            let (a, b) = (self.vertex_owner(v), self.vertex_owner(w));
+            a == b
+                || matches!(
+                    (a, b),
+                    (SurfaceOwner::Obstacle(_), SurfaceOwner::Obstacle(_))
+                )
+        }
     }
 
     /// Whether vertex `v` belongs to an obstacle (it never moves).
     pub fn is_fixed(&self, v: u32) -> bool {
         v as usize >= self.fixed_start
-    }
-
-    /// Whether face `f` belongs to an obstacle.
-    pub fn is_obstacle_face(&self, f: usize) -> bool {
-        self.is_fixed(self.faces[f * D])
     }
 
     /// The friction coefficient of the material at vertex `v`, given each
@@ -164,6 +261,8 @@ where
         let (b, _) = self.vertices[v as usize];
         if self.is_fixed(v) {
             self.obstacles[b as usize].1
+        } else if v as usize >= self.rigid_start {
+            self.rigid[b as usize].1
         } else {
             body_friction[b as usize]
         }
@@ -182,12 +281,12 @@ where
 /// No flat patch: the face belongs to a body.
 pub const NO_PATCH: u32 = u32::MAX;
 
-/// The flat patch of each face (`NO_PATCH` below `fixed_start`) and the
+/// The flat patch of each face (`NO_PATCH` below `rigid_start`) and the
 /// facets (edges in 3D, lower vertex first; vertices `[v, v]` in 2D) shared
 /// by two faces of one patch.
 fn flat_patches<const D: usize>(
     faces: &[u32],
-    fixed_start: usize,
+    rigid_start: usize,
     rest: &[Vector<D>],
 ) -> (Vec<u32>, BTreeSet<[u32; 2]>)
 where
@@ -201,7 +300,7 @@ where
     let mut sides: BTreeMap<[u32; 2], Vec<usize>> = BTreeMap::new();
     let mut normals = vec![nalgebra::Vector3::zeros(); count];
     for (f, face) in faces.chunks_exact(D).enumerate() {
-        if (face[0] as usize) < fixed_start {
+        if (face[0] as usize) < rigid_start {
             continue;
         }
         let u = point(face[1]) - point(face[0]);
@@ -243,7 +342,7 @@ where
     }
     let patch = (0..count)
         .map(|f| {
-            if (faces[f * D] as usize) < fixed_start {
+            if (faces[f * D] as usize) < rigid_start {
                 NO_PATCH
             } else {
                 root(&mut parent, f) as u32
@@ -261,7 +360,7 @@ pub(crate) mod tests {
     /// vertical triangle on its edge 1-2, as one obstacle.
     pub(crate) fn square_and_wall() -> CollisionMesh<3> {
         let v = |x: f64, y: f64, z: f64| Vector::<3>::new(x, y, z);
-        let obstacle = ObstacleSurface {
+        let obstacle = RigidSurface {
             rigid_body: 0,
             vertices: vec![
                 v(0.0, 0.0, 0.0),
@@ -275,6 +374,7 @@ pub(crate) mod tests {
         };
         CollisionMesh::new(
             std::iter::empty::<(usize, &DeformableModel<3>)>(),
+            &[],
             &[obstacle],
         )
     }

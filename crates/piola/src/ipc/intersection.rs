@@ -27,8 +27,8 @@ where
         .collect();
     let bvh = Bvh::new(&boxes);
     let mut found = intersecting_faces(&mesh.faces, &boxes, &bvh, &corners, usize::MAX);
-    // Obstacles may touch each other: only pairs with a body face count.
-    found.retain(|&(a, b)| !(mesh.is_obstacle_face(a) && mesh.is_obstacle_face(b)));
+    // A rigid surface does not meet itself, and obstacles may touch each other.
+    found.retain(|&(a, b)| !mesh.same_rigid(mesh.face(a)[0], mesh.face(b)[0]));
     found.truncate(limit);
     found
 }
@@ -60,8 +60,11 @@ mod tests {
             }
             let mesh = CollisionMesh::<3> {
                 vertices: (0..x.len() as u32).map(|v| (0, v)).collect(),
+                rigid_start: x.len(),
                 fixed_start: x.len(),
+                rigid_points: Vec::new(),
                 fixed: Vec::new(),
+                rigid: Vec::new(),
                 obstacles: Vec::new(),
                 faces: faces.clone(),
                 edges: Vec::new(),

@@ -13,7 +13,7 @@ pub mod local;
 pub mod potential;
 
 pub use candidates::{count_nearest_in_patches, find_candidates, Candidate};
-pub use collision_mesh::{CollisionMesh, ObstacleSurface, NO_PATCH};
+pub use collision_mesh::{CollisionMesh, RigidSurface, SurfaceOwner, NO_PATCH};
 pub use distance::{DistanceForm, PairKind};
 pub use local::Local;
 pub use potential::BarrierPotential;

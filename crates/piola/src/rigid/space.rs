@@ -108,6 +108,15 @@ pub trait RigidSpace<const D: usize>: Send + Sync + 'static {
     /// `m r* r*^T`, the inertia of a point mass at offset r (notes 2.1.4);
     /// also the parallel-axis term.
     fn point_inertia(mass: f64, r: &Vector<D>) -> Self::Inertia;
+    /// The second moment `S = sum m_i r_i r_i^T` whose rigid rotations have
+    /// the inertia's kinetic energy: `tr(I)/2 1 - I` in 3D (exact), `I/2 1`
+    /// in 2D (the scalar inertia is `tr S`; its split between the axes,
+    /// which no rotation sees, is taken even).
+    fn second_moment(inertia: &Self::Inertia) -> Matrix<D>;
+    /// The orientation of the rotation nearest to `m` (Frobenius norm).
+    fn orientation_from_matrix(m: &Matrix<D>) -> Self::Orientation;
+    /// The angular vector `w` of the skew part of `m`: `(m - m^T)/2 = w*`.
+    fn angular_of_skew(m: &Matrix<D>) -> Self::Angular;
     /// Principal moments (ascending) and the rotation from the principal
     /// frame to the frame the inertia is written in: `I = Q diag(moments) Q^T`.
     fn principal_frame(inertia: &Self::Inertia) -> (Vector<D>, Self::Orientation)
@@ -243,6 +252,18 @@ impl RigidSpace<2> for Dim<2> {
 
     fn point_inertia(mass: f64, r: &Vector<2>) -> f64 {
         mass * r.norm_squared()
+    }
+
+    fn second_moment(inertia: &f64) -> Matrix<2> {
+        Matrix::<2>::identity() * (0.5 * inertia)
+    }
+
+    fn orientation_from_matrix(m: &Matrix<2>) -> f64 {
+        (m[(1, 0)] - m[(0, 1)]).atan2(m[(0, 0)] + m[(1, 1)])
+    }
+
+    fn angular_of_skew(m: &Matrix<2>) -> f64 {
+        0.5 * (m[(1, 0)] - m[(0, 1)])
     }
 
     fn principal_frame(inertia: &f64) -> (Vector<2>, f64) {
@@ -392,6 +413,27 @@ impl RigidSpace<3> for Dim<3> {
         mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose())
     }
 
+    fn second_moment(inertia: &Matrix3<f64>) -> Matrix<3> {
+        // I = tr(S) 1 - S, so tr(I) = 2 tr(S).
+        Matrix3::identity() * (0.5 * inertia.trace()) - inertia
+    }
+
+    fn orientation_from_matrix(m: &Matrix<3>) -> UnitQuaternion<f64> {
+        // The polar factor U V^T of the proper-rotation SVD.
+        let (u, _, v) = <Dim<3> as crate::dim::Spatial<3>>::svd_rotation_variant(m);
+        UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+            u * v.transpose(),
+        ))
+    }
+
+    fn angular_of_skew(m: &Matrix<3>) -> Vector3<f64> {
+        0.5 * Vector3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        )
+    }
+
     fn principal_frame(inertia: &Matrix3<f64>) -> (Vector<3>, UnitQuaternion<f64>) {
         let eig = SymmetricEigen::new(*inertia);
         let mut order = [0usize, 1, 2];
@@ -518,6 +560,62 @@ impl RigidSpace<3> for Dim<3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The second moment of a box (sides 2a, 2b, 2c, mass m) is
+    /// `m/3 diag(a^2, b^2, c^2)`; a rigid rotation's kinetic energy
+    /// `tr(W S W^T)/2`, `W = w* R`, is `w.I w/2` in both dimensions.
+    #[test]
+    fn second_moment_gives_the_inertia_of_rigid_rotations() {
+        let (m, h) = (3.0, Vector3::new(0.5, 0.2, 0.1));
+        let inertia = MassProperties::cuboid(m / (8.0 * h.x * h.y * h.z), 2.0 * h)
+            .unwrap()
+            .inertia;
+        let s = <Dim<3> as RigidSpace<3>>::second_moment(&inertia);
+        let exact = Matrix3::from_diagonal(&(h.component_mul(&h) * (m / 3.0)));
+        assert!((s - exact).norm() < 1e-14 * exact.norm());
+        let w = Vector3::new(0.3, -1.1, 0.7);
+        let r = UnitQuaternion::from_euler_angles(0.2, 0.9, -0.4);
+        let rate = w.cross_matrix() * r.to_rotation_matrix().into_inner();
+        let world = r.to_rotation_matrix().into_inner()
+            * inertia
+            * r.to_rotation_matrix().into_inner().transpose();
+        let energy = 0.5 * (rate * s * rate.transpose()).trace();
+        assert!((energy - 0.5 * w.dot(&(world * w))).abs() < 1e-14 * energy);
+        let s2 = <Dim<2> as RigidSpace<2>>::second_moment(&2.5);
+        let rate2 = <Dim<2> as RigidSpace<2>>::rotation_matrix(&0.8)
+            * Matrix::<2>::new(0.0, -1.3, 1.3, 0.0);
+        let energy2 = 0.5 * (rate2 * s2 * rate2.transpose()).trace();
+        assert!((energy2 - 0.5 * 2.5 * 1.3f64.powi(2)).abs() < 1e-14);
+    }
+
+    /// A rotation scaled and sheared a little comes back as that rotation
+    /// to first order in the perturbation, exactly without it; the skew
+    /// part of `w*` is `w`.
+    #[test]
+    fn nearest_rotation_and_axial_vector() {
+        let q = UnitQuaternion::from_euler_angles(-0.7, 0.3, 2.1);
+        let r = q.to_rotation_matrix().into_inner();
+        let back = <Dim<3> as RigidSpace<3>>::orientation_from_matrix(&r);
+        assert!(back.angle_to(&q) < 1e-14);
+        // A symmetric stretch S: the polar factor of R S is R.
+        let stretch = Matrix3::new(1.01, 0.002, 0.0, 0.002, 0.99, 0.001, 0.0, 0.001, 1.0);
+        let back = <Dim<3> as RigidSpace<3>>::orientation_from_matrix(&(r * stretch));
+        assert!(back.angle_to(&q) < 1e-14);
+        let theta = <Dim<2> as RigidSpace<2>>::orientation_from_matrix(
+            &(<Dim<2> as RigidSpace<2>>::rotation_matrix(&2.9)
+                * Matrix::<2>::new(1.02, 0.01, 0.01, 0.97)),
+        );
+        assert!((theta - 2.9).abs() < 1e-14);
+        let w = Vector3::new(0.4, -2.0, 1.5);
+        assert_eq!(
+            <Dim<3> as RigidSpace<3>>::angular_of_skew(&w.cross_matrix()),
+            w
+        );
+        assert_eq!(
+            <Dim<2> as RigidSpace<2>>::angular_of_skew(&Matrix::<2>::new(0.0, -0.6, 0.6, 0.0)),
+            0.6
+        );
+    }
 
     /// The rate of `orientation_error` is `omega_a - omega_b` at the rest
     /// pose (central differences over exact rotations).

@@ -13,7 +13,7 @@ use crate::contact::ContactMaterial;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::integrator::{explicit::prescribe_positions, stable_time_step, NewtonSettings};
 use crate::ipc::intersection::face_intersections;
-use crate::ipc::SoftContact;
+use crate::ipc::{SoftContact, SurfaceOwner};
 use crate::world::{Model, State};
 
 /// The integrator a scene asks for, validated.
@@ -355,20 +355,15 @@ where
 {
     let (mesh, x) = model.contact_surface(state);
     if let Some(&(a, b)) = face_intersections(&mesh, &x, 1).first() {
-        let name = |f: usize| {
-            let body = mesh.face_body[f] as usize;
-            if mesh.is_obstacle_face(f) {
-                let r = mesh.obstacles[body].0;
-                format!(
-                    "rigid body '{}' (rigid_bodies[{r}], surface face {})",
-                    model.rigid_bodies[r].name, mesh.face_element[f]
-                )
-            } else {
-                format!(
-                    "body '{}' (bodies[{body}], element {})",
-                    model.deformables[body].name, mesh.face_element[f]
-                )
-            }
+        let name = |f: usize| match mesh.face_owner(f) {
+            SurfaceOwner::Rigid(r) | SurfaceOwner::Obstacle(r) => format!(
+                "rigid body '{}' (rigid_bodies[{r}], surface face {})",
+                model.rigid_bodies[r].name, mesh.face_element[f]
+            ),
+            SurfaceOwner::Body(body) => format!(
+                "body '{}' (bodies[{body}], element {})",
+                model.deformables[body].name, mesh.face_element[f]
+            ),
         };
         return Err(at(
             "bodies",
@@ -385,11 +380,26 @@ where
             .position(|p| n.dot(p) <= offset)
         {
             let (body, node) = mesh.vertices[v];
+            let (place, what) = match mesh.vertex_owner(v as u32) {
+                SurfaceOwner::Rigid(r) => (
+                    format!("rigid_bodies[{r}]"),
+                    format!(
+                        "surface vertex {node} of rigid body '{}'",
+                        model.rigid_bodies[r].name
+                    ),
+                ),
+                _ => (
+                    format!("bodies[{body}]"),
+                    format!(
+                        "node {node} of body '{}'",
+                        model.deformables[body as usize].name
+                    ),
+                ),
+            };
             return Err(at(
-                format!("bodies[{body}]"),
+                place,
                 format!(
-                    "node {node} of body '{}' starts inside a static half-space (normal {:?}); barrier contact needs bodies strictly outside it",
-                    model.deformables[body as usize].name,
+                    "{what} starts inside a static half-space (normal {:?}); barrier contact needs bodies strictly outside it",
                     n.as_slice()
                 ),
             ));
