@@ -61,21 +61,35 @@ pub fn find_candidates<const D: usize>(
 where
     Dim<D>: Spatial<D>,
 {
-    let face_boxes: Vec<Aabb<D>> = (0..mesh.face_count())
-        .map(|f| swept_box(mesh.face(f), x0, x1, margin))
-        .collect();
-    let faces = Bvh::new(&face_boxes);
+    // Obstacle faces and edges come last (their vertices do), and never
+    // pair with each other: they get a tree of their own, which only the
+    // moving vertices and edges query.
+    let fixed_faces = (0..mesh.face_count())
+        .find(|&f| mesh.is_fixed(mesh.face(f)[0]))
+        .unwrap_or(mesh.face_count());
+    let tree = |primitives: &mut dyn Iterator<Item = &[u32]>| {
+        let boxes: Vec<Aabb<D>> = primitives
+            .map(|ids| swept_box(ids, x0, x1, margin))
+            .collect();
+        Bvh::new(&boxes)
+    };
+    let moving_faces = tree(&mut (0..fixed_faces).map(|f| mesh.face(f)));
+    let obstacle_faces = tree(&mut (fixed_faces..mesh.face_count()).map(|f| mesh.face(f)));
     let mut out: Vec<Candidate> = (0..mesh.vertices.len() as u32)
         .into_par_iter()
         .map(|v| {
             let query = swept_box(&[v], x0, x1, 0.0);
             let mut hits = Vec::new();
-            faces.for_each_overlap(&query, |f| {
+            let mut keep = |f: usize| {
                 let own_face = mesh.face(f).contains(&v);
                 if !own_face && !mesh.same_rigid(v, mesh.face(f)[0]) {
                     hits.push(f);
                 }
-            });
+            };
+            moving_faces.for_each_overlap(&query, &mut keep);
+            if !mesh.is_fixed(v) {
+                obstacle_faces.for_each_overlap(&query, |f| keep(fixed_faces + f));
+            }
             hits.sort_unstable();
             hits.into_iter()
                 .map(|f| {
@@ -92,13 +106,12 @@ where
         .flatten()
         .collect();
     if D == 3 {
-        let edge_boxes: Vec<Aabb<D>> = mesh
-            .edges
-            .iter()
-            .map(|e| swept_box(e, x0, x1, margin))
-            .collect();
-        let edges = Bvh::new(&edge_boxes);
-        let pairs: Vec<Candidate> = (0..mesh.edges.len())
+        // Edges are sorted by their lower vertex: the obstacles' come last.
+        let fixed_edges = mesh.edges.partition_point(|e| !mesh.is_fixed(e[0]));
+        let moving_edges = tree(&mut mesh.edges[..fixed_edges].iter().map(|e| &e[..]));
+        let obstacle_edges = tree(&mut mesh.edges[fixed_edges..].iter().map(|e| &e[..]));
+        // An obstacle edge's pairs are found by the moving edges (b > a).
+        let pairs: Vec<Candidate> = (0..fixed_edges)
             .into_par_iter()
             .map(|a| {
                 let ea = mesh.edges[a];
@@ -106,7 +119,7 @@ where
                 // Each box was grown by the margin: a query grown by none
                 // against them finds pairs within `margin` once.
                 let query = swept_box(&ea, x0, x1, 0.0);
-                edges.for_each_overlap(&query, |b| {
+                let mut keep = |b: usize| {
                     let eb = mesh.edges[b];
                     if b > a
                         && !eb.contains(&ea[0])
@@ -115,7 +128,9 @@ where
                     {
                         hits.push(b);
                     }
-                });
+                };
+                moving_edges.for_each_overlap(&query, &mut keep);
+                obstacle_edges.for_each_overlap(&query, |b| keep(fixed_edges + b));
                 hits.sort_unstable();
                 hits.into_iter()
                     .map(|b| {
@@ -191,7 +206,76 @@ pub fn count_nearest_in_patches<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::deformable::DeformableModel;
     use crate::ipc::collision_mesh::tests::square_and_wall;
+    use crate::ipc::collision_mesh::RigidSurface;
+    use crate::ipc::distance::tests::Rng;
+
+    /// The trees find exactly the pairs whose swept boxes overlap, less
+    /// those within one rigid surface or between obstacles: two moving
+    /// rigid surfaces and two obstacles of 40 random triangles each, moved
+    /// randomly, against all pairs tested directly.
+    #[test]
+    fn candidates_equal_brute_force_over_moving_and_fixed_surfaces() {
+        let mut rng = Rng(91);
+        let mut surface = |k: usize| RigidSurface::<3> {
+            rigid_body: k,
+            vertices: (0..24).map(|_| rng.point::<3>()).collect(),
+            faces: (0..40 * 3).map(|i| ((i * 7 + i / 3) % 24) as u32).collect(),
+            friction: 0.0,
+        };
+        let (rigid, obstacles) = ([surface(0), surface(1)], [surface(2), surface(3)]);
+        let mesh = CollisionMesh::new(
+            std::iter::empty::<(usize, &DeformableModel<3>)>(),
+            &rigid,
+            &obstacles,
+        );
+        let x0: Vec<Vector<3>> = (0..mesh.vertices.len()).map(|_| rng.point::<3>()).collect();
+        let x1: Vec<Vector<3>> = x0
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                if mesh.is_fixed(v as u32) {
+                    *p
+                } else {
+                    p + rng.point::<3>() * 0.1
+                }
+            })
+            .collect();
+        let margin = 0.05;
+        let found = find_candidates(&mesh, &x0, Some(&x1), margin);
+        let mut brute = Vec::new();
+        let boxed = |ids: &[u32], m: f64| swept_box(ids, &x0, Some(&x1), m);
+        for v in 0..mesh.vertices.len() as u32 {
+            for f in 0..mesh.face_count() {
+                let face = mesh.face(f);
+                if !face.contains(&v)
+                    && !mesh.same_rigid(v, face[0])
+                    && boxed(face, margin).overlaps(&boxed(&[v], 0.0))
+                {
+                    brute.push((PairKind::PointFace, [v, face[0], face[1], face[2]]));
+                }
+            }
+        }
+        for (a, ea) in mesh.edges.iter().enumerate() {
+            for eb in &mesh.edges[a + 1..] {
+                if !eb.contains(&ea[0])
+                    && !eb.contains(&ea[1])
+                    && !mesh.same_rigid(ea[0], eb[0])
+                    && boxed(eb, margin).overlaps(&boxed(ea, 0.0))
+                {
+                    brute.push((PairKind::EdgeEdge, [ea[0], ea[1], eb[0], eb[1]]));
+                }
+            }
+        }
+        let found: Vec<_> = found.iter().map(|c| (c.kind, c.vertices)).collect();
+        assert!(
+            found.len() > 100,
+            "{} pairs: the test exercises little",
+            found.len()
+        );
+        assert_eq!(found, brute);
+    }
 
     #[test]
     fn a_point_above_a_flat_patch_counts_once_at_its_plane_distance() {
