@@ -111,7 +111,7 @@ where
                 saved.frame
             ));
         }
-        sim.resume_at(saved.state, saved.warm_start, saved.frame, saved.steps);
+        sim.resume_at(saved.state, saved.contact, saved.frame, saved.steps);
         Recorder::resume(out, &sim.model, sim.frame + 1)?
     } else {
         let mut recorder = Recorder::create(out, &sim.model)?;
@@ -202,7 +202,7 @@ where
             frame: sim.frame,
             steps: sim.steps,
             state: sim.state.clone(),
-            warm_start: sim.world().warm_start(),
+            contact: sim.world().contact_carry(),
         },
     )
     .map_err(|e| format!("{}: {e}", out.join(checkpoint::FILE_NAME).display()))

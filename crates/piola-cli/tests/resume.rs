@@ -10,14 +10,18 @@ use common::{fresh_dir, piola_ok, scene, stats};
 
 /// Every output file that a run writes deterministically.
 fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files = results(dir);
+    files.push((
+        "checkpoint.bin".to_string(),
+        std::fs::read(dir.join("checkpoint.bin")).unwrap(),
+    ));
+    files
+}
+
+/// Every output file that a run writes deterministically, checkpoints aside.
+fn results(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut files = vec![];
-    for name in [
-        "stats.csv",
-        "rigid.csv",
-        "scene.pvd",
-        "frames.bin",
-        "checkpoint.bin",
-    ] {
+    for name in ["stats.csv", "rigid.csv", "scene.pvd", "frames.bin"] {
         files.push((name.to_string(), std::fs::read(dir.join(name)).unwrap()));
     }
     let mut frames: Vec<_> = std::fs::read_dir(dir.join("frames"))
@@ -59,12 +63,7 @@ fn resumed_runs_are_bitwise_identical_to_uninterrupted_ones() {
             ]
             .concat(),
         );
-        let (a, b) = (outputs(&whole), outputs(&split));
-        assert_eq!(a.len(), b.len(), "{name}");
-        for ((fa, da), (fb, db)) in a.iter().zip(&b) {
-            assert_eq!(fa, fb);
-            assert!(da == db, "{name}: {fa} differs after resuming");
-        }
+        same_files(name, "after resuming", &outputs(&whole), &outputs(&split));
         // A fresh, shorter run in the same directory leaves no stale frames
         // or checkpoint of the longer one.
         piola_ok(&["run", &scene, "--out", &w, "--frames", "1"]);
@@ -72,6 +71,74 @@ fn resumed_runs_are_bitwise_identical_to_uninterrupted_ones() {
         assert!(!whole.join("checkpoint.bin").exists());
         let _ = std::fs::remove_dir_all(&whole);
         let _ = std::fs::remove_dir_all(&split);
+    }
+}
+
+/// Asserts that two runs wrote the same files, bit for bit.
+fn same_files(name: &str, what: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
+    assert_eq!(a.len(), b.len(), "{name}: {what}");
+    for ((fa, da), (fb, db)) in a.iter().zip(b) {
+        assert_eq!(fa, fb);
+        assert!(da == db, "{name}: {fa} differs {what}");
+    }
+}
+
+#[test]
+fn every_example_scene_checkpoints_without_changing_its_result() {
+    // Saving a checkpoint after every frame changes no output of any
+    // scene of `scenes/`, and a run stopped after its first frame and
+    // resumed writes the outputs of the uninterrupted one. Three frames:
+    // the rigid stacks and piles rest on each other from the first step,
+    // so their contact warm starts and narrow-phase memory are in use.
+    let mut names: Vec<String> = std::fs::read_dir(scene(""))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 20, "{names:?}");
+    for name in &names {
+        let path = scene(name).to_string_lossy().into_owned();
+        let dirs = ["plain", "saving", "split"].map(|t| fresh_dir(&format!("every-{t}-{name}")));
+        let [plain, saving, split] = dirs.each_ref().map(|d| d.to_string_lossy().into_owned());
+        let every = ["--checkpoint-every", "1"];
+        piola_ok(&["run", &path, "--out", &plain, "--frames", "3"]);
+        piola_ok(
+            &[
+                &["run", &path, "--out", &saving, "--frames", "3"],
+                &every[..],
+            ]
+            .concat(),
+        );
+        piola_ok(
+            &[
+                &["run", &path, "--out", &split, "--frames", "1"],
+                &every[..],
+            ]
+            .concat(),
+        );
+        piola_ok(
+            &[
+                &["run", &path, "--resume", &split, "--frames", "3"],
+                &every[..],
+            ]
+            .concat(),
+        );
+        same_files(
+            name,
+            "when checkpoints are saved",
+            &results(&dirs[0]),
+            &results(&dirs[1]),
+        );
+        same_files(
+            name,
+            "after resuming",
+            &outputs(&dirs[1]),
+            &outputs(&dirs[2]),
+        );
+        for d in &dirs {
+            let _ = std::fs::remove_dir_all(d);
+        }
     }
 }
 

@@ -640,7 +640,7 @@ impl World {
                 frame: e.run.frame,
                 steps: e.run.steps,
                 state: e.run.state.clone(),
-                warm_start: e.run.world().warm_start(),
+                contact: e.run.world().contact_carry(),
             },
         ))
         .expect("writing to memory cannot fail");
@@ -652,7 +652,7 @@ impl World {
         dispatch!(&mut self.engine, e => {
             let saved = checkpoint::read(&mut &state[..], &e.run.model)
                 .map_err(|m| value_error(format!("state bytes: {m}")))?;
-            e.run.resume_at(saved.state, saved.warm_start, saved.frame, saved.steps);
+            e.run.resume_at(saved.state, saved.contact, saved.frame, saved.steps);
             Ok::<(), PyErr>(())
         })?;
         self.check_views();

@@ -80,6 +80,15 @@ pub trait Spatial<const D: usize>: crate::rigid::RigidSpace<D> + Send + Sync + '
     fn project_tangent_psd(t: &Tangent<D>) -> Tangent<D>;
 }
 
+/// The symmetric part of `m`, and whether a Cholesky factorisation
+/// certifies it positive definite: then it is its own PSD projection (the
+/// common case near rest), at a fraction of an eigendecomposition's cost.
+fn symmetric_part<const N: usize>(m: &SMatrix<f64, N, N>) -> (SMatrix<f64, N, N>, bool) {
+    let sym = 0.5 * (m + m.transpose());
+    let definite = sym.cholesky().is_some();
+    (sym, definite)
+}
+
 /// Rebuild `Q diag(max(l, 0)) Q^T` from a symmetric eigendecomposition.
 fn clamped_recompose<const N: usize>(
     eigen: SymmetricEigen<f64, nalgebra::Const<N>>,
@@ -152,10 +161,13 @@ impl Spatial<2> for Dim<2> {
     }
 
     fn project_tangent_psd(t: &Tangent<2>) -> Tangent<2> {
-        let m = flatten_tangent::<2, 4>(t);
-        unflatten_tangent::<2, 4>(&clamped_recompose(SymmetricEigen::new(
-            0.5 * (m + m.transpose()),
-        )))
+        let (m, definite) = symmetric_part(&flatten_tangent::<2, 4>(t));
+        let psd = if definite {
+            m
+        } else {
+            clamped_recompose(SymmetricEigen::new(m))
+        };
+        unflatten_tangent::<2, 4>(&psd)
     }
 }
 
@@ -235,10 +247,13 @@ impl Spatial<3> for Dim<3> {
     }
 
     fn project_tangent_psd(t: &Tangent<3>) -> Tangent<3> {
-        let m = flatten_tangent::<3, 9>(t);
-        unflatten_tangent::<3, 9>(&clamped_recompose(SymmetricEigen::new(
-            0.5 * (m + m.transpose()),
-        )))
+        let (m, definite) = symmetric_part(&flatten_tangent::<3, 9>(t));
+        let psd = if definite {
+            m
+        } else {
+            clamped_recompose(SymmetricEigen::new(m))
+        };
+        unflatten_tangent::<3, 9>(&psd)
     }
 }
 

@@ -30,7 +30,7 @@
 //!    must use the contact-corrected velocity.
 
 use crate::attachment::{AttachmentCoupling, ForceForm};
-use crate::contact::{ContactPoint, ContactSolver};
+use crate::contact::{ContactCarry, ContactPoint, ContactSolver};
 use crate::dim::{Dim, Spatial};
 use crate::error::{PiolaError, Result};
 use crate::integrator::{ExplicitIntegrator, ImplicitIntegrator, NewtonReport, NewtonSettings};
@@ -134,17 +134,16 @@ where
         self.contact.reused_pairs()
     }
 
-    /// The contact impulses the next step starts from (see
-    /// [`ContactSolver::saved_warm_start`]); with the State, all a resumed run needs.
-    /// Taking it also empties the narrow-phase memory, so this run's next
-    /// step seeks its contacts afresh, as a run resumed from the save does.
-    pub fn warm_start(&self) -> Vec<((u32, u32, u32), crate::dim::Vector<D>)> {
-        self.contact.saved_warm_start()
+    /// What the next step carries over from the last one (the contact
+    /// warm start and narrow-phase memory, [`ContactCarry`]); with the
+    /// State, all a resumed run needs to continue bitwise identically.
+    pub fn contact_carry(&self) -> ContactCarry<D> {
+        self.contact.carry()
     }
 
-    /// Restores a saved warm start before the next step.
-    pub fn set_warm_start(&mut self, impulses: Vec<((u32, u32, u32), crate::dim::Vector<D>)>) {
-        self.contact.set_warm_start(impulses);
+    /// Restores a saved [`Self::contact_carry`] before the next step.
+    pub fn set_contact_carry(&mut self, carry: ContactCarry<D>) {
+        self.contact.set_carry(carry);
     }
 
     /// Largest penetration depth found at the start of the last step.

@@ -559,3 +559,30 @@ fn a_kinematic_collider_beside_barrier_rigid_bodies_is_refused_naming_it() {
         "{error}"
     );
 }
+
+#[test]
+fn a_run_rebuilt_from_its_state_takes_the_same_steps() {
+    // A resumed run builds its solvers afresh: from the state (and contact
+    // carry) of every step of the cube's landing on the ground, a new run
+    // takes bitwise the same next step. (The first CCD of a fresh solver
+    // once missed the ground, which the last solve had set up: its initial
+    // guess crossed the ground and Newton failed where contact begins.)
+    let mut whole = run("soft-cube-on-ground.json");
+    let dt = whole.max_step();
+    for _ in 0..8 {
+        let mut rebuilt = run("soft-cube-on-ground.json");
+        rebuilt.resume_at(
+            whole.state.clone(),
+            whole.world().contact_carry(),
+            whole.frame,
+            whole.steps,
+        );
+        whole.step(dt).unwrap();
+        rebuilt.step(dt).unwrap();
+        assert!(whole.state == rebuilt.state, "t = {}", whole.state.time);
+    }
+    assert!(
+        whole.world().newton_reports()[0].contact_pairs > 0,
+        "the cube reached the ground"
+    );
+}

@@ -1,7 +1,7 @@
 //! Rigid-body collision and contact: bouncing, friction on an incline,
 //! stacking, conservation in free collisions, in 3D and 2D.
 
-use piola::contact::ContactMaterial;
+use piola::contact::{ContactCarry, ContactMaterial};
 use piola::geometry::Shape;
 use piola::rigid::{RigidBodyState, RigidSpace};
 use piola::world::Model;
@@ -467,7 +467,13 @@ where
         remembering.reused_contact_pairs() > 0,
         "the resting stack reuses its contacts"
     );
-    fresh.warm_start();
+    // The same warm start without the narrow-phase memory.
+    let carry = fresh.contact_carry();
+    fresh.set_contact_carry(ContactCarry {
+        pairs: Vec::new(),
+        candidates: Vec::new(),
+        ..carry
+    });
     remembering.step(&model, &mut a, dt).unwrap();
     fresh.step(&model, &mut b, dt).unwrap();
     assert_eq!(

@@ -26,14 +26,17 @@ pub(super) const SPAN_TOLERANCE: f64 = 0.01;
 /// A contact found by the narrow phase, before its solver rows are built:
 /// small, so sorting the candidates deepest first moves little memory and
 /// each full [`super::row::Contact`] is built once, in its final place.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Candidate<const D: usize> {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate<const D: usize> {
+    /// The bodies (solver body indices: rigid bodies first, then nodes).
     pub a: u32,
     pub b: u32,
+    /// The contact point on a, and b's outward normal there.
     pub point: Vector<D>,
     pub normal: Vector<D>,
     pub gap: f64,
     pub material: ContactMaterial,
+    /// a's sample.
     pub feature: u32,
 }
 

@@ -23,11 +23,8 @@
 //! until the pair moves by the slack, a sample the narrow phase left out as
 //! implied stays out, and one it kept stays in.
 //!
-//! A saved warm start (a checkpoint) empties the memory, so the run that
-//! saved and a run resumed from the save both take their next step from a
-//! fresh narrow phase and stay bitwise identical.
-
-use std::sync::atomic::{AtomicBool, Ordering};
+//! A checkpoint holds the memory ([`ContactCarry`]), so a run that saves,
+//! one that does not, and one resumed from the save take the same steps.
 
 use rustc_hash::FxHashMap;
 
@@ -44,46 +41,57 @@ use super::solver::ContactSolver;
 pub(super) const REUSE_SLACK: f64 = 1e-5;
 
 /// Where a rigid pair's narrow phase ran, and what it found.
-#[derive(Debug, Clone, Copy)]
-struct PairMemory<const D: usize> {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairMemory<const D: usize> {
     /// Positions and rotations of the pair's first and second body.
-    poses: [(Vector<D>, Matrix<D>); 2],
+    pub poses: [(Vector<D>, Matrix<D>); 2],
     /// The margin the contacts were sought within.
-    reach: f64,
+    pub reach: f64,
     /// The contacts, in the candidate store.
-    range: (u32, u32),
+    pub range: (u32, u32),
+}
+
+/// Everything the contact solver carries from one step into the next: what
+/// a checkpoint holds besides the State, so that a resumed run, and the run
+/// that saved, continue exactly as if nothing had been saved.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContactCarry<const D: usize> {
+    /// Per contact of the last step, its identity (body a, body b, sample
+    /// of a) and the impulse the next step starts from (warm start).
+    pub warm_start: Vec<((u32, u32, u32), Vector<D>)>,
+    /// The narrow-phase memory: per rigid pair (sorted), where its narrow
+    /// phase ran and the range of its contacts in `candidates`.
+    pub pairs: Vec<((u32, u32), PairMemory<D>)>,
+    pub candidates: Vec<Candidate<D>>,
 }
 
 /// The remembered pairs of the last step and those of this one.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 pub(super) struct NarrowPhaseMemory<const D: usize> {
     pairs: FxHashMap<(u32, u32), PairMemory<D>>,
     candidates: Vec<Candidate<D>>,
     next_pairs: FxHashMap<(u32, u32), PairMemory<D>>,
     next_candidates: Vec<Candidate<D>>,
-    /// Set by a saved warm start: the next step starts from nothing.
-    forget: AtomicBool,
     /// Pairs whose contacts the last step carried along.
     pub reused: usize,
 }
 
-impl<const D: usize> Clone for NarrowPhaseMemory<D> {
-    fn clone(&self) -> Self {
-        Self {
-            pairs: self.pairs.clone(),
-            candidates: self.candidates.clone(),
-            next_pairs: self.next_pairs.clone(),
-            next_candidates: self.next_candidates.clone(),
-            forget: AtomicBool::new(self.forget.load(Ordering::Relaxed)),
-            reused: self.reused,
-        }
-    }
-}
-
 impl<const D: usize> NarrowPhaseMemory<D> {
-    /// Makes the next step run the narrow phase on every pair.
-    pub fn forget(&self) {
-        self.forget.store(true, Ordering::Relaxed);
+    /// What the next step will reuse, into `carry`: its pairs sorted, and
+    /// their contacts.
+    pub fn save(&self, carry: &mut ContactCarry<D>) {
+        carry.pairs = self.next_pairs.iter().map(|(k, m)| (*k, *m)).collect();
+        carry.pairs.sort_unstable_by_key(|p| p.0);
+        carry.candidates.clone_from(&self.next_candidates);
+    }
+
+    /// Makes `pairs` and `candidates` (from [`Self::save`]) what the next
+    /// step reuses.
+    pub fn restore(&mut self, pairs: &[((u32, u32), PairMemory<D>)], candidates: &[Candidate<D>]) {
+        self.next_pairs.clear();
+        self.next_pairs.extend(pairs.iter().copied());
+        self.next_candidates.clear();
+        self.next_candidates.extend_from_slice(candidates);
     }
 
     /// Last step's pairs become the ones to reuse.
@@ -92,10 +100,6 @@ impl<const D: usize> NarrowPhaseMemory<D> {
         std::mem::swap(&mut self.candidates, &mut self.next_candidates);
         self.next_pairs.clear();
         self.next_candidates.clear();
-        if self.forget.swap(false, Ordering::Relaxed) {
-            self.pairs.clear();
-            self.candidates.clear();
-        }
         self.reused = 0;
     }
 }

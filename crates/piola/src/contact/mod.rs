@@ -20,6 +20,8 @@ pub use broad_phase::SweepAndPrune;
 pub use collider::{
     Collider, ColliderGeometry, CollisionSample, SampleSpan, SampleSpans, EDGE_ROUNDING,
 };
+pub use detection::Candidate;
 pub use material::ContactMaterial;
+pub use memory::{ContactCarry, PairMemory};
 pub use settings::SolverSettings;
 pub use solver::{ContactBody, ContactPoint, ContactSolver};

@@ -28,7 +28,7 @@ use super::body::{Angular, SolverBody};
 use super::broad_phase::SweepAndPrune;
 use super::detection::Candidate;
 use super::graph::{ContactGraph, UNSUPPORTED};
-use super::memory::NarrowPhaseMemory;
+use super::memory::{ContactCarry, NarrowPhaseMemory};
 use super::row::{Contact, ContactKey, Coupling};
 use super::settings::SolverSettings;
 use super::soft_surface::{soft_faces, SoftFace};
@@ -302,29 +302,31 @@ where
         }
     }
 
-    /// What the next step starts its contact pass from: per contact of the
-    /// last step its identity (body a, body b, sample of a) and world
-    /// contact-pass impulse, in the contacts' order. Saving it with the
-    /// State and restoring it with [`Self::set_warm_start`] makes a resumed
-    /// run continue bitwise identically. The memory of past narrow phases
-    /// is not saved, so taking the warm start empties it: this run too
-    /// seeks its next step's contacts afresh (see `memory.rs`).
-    pub fn saved_warm_start(&self) -> Vec<((u32, u32, u32), Vector<D>)> {
-        self.memory.forget();
-        match &self.restored {
+    /// What the next step carries over from this one (see
+    /// [`ContactCarry`]). Saving it with the State and restoring it with
+    /// [`Self::set_carry`] makes a resumed run continue bitwise
+    /// identically; taking it changes nothing.
+    pub fn carry(&self) -> ContactCarry<D> {
+        let warm_start = match &self.restored {
             Some(saved) => saved.clone(),
             None => self
                 .contacts
                 .iter()
                 .map(|c| (c.key(), c.carried_impulse()))
                 .collect(),
-        }
+        };
+        let mut carry = ContactCarry {
+            warm_start,
+            ..ContactCarry::default()
+        };
+        self.memory.save(&mut carry);
+        carry
     }
 
-    /// Replaces the warm start of the next step (see [`Self::saved_warm_start`]).
-    pub fn set_warm_start(&mut self, impulses: Vec<((u32, u32, u32), Vector<D>)>) {
-        self.memory.forget();
-        self.restored = Some(impulses);
+    /// Replaces what the next step carries over (see [`Self::carry`]).
+    pub fn set_carry(&mut self, carry: ContactCarry<D>) {
+        self.memory.restore(&carry.pairs, &carry.candidates);
+        self.restored = Some(carry.warm_start);
     }
 
     /// Finds the contacts of the coming step of length `dt` at the

@@ -277,6 +277,7 @@ where
         dx: &[Vector<D>],
     ) -> f64 {
         let began = Instant::now();
+        self.set_obstacles(term);
         let (mut x0, mut x1) = (std::mem::take(&mut self.x0), std::mem::take(&mut self.x1));
         self.gather(x, &mut x0);
         for ((o, p), e) in x1.iter_mut().zip(&x0).zip(&self.embedding) {
@@ -495,6 +496,17 @@ where
         self.contact_seconds += began.elapsed().as_secs_f64();
     }
 
+    /// The static half-spaces of `term` (a function of the term alone, so
+    /// that the first CCD of a solver, before any minimisation, sees them).
+    fn set_obstacles(&mut self, term: &ContactTerm<'_, D>) {
+        self.obstacles.clear();
+        self.obstacles.extend(
+            term.obstacles
+                .iter()
+                .map(|&(normal, offset, _)| Obstacle { normal, offset }),
+        );
+    }
+
     /// Calls `pair(node_a, node_b)` for the nodes of vertices `a` and `b`.
     fn couple(&self, a: u32, b: u32, pair: &mut impl FnMut(usize, usize)) {
         self.embedding[a as usize].for_each_node(|na, _| {
@@ -514,11 +526,7 @@ where
         mean_mass: f64,
         inertia: f64,
     ) -> bool {
-        self.obstacles = term
-            .obstacles
-            .iter()
-            .map(|&(normal, offset, _)| Obstacle { normal, offset })
-            .collect();
+        self.set_obstacles(term);
         self.friction.clear();
         (self.contact_seconds, self.ccd_seconds) = (0.0, 0.0);
         self.find_at(term, x);

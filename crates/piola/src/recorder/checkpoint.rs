@@ -5,20 +5,26 @@
 //! Layout (little-endian): tag `PIOLACK1`, D, frame, steps, time, body
 //! count, then per body its node and element counts, positions, velocities
 //! and element activations, then the rigid body count and per rigid body
-//! its position, orientation, velocity and angular momentum, then the
-//! contact warm start (count, and per contact its three key indices and
-//! its impulse), without which contact steps after a resume would differ.
+//! its position, orientation, velocity and angular momentum, then what the
+//! contact solver carries into the next step ([`ContactCarry`]): the warm
+//! start (count, and per contact its three key indices and its impulse),
+//! the narrow-phase memory's pairs (count, and per pair its two bodies,
+//! their two poses as position and rotation matrix, its reach and the range
+//! of its contacts) and their contacts (count, and per contact its bodies,
+//! sample, point, normal, gap, restitution and friction). Without them the
+//! contact steps after a save or a resume would differ.
 
 use std::fs::{self, File};
 use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
+use crate::contact::{Candidate, ContactCarry, ContactMaterial, PairMemory};
 use crate::deformable::DeformableState;
-use crate::dim::{Dim, Spatial, Vector};
+use crate::dim::{Dim, Matrix, Spatial};
 use crate::io::binary::*;
 use crate::world::{Model, State};
 
-const TAG: &[u8; 8] = b"PIOLACK2";
+const TAG: &[u8; 8] = b"PIOLACK3";
 pub const FILE_NAME: &str = "checkpoint.bin";
 
 /// A saved point of a run.
@@ -29,8 +35,8 @@ where
     pub frame: usize,
     pub steps: usize,
     pub state: State<D>,
-    /// The contact impulses the next step starts from.
-    pub warm_start: Vec<((u32, u32, u32), Vector<D>)>,
+    /// What the contact solver carries into the next step.
+    pub contact: ContactCarry<D>,
 }
 
 /// Writes `dir/checkpoint.bin` through a temporary file and a rename, so a
@@ -79,14 +85,138 @@ where
     for s in &checkpoint.state.rigid {
         write_rigid_state(w, s)?;
     }
-    write_u64(w, checkpoint.warm_start.len() as u64)?;
-    for ((a, b, k), impulse) in &checkpoint.warm_start {
+    let carry = &checkpoint.contact;
+    write_u64(w, carry.warm_start.len() as u64)?;
+    for ((a, b, k), impulse) in &carry.warm_start {
         for i in [a, b, k] {
             write_u64(w, *i as u64)?;
         }
         write_vectors(w, &[*impulse])?;
     }
+    write_u64(w, carry.pairs.len() as u64)?;
+    for ((a, b), memory) in &carry.pairs {
+        write_u64(w, *a as u64)?;
+        write_u64(w, *b as u64)?;
+        for (position, rotation) in &memory.poses {
+            write_vectors(w, &[*position])?;
+            write_f64s(w, rotation.as_slice())?;
+        }
+        write_f64(w, memory.reach)?;
+        write_u64(w, memory.range.0 as u64)?;
+        write_u64(w, memory.range.1 as u64)?;
+    }
+    write_u64(w, carry.candidates.len() as u64)?;
+    for c in &carry.candidates {
+        for i in [c.a, c.b, c.feature] {
+            write_u64(w, i as u64)?;
+        }
+        write_vectors(w, &[c.point, c.normal])?;
+        write_f64s(w, &[c.gap, c.material.restitution, c.material.friction])?;
+    }
     Ok(())
+}
+
+/// Reads a count or index stored as u64 that must be below `bound`.
+fn read_index(r: &mut impl Read, bound: usize, what: &str) -> Result<u32, String> {
+    let v = read_u64(r).map_err(read_failure)?;
+    if v >= bound as u64 || v > u32::MAX as u64 {
+        return Err(format!(
+            "corrupt {what}: {v} (at most {})",
+            bound.saturating_sub(1)
+        ));
+    }
+    Ok(v as u32)
+}
+
+fn read_failure(e: io::Error) -> String {
+    if e.kind() == io::ErrorKind::UnexpectedEof {
+        "the checkpoint is truncated".to_string()
+    } else {
+        e.to_string()
+    }
+}
+
+/// Reads the contact carry written by [`write`], checking its indices
+/// against the model (rigid bodies, their colliders' samples).
+fn read_carry<const D: usize>(
+    r: &mut impl Read,
+    model: &Model<D>,
+) -> Result<ContactCarry<D>, String>
+where
+    Dim<D>: Spatial<D>,
+{
+    let fail = read_failure;
+    let limit = 1 << 20;
+    let contacts = read_index(r, limit, "contact count")? as usize;
+    let mut warm_start = Vec::with_capacity(contacts);
+    for _ in 0..contacts {
+        let mut key = [0u32; 3];
+        for k in &mut key {
+            *k = read_index(r, u32::MAX as usize, "contact key")?;
+        }
+        let impulse = read_vectors::<D>(r, 1).map_err(fail)?[0];
+        warm_start.push(((key[0], key[1], key[2]), impulse));
+    }
+    let rigid = model.rigid_bodies.len();
+    let count = read_index(r, limit, "remembered pair count")? as usize;
+    let mut pairs = Vec::with_capacity(count);
+    for _ in 0..count {
+        let a = read_index(r, rigid, "remembered pair body")?;
+        let b = read_index(r, rigid, "remembered pair body")?;
+        let mut pose = || -> Result<_, String> {
+            let position = read_vectors::<D>(r, 1).map_err(fail)?[0];
+            let rotation = Matrix::<D>::from_column_slice(&read_f64s(r, D * D).map_err(fail)?);
+            Ok((position, rotation))
+        };
+        let poses = [pose()?, pose()?];
+        let reach = read_f64(r).map_err(fail)?;
+        let start = read_index(r, u32::MAX as usize, "remembered contact index")?;
+        let end = read_index(r, u32::MAX as usize, "remembered contact index")?;
+        pairs.push((
+            (a, b),
+            PairMemory {
+                poses,
+                reach,
+                range: (start, end),
+            },
+        ));
+    }
+    let count = read_index(r, limit, "remembered contact count")? as usize;
+    let mut candidates = Vec::with_capacity(count);
+    for _ in 0..count {
+        let a = read_index(r, rigid, "remembered contact body")?;
+        let b = read_index(r, rigid, "remembered contact body")?;
+        let samples = model.rigid_bodies[a as usize]
+            .collider
+            .as_ref()
+            .map_or(0, |c| c.samples.len());
+        let feature = read_index(r, samples, "remembered contact sample")?;
+        let v = read_vectors::<D>(r, 2).map_err(fail)?;
+        let f = read_f64s(r, 3).map_err(fail)?;
+        candidates.push(Candidate {
+            a,
+            b,
+            point: v[0],
+            normal: v[1],
+            gap: f[0],
+            material: ContactMaterial::new(f[1], f[2]).map_err(|e| e.to_string())?,
+            feature,
+        });
+    }
+    for (_, memory) in &pairs {
+        if memory.range.0 > memory.range.1 || memory.range.1 as usize > candidates.len() {
+            return Err(format!(
+                "corrupt remembered contact range {:?} of {} contacts",
+                memory.range,
+                candidates.len()
+            ));
+        }
+    }
+    Ok(ContactCarry {
+        warm_start,
+        pairs,
+        candidates,
+    })
 }
 
 /// Reads what [`write`] wrote, checking it fits the model and that nothing
@@ -95,13 +225,7 @@ pub fn read<const D: usize>(r: &mut impl Read, model: &Model<D>) -> Result<Check
 where
     Dim<D>: Spatial<D>,
 {
-    let fail = |e: io::Error| {
-        if e.kind() == io::ErrorKind::UnexpectedEof {
-            "the checkpoint is truncated".to_string()
-        } else {
-            e.to_string()
-        }
-    };
+    let fail = read_failure;
     expect_tag(r, TAG, "piola checkpoint").map_err(fail)?;
     let dimension = read_u64(r).map_err(fail)?;
     if dimension != D as u64 {
@@ -146,24 +270,14 @@ where
         .map(|_| read_rigid_state::<D>(r))
         .collect::<io::Result<Vec<_>>>()
         .map_err(fail)?;
-    let contacts = read_u64(r).map_err(fail)? as usize;
-    let mut warm_start = Vec::with_capacity(contacts.min(1 << 20));
-    for _ in 0..contacts {
-        let mut key = [0u32; 3];
-        for k in &mut key {
-            let v = read_u64(r).map_err(fail)?;
-            *k = u32::try_from(v).map_err(|_| "corrupt contact key".to_string())?;
-        }
-        let impulse = read_vectors::<D>(r, 1).map_err(fail)?[0];
-        warm_start.push(((key[0], key[1], key[2]), impulse));
-    }
+    let contact = read_carry(r, model)?;
     if r.read(&mut [0u8; 1]).map_err(fail)? != 0 {
         return Err("bytes past the end of the checkpoint".to_string());
     }
     Ok(Checkpoint {
         frame,
         steps,
-        warm_start,
+        contact,
         state: State {
             time,
             deformables,

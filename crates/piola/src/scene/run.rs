@@ -2,7 +2,8 @@
 //! integrator it asks for.
 
 use super::build::{BuiltScene, IntegratorChoice};
-use crate::dim::{Dim, Spatial, Vector};
+use crate::contact::ContactCarry;
+use crate::dim::{Dim, Spatial};
 use crate::error::Result;
 use crate::integrator::stable_time_step;
 use crate::simulation::{DeformableIntegrator, Simulation};
@@ -117,15 +118,15 @@ where
     }
 
     /// Continues from a saved state at the end of `frame` after `steps`
-    /// steps, with the contact warm start saved with it.
+    /// steps, with the contact carry saved with it.
     pub fn resume_at(
         &mut self,
         state: State<D>,
-        warm_start: Vec<((u32, u32, u32), Vector<D>)>,
+        carry: ContactCarry<D>,
         frame: usize,
         steps: usize,
     ) {
-        self.world.set_warm_start(warm_start);
+        self.world.set_contact_carry(carry);
         // In place: the node arrays keep their addresses (see `State`).
         self.state.clone_from(&state);
         self.frame = frame;
