@@ -111,6 +111,17 @@ where
                 saved.frame
             ));
         }
+        // Frames end where the schedule says, up to the rounding of summed
+        // steps (the time is finite: `load` validated it).
+        let end = sim.schedule.frame_end(saved.frame);
+        if (saved.state.time - end).abs() > 1e-9 * end.abs().max(1.0) {
+            return Err(format!(
+                "{}: the checkpoint is at t = {} s, but frame {} of this scene ends at t = {end} s",
+                out.display(),
+                saved.state.time,
+                saved.frame
+            ));
+        }
         sim.resume_at(saved.state, saved.contact, saved.frame, saved.steps);
         Recorder::resume(out, &sim.model, sim.frame + 1)?
     } else {
@@ -204,6 +215,7 @@ where
             state: sim.state.clone(),
             contact: sim.world().contact_carry(),
         },
+        &sim.model,
     )
     .map_err(|e| format!("{}: {e}", out.join(checkpoint::FILE_NAME).display()))
 }

@@ -260,3 +260,39 @@ fn a_failed_frame_keeps_the_last_whole_frame_checkpoint() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_checkpoint_whose_frame_does_not_match_its_time_is_refused() {
+    // box-stack saved after frame 2, then rewritten (valid, with a fresh
+    // checksum) as if it were frame 1: resuming names the mismatch.
+    let path = scene("box-stack.json");
+    let dir = fresh_dir("mismatched-frame");
+    let d = dir.to_string_lossy().into_owned();
+    let p = path.to_string_lossy().into_owned();
+    piola_ok(&[
+        "run",
+        &p,
+        "--out",
+        &d,
+        "--frames",
+        "2",
+        "--checkpoint-every",
+        "1",
+    ]);
+    let model = piola::scene::SceneFile::load(&path)
+        .unwrap()
+        .build::<3>()
+        .unwrap()
+        .model;
+    let mut saved = piola::recorder::checkpoint::load::<3>(&dir, &model).unwrap();
+    saved.frame = 1;
+    piola::recorder::checkpoint::save(&dir, &saved, &model).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_piola"))
+        .args(["run", &p, "--resume", &d, "--frames", "3"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("frame 1 of this scene ends at"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -642,6 +642,7 @@ impl World {
                 state: e.run.state.clone(),
                 contact: e.run.world().contact_carry(),
             },
+            &e.run.model,
         ))
         .expect("writing to memory cannot fail");
         PyBytes::new(py, &bytes)

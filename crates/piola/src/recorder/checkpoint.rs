@@ -2,8 +2,10 @@
 //! counters, in a compact binary file whose f64 values are their exact bits,
 //! so a resumed run continues bitwise identically.
 //!
-//! Layout (little-endian): tag `PIOLACK1`, D, frame, steps, time, body
-//! count, then per body its node and element counts, positions, velocities
+//! Layout (little-endian): tag `PIOLACK3` (the format's version), D, the
+//! fingerprint of the model it was saved from (four CRC-32s, of the
+//! deformable bodies, their materials, the rigid bodies and the settings),
+//! frame, steps, time, body count, then per body its node and element counts, positions, velocities
 //! and element activations, then the rigid body count and per rigid body
 //! its position, orientation, velocity and angular momentum, then what the
 //! contact solver carries into the next step ([`ContactCarry`]): the warm
@@ -12,8 +14,15 @@
 //! their two poses as position and rotation matrix, its reach and the range
 //! of its contacts) and their contacts (count, and per contact its bodies,
 //! sample, point, normal, gap, restitution and friction). Without them the
-//! contact steps after a save or a resume would differ.
+//! contact steps after a save or a resume would differ. Last, the CRC-32 of
+//! every byte before it.
+//!
+//! Reading checks the tag, the dimension, the fingerprint against the
+//! scene's model (naming the parts that differ), every count and index
+//! against the model, the checksum, and the state itself: finite, unit
+//! quaternions, activations in [0, 1], time not negative.
 
+use std::fmt::Write as _;
 use std::fs::{self, File};
 use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::Path;
@@ -39,15 +48,99 @@ where
     pub contact: ContactCarry<D>,
 }
 
+/// The parts of a model a checkpoint's fingerprint covers, named in the
+/// error when they differ.
+const PARTS: [&str; 4] = [
+    "the deformable bodies (names, meshes, fibres, constraints, loads, activation)",
+    "their materials (models, densities, damping, contact materials)",
+    "the rigid bodies (mass properties, kinds, colliders)",
+    "the settings (gravity, solver, barrier contact, joints, attachments)",
+];
+
+/// A CRC-32 of the `Debug` text of model parts (floats print exactly).
+#[derive(Default)]
+struct Crc(crc32fast::Hasher);
+
+impl std::fmt::Write for Crc {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.0.update(s.as_bytes());
+        Ok(())
+    }
+}
+
+/// The fingerprint of `model`: one CRC-32 per part of [`PARTS`]. The rigid
+/// bodies' initial poses are left out (a checkpoint holds their poses).
+pub fn fingerprint<const D: usize>(model: &Model<D>) -> [u32; 4]
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut parts: [Crc; 4] = Default::default();
+    let (bodies, rest) = parts.split_at_mut(1);
+    let (materials, rest) = rest.split_at_mut(1);
+    let (rigid, settings) = rest.split_at_mut(1);
+    // Writing into a hasher cannot fail.
+    for (b, contact) in model.deformables.iter().zip(&model.deformable_contact) {
+        let _ = write!(
+            bodies[0],
+            "{:?}{:?}{:?}{:?}{:?}{:?}",
+            b.name, b.mesh, b.fibers, b.constraints, b.loads, b.activation
+        );
+        let _ = write!(
+            materials[0],
+            "{:?}{:?}{:?}{:?}",
+            b.material, b.density, b.damping, contact
+        );
+    }
+    for r in &model.rigid_bodies {
+        let _ = write!(rigid[0], "{:?}{:?}{:?}", r.name, r.model, r.collider);
+    }
+    let _ = write!(
+        settings[0],
+        "{:?}{:?}{:?}{:?}{:?}",
+        model.gravity, model.solver, model.soft_contact, model.joints, model.attachments
+    );
+    parts.map(|p| p.0.finalize())
+}
+
+/// A writer or reader that keeps the CRC-32 of the bytes through it.
+struct Checksummed<T> {
+    inner: T,
+    crc: crc32fast::Hasher,
+}
+
+impl<W: Write> Write for Checksummed<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.crc.update(&buf[..n]);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl<R: Read> Read for Checksummed<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.crc.update(&buf[..n]);
+        Ok(n)
+    }
+}
+
 /// Writes `dir/checkpoint.bin` through a temporary file and a rename, so a
 /// run stopped while writing leaves the previous checkpoint intact.
-pub fn save<const D: usize>(dir: &Path, checkpoint: &Checkpoint<D>) -> io::Result<()>
+pub fn save<const D: usize>(
+    dir: &Path,
+    checkpoint: &Checkpoint<D>,
+    model: &Model<D>,
+) -> io::Result<()>
 where
     Dim<D>: Spatial<D>,
 {
     let tmp = dir.join("checkpoint.bin.tmp");
     let mut w = BufWriter::new(File::create(&tmp)?);
-    write(&mut w, checkpoint)?;
+    write(&mut w, checkpoint, model)?;
     w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     fs::rename(tmp, dir.join(FILE_NAME))
 }
@@ -63,13 +156,37 @@ where
 }
 
 /// The checkpoint's bytes, in the layout above (a file, or the bytes of
-/// Python's `World.save_state`).
-pub fn write<const D: usize>(w: &mut impl Write, checkpoint: &Checkpoint<D>) -> io::Result<()>
+/// Python's `World.save_state`), for a run of `model`.
+pub fn write<const D: usize>(
+    w: &mut impl Write,
+    checkpoint: &Checkpoint<D>,
+    model: &Model<D>,
+) -> io::Result<()>
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut w = Checksummed {
+        inner: w,
+        crc: crc32fast::Hasher::new(),
+    };
+    write_payload(&mut w, checkpoint, model)?;
+    let crc = w.crc.finalize();
+    write_u64(&mut w.inner, crc as u64)
+}
+
+fn write_payload<const D: usize>(
+    w: &mut impl Write,
+    checkpoint: &Checkpoint<D>,
+    model: &Model<D>,
+) -> io::Result<()>
 where
     Dim<D>: Spatial<D>,
 {
     w.write_all(TAG)?;
     write_u64(w, D as u64)?;
+    for part in fingerprint(model) {
+        write_u64(w, part as u64)?;
+    }
     write_u64(w, checkpoint.frame as u64)?;
     write_u64(w, checkpoint.steps as u64)?;
     write_f64(w, checkpoint.state.time)?;
@@ -225,11 +342,80 @@ pub fn read<const D: usize>(r: &mut impl Read, model: &Model<D>) -> Result<Check
 where
     Dim<D>: Spatial<D>,
 {
+    let mut r = Checksummed {
+        inner: r,
+        crc: crc32fast::Hasher::new(),
+    };
+    let checkpoint = read_payload(&mut r, model)?;
+    let computed = r.crc.clone().finalize();
+    let stored = read_u64(&mut r.inner).map_err(read_failure)?;
+    if stored != computed as u64 {
+        return Err(format!(
+            "the checkpoint is corrupt (its checksum is {stored:#010x}, its bytes' {computed:#010x})"
+        ));
+    }
+    if r.inner.read(&mut [0u8; 1]).map_err(read_failure)? != 0 {
+        return Err("bytes past the end of the checkpoint".to_string());
+    }
+    validate(&checkpoint.state, model)?;
+    Ok(checkpoint)
+}
+
+/// A checkpoint's state must be one a run can continue from.
+fn validate<const D: usize>(state: &State<D>, model: &Model<D>) -> Result<(), String>
+where
+    Dim<D>: Spatial<D>,
+{
+    if !(state.time.is_finite() && state.time >= 0.0) {
+        return Err(format!("its time {} is not a finite time >= 0", state.time));
+    }
+    model.check_finite(state).map_err(|e| e.to_string())?;
+    for (body, s) in model.deformables.iter().zip(&state.deformables) {
+        if let Some(e) = s.activations.iter().position(|a| !(0.0..=1.0).contains(a)) {
+            return Err(format!(
+                "body '{}': element {e} has activation {}, outside [0, 1]",
+                body.name, s.activations[e]
+            ));
+        }
+    }
+    for (body, s) in model.rigid_bodies.iter().zip(&state.rigid) {
+        let q = <Dim<D> as crate::rigid::RigidSpace<D>>::quaternion_wxyz(&s.orientation);
+        let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        // Renormalised every step: 1 to rounding (NaN fails too).
+        if (norm - 1.0).abs() > 1e-9 || norm.is_nan() {
+            return Err(format!(
+                "rigid body '{}': its orientation {q:?} is not a unit quaternion (norm {norm})",
+                body.name
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn read_payload<const D: usize>(
+    r: &mut impl Read,
+    model: &Model<D>,
+) -> Result<Checkpoint<D>, String>
+where
+    Dim<D>: Spatial<D>,
+{
     let fail = read_failure;
     expect_tag(r, TAG, "piola checkpoint").map_err(fail)?;
     let dimension = read_u64(r).map_err(fail)?;
     if dimension != D as u64 {
         return Err(format!("a {dimension}D checkpoint for a {D}D scene"));
+    }
+    let mut differ = Vec::new();
+    for (part, expected) in PARTS.iter().zip(fingerprint(model)) {
+        if read_u64(r).map_err(fail)? != expected as u64 {
+            differ.push(*part);
+        }
+    }
+    if !differ.is_empty() {
+        return Err(format!(
+            "the checkpoint was saved from a different scene: {} differ",
+            differ.join("; ")
+        ));
     }
     let frame = read_u64(r).map_err(fail)? as usize;
     let steps = read_u64(r).map_err(fail)? as usize;
@@ -271,9 +457,6 @@ where
         .collect::<io::Result<Vec<_>>>()
         .map_err(fail)?;
     let contact = read_carry(r, model)?;
-    if r.read(&mut [0u8; 1]).map_err(fail)? != 0 {
-        return Err("bytes past the end of the checkpoint".to_string());
-    }
     Ok(Checkpoint {
         frame,
         steps,
