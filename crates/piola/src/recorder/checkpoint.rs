@@ -411,12 +411,6 @@ where
             differ.push(*part);
         }
     }
-    if !differ.is_empty() {
-        return Err(format!(
-            "the checkpoint was saved from a different scene: {} differ",
-            differ.join("; ")
-        ));
-    }
     let frame = read_u64(r).map_err(fail)? as usize;
     let steps = read_u64(r).map_err(fail)? as usize;
     let time = read_f64(r).map_err(fail)?;
@@ -456,6 +450,13 @@ where
         .map(|_| read_rigid_state::<D>(r))
         .collect::<io::Result<Vec<_>>>()
         .map_err(fail)?;
+    // After the shapes, whose mismatch says more than a fingerprint's.
+    if !differ.is_empty() {
+        return Err(format!(
+            "the checkpoint was saved from a different scene: {} differ",
+            differ.join("; ")
+        ));
+    }
     let contact = read_carry(r, model)?;
     Ok(Checkpoint {
         frame,
