@@ -364,10 +364,11 @@ where
 
     /// The surfaces, in object space, of the dynamic rigid bodies that are
     /// degrees of freedom of the barrier's Newton solve: with barrier
-    /// contact, every dynamic body with a bounded collider and no joint or
-    /// attachment (`integrator/affine_body.rs`).
+    /// contact between deformable bodies with a contact material, every
+    /// dynamic body with a bounded collider and no joint or attachment
+    /// (`integrator/affine_body.rs`).
     pub fn barrier_rigid_surfaces(&self) -> Vec<crate::ipc::RigidSurface<D>> {
-        if self.soft_contact.is_none() {
+        if self.soft_contact.is_none() || self.deformable_contact.iter().all(Option::is_none) {
             return Vec::new();
         }
         self.rigid_surfaces(|b| b.model.is_dynamic())

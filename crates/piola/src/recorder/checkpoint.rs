@@ -263,9 +263,11 @@ where
     Dim<D>: Spatial<D>,
 {
     let fail = read_failure;
-    let limit = 1 << 20;
+    // Counts are not bounded (a corrupt one ends at the end of the bytes),
+    // so capacities are, against a huge count read from a corrupt file.
+    let (limit, reserve) = (u32::MAX as usize, 1 << 16);
     let contacts = read_index(r, limit, "contact count")? as usize;
-    let mut warm_start = Vec::with_capacity(contacts);
+    let mut warm_start = Vec::with_capacity(contacts.min(reserve));
     for _ in 0..contacts {
         let mut key = [0u32; 3];
         for k in &mut key {
@@ -276,7 +278,7 @@ where
     }
     let rigid = model.rigid_bodies.len();
     let count = read_index(r, limit, "remembered pair count")? as usize;
-    let mut pairs = Vec::with_capacity(count);
+    let mut pairs = Vec::with_capacity(count.min(reserve));
     for _ in 0..count {
         let a = read_index(r, rigid, "remembered pair body")?;
         let b = read_index(r, rigid, "remembered pair body")?;
@@ -299,7 +301,7 @@ where
         ));
     }
     let count = read_index(r, limit, "remembered contact count")? as usize;
-    let mut candidates = Vec::with_capacity(count);
+    let mut candidates = Vec::with_capacity(count.min(reserve));
     for _ in 0..count {
         let a = read_index(r, rigid, "remembered contact body")?;
         let b = read_index(r, rigid, "remembered contact body")?;
