@@ -28,7 +28,7 @@ use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 use crate::contact::{Candidate, ContactCarry, ContactMaterial, PairMemory};
-use crate::deformable::DeformableState;
+use crate::deformable::{DeformableState, Motion};
 use crate::dim::{Dim, Matrix, Spatial};
 use crate::io::binary::*;
 use crate::world::{Model, State};
@@ -68,7 +68,10 @@ impl std::fmt::Write for Crc {
     }
 }
 
-/// The fingerprint of `model`: one CRC-32 per part of [`PARTS`]. The rigid
+/// The fingerprint of `model`: one CRC-32 per part of [`PARTS`], of what
+/// the dynamics depend on rather than how the scene said it: nodes held in
+/// place enter as their per-node axis masks (one region or a box per node
+/// select the same), other constraints with their motion. The rigid
 /// bodies' initial poses are left out (a checkpoint holds their poses).
 pub fn fingerprint<const D: usize>(model: &Model<D>) -> [u32; 4]
 where
@@ -80,10 +83,15 @@ where
     let (rigid, settings) = rest.split_at_mut(1);
     // Writing into a hasher cannot fail.
     for (b, contact) in model.deformables.iter().zip(&model.deformable_contact) {
+        let moving: Vec<_> = b
+            .constraints
+            .iter()
+            .filter(|c| c.motion != Motion::Fixed)
+            .collect();
         let _ = write!(
             bodies[0],
-            "{:?}{:?}{:?}{:?}{:?}{:?}",
-            b.name, b.mesh, b.fibers, b.constraints, b.loads, b.activation
+            "{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
+            b.name, b.mesh, b.fibers, b.constrained_axes, moving, b.loads, b.activation
         );
         let _ = write!(
             materials[0],
