@@ -29,6 +29,10 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
         out: std::path::PathBuf,
+        /// Replace another run's outputs in the output directory (an
+        /// earlier demo's are always replaced).
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Run a benchmark and print its numbers.
     Bench(bench::BenchArgs),
@@ -56,7 +60,7 @@ fn main() {
     let mut interrupted = false;
     let result = match cli.command {
         Command::Bench(args) => bench::run(&args),
-        Command::Demo { out } => demo::run(&out).map(|outcome| {
+        Command::Demo { out, overwrite } => demo::run(&out, overwrite).map(|outcome| {
             interrupted = outcome.interrupted;
             outcome.text
         }),

@@ -6,8 +6,8 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Instant;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use clap::Args;
 use piola::recorder::checkpoint::{self, Checkpoint};
@@ -16,6 +16,9 @@ use piola::scene::{Run, SceneFile};
 use piola::{Dim, Spatial};
 
 use crate::progress::Progress;
+
+/// Signals this close together are one signal delivered twice.
+const SAME_SIGNAL: Duration = Duration::from_secs(1);
 
 #[derive(Args)]
 pub struct RunArgs {
@@ -39,6 +42,9 @@ pub struct RunArgs {
     /// Continue the run in DIR from its checkpoint.
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
+    /// Replace the outputs of an earlier run in the output directory.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// What a run printed and whether Ctrl-C stopped it.
@@ -62,6 +68,9 @@ pub fn run(args: &RunArgs) -> Result<RunOutcome, String> {
     }
     if args.checkpoint_every == Some(0) {
         return Err("--checkpoint-every must be at least 1".into());
+    }
+    if args.overwrite && args.resume.is_some() {
+        return Err("--overwrite and --resume: a resumed run continues its own outputs".into());
     }
     let out = match (&args.out, &args.resume) {
         (None, None) => return Err("give the output directory with --out DIR".into()),
@@ -125,21 +134,33 @@ where
         sim.resume_at(saved.state, saved.contact, saved.frame, saved.steps);
         Recorder::resume(out, &sim.model, sim.frame + 1)?
     } else {
-        let mut recorder = Recorder::create(out, &sim.model)?;
+        let mut recorder = Recorder::create(out, &sim.model, args.overwrite)?;
         write_manifest(out, &file.path, D)?;
-        recorder.record(&sim.model, &sim.state, sim.steps, sim.max_penetration)?;
+        recorder
+            .record(&sim.model, &sim.state, sim.steps, sim.max_penetration)
+            .map_err(|e| format!("{}: {e}", file.path.display()))?;
         recorder
     };
 
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
-    // A second Ctrl-C ends at once; the outputs of finished frames stay valid.
+    let first_signal = Mutex::new(None::<Instant>);
+    // SIGINT, SIGTERM or SIGHUP stops after the current frame; another
+    // signal a second or more later ends at once (the outputs of finished
+    // frames stay valid). One signal sent to the process and to its group
+    // (as `timeout` does) arrives twice within the second: it counts once.
     ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
+        let mut first = first_signal.lock().unwrap_or_else(|e| e.into_inner());
+        match *first {
+            None => {
+                *first = Some(Instant::now());
+                flag.store(true, Ordering::SeqCst);
+            }
+            Some(t) if t.elapsed() < SAME_SIGNAL => {}
+            Some(_) => std::process::exit(130),
         }
     })
-    .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
+    .map_err(|e| format!("cannot install the signal handler: {e}"))?;
 
     let start = Instant::now();
     let first_steps = sim.steps;
@@ -148,14 +169,16 @@ where
     while sim.frame < total && !stop.load(Ordering::SeqCst) {
         if let Err(e) = sim.advance_frame() {
             failure = Some(format!(
-                "{}: frame {}: {e} (outputs up to frame {} are complete)",
+                "{}: frame {}: {e}",
                 file.path.display(),
-                sim.frame + 1,
-                sim.frame
+                sim.frame + 1
             ));
             break;
         }
-        recorder.record(&sim.model, &sim.state, sim.steps, sim.max_penetration)?;
+        if let Err(e) = recorder.record(&sim.model, &sim.state, sim.steps, sim.max_penetration) {
+            failure = Some(format!("{}: {e}", file.path.display()));
+            break;
+        }
         if args.checkpoint_every.is_some_and(|n| sim.frame % n == 0) {
             save_checkpoint(out, &sim)?;
         }
@@ -171,7 +194,10 @@ where
     }
     recorder.finish()?;
     if let Some(message) = failure {
-        return Err(message);
+        return Err(format!(
+            "{message} (outputs up to frame {} are complete)",
+            recorder.frame_count() - 1
+        ));
     }
     let mut text = format!(
         "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, energy.svg, {}",
@@ -194,13 +220,31 @@ where
     }
     if interrupted {
         text.push_str(&format!(
-            "\nstopped by Ctrl-C after frame {} of {total}; continue with: piola run {} --resume {}",
+            "\nstopped by a signal (Ctrl-C or SIGTERM) after frame {} of {total}; continue with: {}",
             sim.frame,
-            file.path.display(),
-            out.display()
+            resume_command(args, &file.path, out)
         ));
     }
     Ok(RunOutcome { text, interrupted })
+}
+
+/// The command that continues this run where it stopped: the same scene,
+/// duration, frame limit and checkpoint period.
+fn resume_command(args: &RunArgs, scene: &Path, out: &Path) -> String {
+    let mut command = format!("piola run {} --resume {}", scene.display(), out.display());
+    if let Some(t) = args.duration {
+        command.push_str(&format!(" --duration {t}"));
+    }
+    if let Some(n) = args.frames {
+        command.push_str(&format!(" --frames {n}"));
+    }
+    if let Some(n) = args.checkpoint_every {
+        command.push_str(&format!(" --checkpoint-every {n}"));
+    }
+    if args.render {
+        command.push_str(" --render");
+    }
+    command
 }
 
 fn save_checkpoint<const D: usize>(out: &Path, sim: &Run<D>) -> Result<(), String>

@@ -16,6 +16,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     ("bad-integrator.json", "settings.integrator"),
     ("box-in-2d.json", "bodies[0].mesh.box"),
+    ("cfl-above-one.json", "settings.integrator.explicit.cfl"),
     ("duplicate-body-name.json", "bodies[1].name"),
     ("dynamic-plane.json", "rigid_bodies[0].shape"),
     ("empty-bodies.json", "bodies"),

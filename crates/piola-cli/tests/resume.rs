@@ -4,9 +4,9 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 
-use common::{fresh_dir, piola_ok, scene, stats};
+use common::{fresh_dir, piola_ok, piola_refused, scene, stats};
 
 /// Every output file that a run writes deterministically.
 fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -64,9 +64,9 @@ fn resumed_runs_are_bitwise_identical_to_uninterrupted_ones() {
             .concat(),
         );
         same_files(name, "after resuming", &outputs(&whole), &outputs(&split));
-        // A fresh, shorter run in the same directory leaves no stale frames
-        // or checkpoint of the longer one.
-        piola_ok(&["run", &scene, "--out", &w, "--frames", "1"]);
+        // A fresh, shorter run replacing the outputs in the same directory
+        // leaves no stale frames or checkpoint of the longer one.
+        piola_ok(&["run", &scene, "--out", &w, "--frames", "1", "--overwrite"]);
         assert_eq!(std::fs::read_dir(whole.join("frames")).unwrap().count(), 2);
         assert!(!whole.join("checkpoint.bin").exists());
         let _ = std::fs::remove_dir_all(&whole);
@@ -142,25 +142,16 @@ fn every_example_scene_checkpoints_without_changing_its_result() {
     }
 }
 
-#[test]
-fn ctrl_c_stops_after_a_frame_with_complete_outputs() {
-    let out = fresh_dir("ctrl-c");
-    let out_arg = out.to_string_lossy().into_owned();
-    // Long enough that it cannot finish before the signal arrives.
+/// Starts a run of a scene into `out` that is long enough not to finish
+/// before a signal arrives, and waits (bounded) until it wrote 3 frames.
+fn start_long_run(out: &Path) -> Child {
     let mut child = Command::new(env!("CARGO_BIN_EXE_piola"))
-        .args([
-            "run",
-            &scene("inverted-recovery-2d.json").to_string_lossy(),
-            "--out",
-            &out_arg,
-            "--duration",
-            "1000",
-        ])
+        .args(["run", &scene("inverted-recovery-2d.json").to_string_lossy()])
+        .args(["--out", &out.to_string_lossy(), "--duration", "1000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait (bounded) until a few frames are on disk.
     let mut rows = 0;
     for _ in 0..100_000 {
         rows = std::fs::read_to_string(out.join("stats.csv"))
@@ -172,24 +163,44 @@ fn ctrl_c_stops_after_a_frame_with_complete_outputs() {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     assert!(rows >= 3, "the run wrote {rows} frames");
+    child
+}
+
+fn signal(child: &Child, name: &str) {
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{name}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
+}
+
+/// Waits for a run stopped by a signal and checks that it stopped cleanly:
+/// exit 130, every output listing the same frames, the energy plot and a
+/// checkpoint from which one more frame resumes.
+fn assert_stopped_cleanly(child: Child, out: &Path) {
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
-    assert!(String::from_utf8_lossy(&output.stdout).contains("stopped by Ctrl-C"));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("stopped by a signal (Ctrl-C or SIGTERM)"),
+        "{stdout}"
+    );
+    let out_arg = out.to_string_lossy().into_owned();
+    let hint = format!(
+        "continue with: piola run {} --resume {out_arg} --duration 1000",
+        scene("inverted-recovery-2d.json").display()
+    );
+    assert!(stdout.contains(&hint), "{stdout}");
 
-    // Every output agrees on the number of frames.
-    let (_, stat_rows) = stats(&out);
+    let (_, stat_rows) = stats(out);
     let frames = stat_rows.len();
     let pvd = std::fs::read_to_string(out.join("scene.pvd")).unwrap();
     assert_eq!(pvd.matches("<DataSet").count(), frames);
     assert_eq!(
         std::fs::read_dir(out.join("frames")).unwrap().count(),
-        frames
+        frames,
+        "frames on disk, no partial file"
     );
     assert!(pvd.trim_end().ends_with("</VTKFile>"));
     assert!(out.join("energy.svg").exists() && out.join("checkpoint.bin").exists());
@@ -205,7 +216,103 @@ fn ctrl_c_stops_after_a_frame_with_complete_outputs() {
         "--frames",
         &next,
     ]);
-    assert_eq!(stats(&out).1.len(), frames + 1);
+    assert_eq!(stats(out).1.len(), frames + 1);
+}
+
+#[test]
+fn ctrl_c_stops_after_a_frame_with_complete_outputs() {
+    let out = fresh_dir("ctrl-c");
+    let child = start_long_run(&out);
+    signal(&child, "INT");
+    assert_stopped_cleanly(child, &out);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `timeout` sends SIGTERM to the child and to its group: one signal
+/// delivered twice, which must not take the "second signal, exit at once"
+/// path. While the run lives, a second run into its directory is refused.
+#[test]
+fn sigterm_delivered_twice_stops_once_and_a_running_directory_is_locked() {
+    let out = fresh_dir("sigterm");
+    let out_arg = out.to_string_lossy().into_owned();
+    let child = start_long_run(&out);
+    let scene_arg = scene("inverted-recovery-2d.json")
+        .to_string_lossy()
+        .into_owned();
+    let stderr = piola_refused(&[
+        "run",
+        &scene_arg,
+        "--out",
+        &out_arg,
+        "--overwrite",
+        "--frames",
+        "1",
+    ]);
+    assert!(
+        stderr.contains(&format!(
+            "another run is writing here (process {})",
+            child.id()
+        )),
+        "{stderr}"
+    );
+    signal(&child, "TERM");
+    signal(&child, "TERM");
+    assert_stopped_cleanly(child, &out);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn an_earlier_runs_outputs_are_replaced_only_with_overwrite() {
+    let out = fresh_dir("overwrite");
+    let out_arg = out.to_string_lossy().into_owned();
+    let scene_arg = scene("rigid-2d.json").to_string_lossy().into_owned();
+    piola_ok(&["run", &scene_arg, "--out", &out_arg, "--frames", "4"]);
+    let before = results(&out);
+    let stderr = piola_refused(&["run", &scene_arg, "--out", &out_arg, "--frames", "2"]);
+    assert!(
+        stderr.contains("holds the outputs of an earlier run (run.json, scene.pvd, stats.csv, rigid.csv, frames.bin, energy.svg, frames/00000.vtu,"),
+        "{stderr}"
+    );
+    assert!(results(&out) == before, "the refused run changed nothing");
+    piola_ok(&[
+        "run",
+        &scene_arg,
+        "--out",
+        &out_arg,
+        "--frames",
+        "2",
+        "--overwrite",
+    ]);
+    assert_eq!(stats(&out).1.len(), 3);
+    assert_eq!(std::fs::read_dir(out.join("frames")).unwrap().count(), 3);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn resuming_from_a_directory_with_a_missing_output_names_the_file() {
+    let out = fresh_dir("missing-output");
+    let out_arg = out.to_string_lossy().into_owned();
+    let scene_arg = scene("rigid-2d.json").to_string_lossy().into_owned();
+    for name in ["checkpoint.bin", "stats.csv", "rigid.csv", "frames.bin"] {
+        let _ = std::fs::remove_dir_all(&out);
+        piola_ok(&[
+            "run",
+            &scene_arg,
+            "--out",
+            &out_arg,
+            "--frames",
+            "2",
+            "--checkpoint-every",
+            "1",
+        ]);
+        std::fs::remove_file(out.join(name)).unwrap();
+        let stderr = piola_refused(&["run", &scene_arg, "--resume", &out_arg, "--frames", "3"]);
+        let path = out.join(name);
+        assert!(
+            stderr.contains(&format!("{}: No such file or directory", path.display())),
+            "{name}: {stderr}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -287,12 +394,7 @@ fn a_checkpoint_whose_frame_does_not_match_its_time_is_refused() {
     let mut saved = piola::recorder::checkpoint::load::<3>(&dir, &model).unwrap();
     saved.frame = 1;
     piola::recorder::checkpoint::save(&dir, &saved, &model).unwrap();
-    let output = Command::new(env!("CARGO_BIN_EXE_piola"))
-        .args(["run", &p, "--resume", &d, "--frames", "3"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    let stderr = piola_refused(&["run", &p, "--resume", &d, "--frames", "3"]);
     assert!(stderr.contains("frame 1 of this scene ends at"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }

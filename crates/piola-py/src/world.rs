@@ -100,11 +100,12 @@ fn run_recorded(
     dt: f64,
     callback: Option<&Bound<'_, PyAny>>,
     out: &Path,
+    overwrite: bool,
 ) -> PyResult<usize> {
     let mut recorder = {
         let w = slf.borrow();
         dispatch!(&w.engine, e => {
-            let mut recorder = Recorder::create(out, &e.run.model).map_err(value_error)?;
+            let mut recorder = Recorder::create(out, &e.run.model, overwrite).map_err(value_error)?;
             recorder.record(&e.run.model, &e.run.state, 0, 0.0).map_err(value_error)?;
             recorder
         })
@@ -247,8 +248,10 @@ impl World {
     /// `preview.gif`), stepping frame by frame as `piola run` does: frame 0
     /// is the current state, frame k ends `min(k / frame_rate, duration)`
     /// after it, in the fewest equal steps no longer than `dt`. `frames`
-    /// stops after that many frames (`piola run --frames`).
-    #[pyo3(signature = (duration=None, dt=None, callback=None, out=None, frames=None, render=false))]
+    /// stops after that many frames (`piola run --frames`). A directory
+    /// that holds another run's outputs is refused unless `overwrite`
+    /// (`--overwrite`), and one that another run is writing is refused.
+    #[pyo3(signature = (duration=None, dt=None, callback=None, out=None, frames=None, render=false, overwrite=false))]
     #[allow(clippy::too_many_arguments)]
     fn run(
         slf: &Bound<'_, Self>,
@@ -258,6 +261,7 @@ impl World {
         out: Option<PathBuf>,
         frames: Option<usize>,
         render: bool,
+        overwrite: bool,
     ) -> PyResult<usize> {
         let (duration, dt, frame_rate) = {
             let w = slf.borrow();
@@ -278,9 +282,9 @@ impl World {
             )));
         }
         let Some(out) = out else {
-            if frames.is_some() || render {
+            if frames.is_some() || render || overwrite {
                 return Err(value_error(
-                    "frames and render belong to a run with outputs: give out, the output directory",
+                    "frames, render and overwrite belong to a run with outputs: give out, the output directory",
                 ));
             }
             let (steps, h) = equal_steps(duration, dt);
@@ -297,7 +301,7 @@ impl World {
         }
         let schedule = FrameSchedule::new(duration, frame_rate);
         let total = frames.map_or(schedule.frame_count(), |n| n.min(schedule.frame_count()));
-        let steps = run_recorded(slf, schedule, total, dt, callback.as_ref(), &out)?;
+        let steps = run_recorded(slf, schedule, total, dt, callback.as_ref(), &out, overwrite)?;
         if render {
             let w = slf.borrow();
             dispatch!(&w.engine, e => write_pictures(&out, &e.run.model, &e.render, frame_rate))

@@ -157,9 +157,13 @@ def test_render_writes_the_pictures_and_a_fresh_run_clears_the_old_one(tmp_path)
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert (int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")) == (480, 320)
     assert (out / "preview.gif").read_bytes()[:6] == b"GIF89a"
-    # A shorter run in the same directory leaves no frame or picture of the
+    # Without overwrite the directory's outputs are kept and the run refused.
+    with pytest.raises(ValueError, match=r"holds the outputs of an earlier run \(scene.pvd, stats.csv"):
+        piola.World.from_scene(SCENE).run(out=out, frames=2)
+    assert len(rows(out / "stats.csv")) == 7
+    # A shorter run replacing them leaves no frame or picture of the
     # longer one behind.
-    piola.World.from_scene(SCENE).run(out=out, frames=2)
+    piola.World.from_scene(SCENE).run(out=out, frames=2, overwrite=True)
     assert frame_files(out) == ["00000.vtu", "00001.vtu", "00002.vtu"]
     assert not (out / "preview.png").exists() and not (out / "preview.gif").exists()
     assert len(rows(out / "stats.csv")) == 3
@@ -193,7 +197,7 @@ def test_a_run_stopped_by_an_error_keeps_the_frames_it_finished(tmp_path):
             w.set_velocities("pad", v)
 
     with pytest.raises(ValueError, match=r"^frame 2: .*\(outputs up to frame 1 in .* are complete\)$"):
-        world.run(out=out, callback=fling_in_frame_2)
+        world.run(out=out, callback=fling_in_frame_2, overwrite=True)
     assert len(rows(out / "stats.csv")) == 2
     assert world.velocities("pad")[3].tolist() == [1e300, 1e300]
 
@@ -204,6 +208,8 @@ def test_output_arguments_are_checked(tmp_path):
         world.run(0.1, frames=2)
     with pytest.raises(ValueError, match="give out, the output directory"):
         world.run(0.1, render=True)
+    with pytest.raises(ValueError, match="give out, the output directory"):
+        world.run(0.1, overwrite=True)
     with pytest.raises(ValueError, match="frames must be at least 1"):
         world.run(0.1, out=tmp_path / "x", frames=0)
     # An output directory that is a file: the error names it.

@@ -20,7 +20,7 @@ pub enum PiolaError {
     #[error("{0}")]
     InvalidInput(String),
     /// A state quantity that is not a finite number.
-    #[error("non-finite {quantity} at {location} (time {time})")]
+    #[error("non-finite {quantity} of {location} (time {time})")]
     NonFinite {
         quantity: &'static str,
         location: String,

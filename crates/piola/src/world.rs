@@ -579,38 +579,55 @@ where
         components
     }
 
-    /// Checks that every state quantity is finite, naming the first that is not.
+    /// Checks that every state quantity is finite (the time, each node's
+    /// position and velocity, each element's activation, each rigid body's
+    /// position, orientation, velocity, angular momentum and the angular
+    /// velocity derived from it), naming the first that is not.
     pub fn check_finite(&self, state: &State<D>) -> Result<()> {
+        let fail = |quantity, location: String| {
+            Err(PiolaError::NonFinite {
+                quantity,
+                location,
+                time: state.time,
+            })
+        };
+        if !state.time.is_finite() {
+            return fail("time", "the state".into());
+        }
+        let finite = |v: &Vector<D>| v.iter().all(|c| c.is_finite());
         for (b, s) in self.deformables.iter().zip(&state.deformables) {
-            for (n, (x, v)) in s.positions.iter().zip(&s.velocities).enumerate() {
-                let quantity = if !x.iter().all(|c| c.is_finite()) {
-                    "position"
-                } else if !v.iter().all(|c| c.is_finite()) {
-                    "velocity"
-                } else {
-                    continue;
-                };
-                return Err(PiolaError::NonFinite {
-                    quantity,
-                    location: format!("body '{}' node {n}", b.name),
-                    time: state.time,
-                });
+            if let Some(n) = s.positions.iter().position(|x| !finite(x)) {
+                return fail("position", format!("body '{}' node {n}", b.name));
+            }
+            if let Some(n) = s.velocities.iter().position(|v| !finite(v)) {
+                return fail("velocity", format!("body '{}' node {n}", b.name));
+            }
+            if let Some(e) = s.activations.iter().position(|a| !a.is_finite()) {
+                return fail("activation", format!("body '{}' element {e}", b.name));
             }
         }
+        let angular_finite = |w: &Angular<D>| {
+            (0..Dim::<D>::ANGULAR_DIM).all(|k| Dim::<D>::angular_component(w, k).is_finite())
+        };
         for (b, s) in self.rigid_bodies.iter().zip(&state.rigid) {
-            let finite = s
-                .position
+            let location = || format!("rigid body '{}'", b.name);
+            if !finite(&s.position) {
+                return fail("position", location());
+            }
+            if !Dim::<D>::quaternion_wxyz(&s.orientation)
                 .iter()
-                .chain(s.velocity.iter())
-                .all(|x| x.is_finite())
-                && (0..<Dim<D> as RigidSpace<D>>::ANGULAR_DIM)
-                    .all(|k| Dim::<D>::angular_component(&s.angular_momentum, k).is_finite());
-            if !finite {
-                return Err(PiolaError::NonFinite {
-                    quantity: "rigid body state",
-                    location: format!("rigid body '{}'", b.name),
-                    time: state.time,
-                });
+                .all(|c| c.is_finite())
+            {
+                return fail("orientation", location());
+            }
+            if !finite(&s.velocity) {
+                return fail("velocity", location());
+            }
+            if !angular_finite(&s.angular_momentum) {
+                return fail("angular momentum", location());
+            }
+            if !angular_finite(&s.angular_velocity(&b.model)) {
+                return fail("angular velocity", location());
             }
         }
         Ok(())

@@ -37,6 +37,13 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(format!("--dt {dt}: must be positive"));
     }
+    // Symplectic Euler beyond the CFL limit grows without bound: its numbers mean nothing.
+    let stable = stable_time_step(&model, 1.0);
+    if !implicit && dt > stable {
+        return Err(format!(
+            "--dt {dt} exceeds the explicit stable step {stable:.3e} s of this beam: use --dt auto or --integrator implicit"
+        ));
+    }
     let steps = match (args.duration, args.steps) {
         (Some(t), _) => (t / dt).round().max(1.0) as usize,
         (None, Some(n)) => n,

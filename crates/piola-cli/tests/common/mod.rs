@@ -47,3 +47,14 @@ pub fn stats(dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (header, rows)
 }
+
+/// Runs `piola ARGS`, asserting that it fails with exit code 2; returns stderr.
+pub fn piola_refused(args: &[&str]) -> String {
+    let output = Command::new(env!("CARGO_BIN_EXE_piola"))
+        .args(args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert_eq!(output.status.code(), Some(2), "piola {args:?}: {stderr}");
+    stderr
+}

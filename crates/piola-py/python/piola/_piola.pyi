@@ -57,6 +57,7 @@ class World:
         out: str | PathLike[str] | None = None,
         frames: int | None = None,
         render: bool = False,
+        overwrite: bool = False,
     ) -> int:
         """Equal steps no longer than dt covering duration; callback(world) after each. Returns the step count.
 
@@ -64,7 +65,8 @@ class World:
         frames/*.vtu, stats.csv, rigid.csv, frames.bin, energy.svg; with ``render``
         preview.png and preview.gif), stepped frame by frame as ``piola run`` does
         (frame k ends min(k / frame_rate, duration) after the start); ``frames``
-        stops after that many frames."""
+        stops after that many frames. A directory holding another run's outputs
+        is refused unless ``overwrite``; one another run is writing is refused."""
     def positions(self, body: Body) -> F64Array:
         """Node positions, shape (n, D)."""
     def velocities(self, body: Body) -> F64Array:

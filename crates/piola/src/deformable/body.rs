@@ -378,7 +378,7 @@ pub struct ElementBlock {
 /// locality (structured grids, or any mesh after a bandwidth-reducing
 /// ordering). A multiple of [`LANES`], so the groups of [`super::rest_lanes`] never straddle blocks.
 pub const BLOCK_ELEMENTS: usize = 2048;
-const _: () = assert!(BLOCK_ELEMENTS % LANES == 0);
+const _: () = assert!(BLOCK_ELEMENTS.is_multiple_of(LANES));
 
 fn element_blocks<const D: usize>(mesh: &SimplexMesh<D>) -> Vec<ElementBlock>
 where

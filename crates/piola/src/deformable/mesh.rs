@@ -37,7 +37,7 @@ where
         if elements.is_empty() {
             return Err(PiolaError::InvalidInput("mesh has no elements".into()));
         }
-        if elements.len() % k != 0 {
+        if !elements.len().is_multiple_of(k) {
             return Err(PiolaError::InvalidInput(format!(
                 "element connectivity has {} indices, not a multiple of {k}",
                 elements.len()

@@ -86,7 +86,7 @@ where
                 faces.len() / D
             ));
         }
-        if faces.len() % D != 0 {
+        if !faces.len().is_multiple_of(D) {
             return invalid(format!(
                 "face list has {} indices, not a multiple of {D}",
                 faces.len()

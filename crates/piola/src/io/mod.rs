@@ -9,6 +9,7 @@ mod gmsh;
 mod medit;
 pub mod mesh_file;
 mod obj;
+pub mod output_file;
 pub mod series;
 mod stl;
 mod tetgen;

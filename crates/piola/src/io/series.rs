@@ -6,13 +6,17 @@
 //! penetration per frame, as the caller measured it over the frame's steps)
 //! and `rigid.csv` (pose and velocities of every rigid body per frame).
 
-use std::fs::{self, File};
-use std::io::{self, BufWriter, Write};
+use std::fmt::Write as _;
+use std::fs;
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+
+use super::output_file::{write_atomically, AppendFile};
 
 use super::vtk::{pad3, write_cells, write_pvd, Field, TETRAHEDRON, TRIANGLE};
 use crate::deformable::element_outputs;
-use crate::dim::{Dim, Spatial};
+use crate::dim::{Dim, Spatial, Vector};
+use crate::error::{PiolaError, Result};
 use crate::rigid::{tessellate, RigidSpace};
 use crate::world::{Model, State};
 
@@ -31,8 +35,8 @@ pub const RIGID_HEADER: &str = "time,id,name,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz
 pub struct FrameSeries {
     dir: PathBuf,
     frames: Vec<(f64, String)>,
-    stats: BufWriter<File>,
-    rigid: BufWriter<File>,
+    stats: AppendFile,
+    rigid: AppendFile,
 }
 
 /// A CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
@@ -44,89 +48,90 @@ fn csv_field(text: &str) -> String {
     }
 }
 
+/// `error` with the file it is about.
+fn about(path: &Path, error: io::Error) -> io::Error {
+    io::Error::new(error.kind(), format!("{}: {error}", path.display()))
+}
+
+fn invalid(path: &Path, what: String) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!("{}: {what}", path.display()),
+    )
+}
+
 impl FrameSeries {
     pub fn create(dir: &Path) -> io::Result<Self> {
         fs::create_dir_all(dir.join("frames"))?;
-        let mut stats = BufWriter::new(File::create(dir.join("stats.csv"))?);
-        writeln!(stats, "{STATS_HEADER}")?;
-        let mut rigid = BufWriter::new(File::create(dir.join("rigid.csv"))?);
-        writeln!(rigid, "{RIGID_HEADER}")?;
+        let open = |name: &str, header: &str| {
+            let path = dir.join(name);
+            AppendFile::create(&path, format!("{header}\n").as_bytes()).map_err(|e| about(&path, e))
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             frames: Vec::new(),
-            stats,
-            rigid,
+            stats: open("stats.csv", STATS_HEADER)?,
+            rigid: open("rigid.csv", RIGID_HEADER)?,
         })
     }
 
     /// Reopens the outputs of a stopped run to continue after its first
     /// `frames` frames: `stats.csv` keeps its header and those frames' rows
-    /// (their times name the frames in `scene.pvd`), later rows are dropped
-    /// and later `.vtu` files will be overwritten.
+    /// (their times name the frames in `scene.pvd`), `rigid.csv` the rows
+    /// up to the last kept time; later rows are dropped and later `.vtu`
+    /// files will be overwritten.
     pub fn resume(dir: &Path, frames: usize) -> io::Result<Self> {
         let path = dir.join("stats.csv");
-        let text = fs::read_to_string(&path)?;
-        let mut lines = text.lines();
-        if lines.next() != Some(STATS_HEADER) {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!("{}: not the stats of a piola run", path.display()),
-            ));
-        }
-        let rows: Vec<&str> = lines.take(frames).collect();
-        if rows.len() < frames {
-            return Err(io::Error::new(
-                io::ErrorKind::UnexpectedEof,
-                format!("{}: fewer than {frames} frames", path.display()),
-            ));
+        let text = fs::read_to_string(&path).map_err(|e| about(&path, e))?;
+        let mut lines = text.split_inclusive('\n');
+        if lines.next().map(str::trim_end) != Some(STATS_HEADER) {
+            return Err(invalid(&path, "not the stats of a piola run".into()));
         }
         let mut kept = Vec::with_capacity(frames);
-        for (i, row) in rows.iter().enumerate() {
+        let mut stats_len = STATS_HEADER.len() + 1;
+        for (i, row) in lines.take(frames).enumerate() {
             let time = row
-                .split(',')
-                .next()
+                .strip_suffix('\n')
+                .and_then(|r| r.split(',').next())
                 .and_then(|t| t.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    io::Error::new(
-                        io::ErrorKind::InvalidData,
-                        format!("{}: row {} has no time", path.display(), i + 1),
-                    )
-                })?;
+                .ok_or_else(|| invalid(&path, format!("row {} has no time", i + 1)))?;
             kept.push((time, format!("frames/{i:05}.vtu")));
+            stats_len += row.len();
         }
-        let mut stats = BufWriter::new(File::create(&path)?);
-        writeln!(stats, "{STATS_HEADER}")?;
-        for row in &rows {
-            writeln!(stats, "{row}")?;
+        if kept.len() < frames {
+            return Err(invalid(&path, format!("fewer than {frames} frames")));
         }
         // Rigid rows of the kept frames: those up to the last kept time
         // (times increase and read back exactly).
         let last = kept.last().map_or(f64::NEG_INFINITY, |k| k.0);
         let rigid_path = dir.join("rigid.csv");
-        let rigid_text = fs::read_to_string(&rigid_path)?;
-        let mut rigid_lines = rigid_text.lines();
-        if rigid_lines.next() != Some(RIGID_HEADER) {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!(
-                    "{}: not the rigid bodies of a piola run",
-                    rigid_path.display()
-                ),
+        let rigid_text = fs::read_to_string(&rigid_path).map_err(|e| about(&rigid_path, e))?;
+        let mut rigid_lines = rigid_text.split_inclusive('\n');
+        if rigid_lines.next().map(str::trim_end) != Some(RIGID_HEADER) {
+            return Err(invalid(
+                &rigid_path,
+                "not the rigid bodies of a piola run".into(),
             ));
         }
-        let mut rigid = BufWriter::new(File::create(&rigid_path)?);
-        writeln!(rigid, "{RIGID_HEADER}")?;
-        for row in rigid_lines {
-            match row.split(',').next().and_then(|t| t.parse::<f64>().ok()) {
-                Some(t) if t <= last => writeln!(rigid, "{row}")?,
-                _ => break,
-            }
-        }
+        let kept_rigid: usize = rigid_lines
+            .take_while(|row| {
+                row.ends_with('\n')
+                    && row
+                        .split(',')
+                        .next()
+                        .and_then(|t| t.parse::<f64>().ok())
+                        .is_some_and(|t| t <= last)
+            })
+            .map(str::len)
+            .sum();
+        let reopen = |path: &Path, len: usize| {
+            AppendFile::reopen(path, len as u64).map_err(|e| about(path, e))
+        };
         let mut series = Self {
             dir: dir.to_path_buf(),
             frames: kept,
-            stats,
-            rigid,
+            stats: reopen(&path, stats_len)?,
+            rigid: reopen(&rigid_path, RIGID_HEADER.len() + 1 + kept_rigid)?,
         };
         series.write_collection()?;
         Ok(series)
@@ -140,109 +145,209 @@ impl FrameSeries {
         self.frames.len()
     }
 
-    /// Appends a frame; `steps` is the number of time steps taken so far.
+    /// Appends `frame`, the outputs of `state`; `steps` is the number of
+    /// time steps taken so far. The `.vtu` is written whole before
+    /// `scene.pvd` lists it; on failure `stats.csv` and `rigid.csv` are cut
+    /// back to the previous frame.
     pub fn write_frame<const D: usize>(
         &mut self,
-        model: &Model<D>,
-        state: &State<D>,
+        frame: &Frame<D>,
+        time: f64,
         steps: usize,
-        max_penetration: f64,
     ) -> io::Result<()>
     where
         Dim<D>: Spatial<D>,
     {
         let name = format!("frames/{:05}.vtu", self.frames.len());
-        let mut positions = Vec::new();
-        let mut elements = Vec::new();
-        let mut displacement = Vec::new();
-        let mut velocity = Vec::new();
-        let (mut j, mut von_mises, mut activation) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut offsets, mut types, mut body_index) = (Vec::new(), Vec::new(), Vec::new());
-        for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
-            let offset = positions.len() as u32;
-            elements.extend(body.mesh.elements.iter().map(|n| n + offset));
-            for _ in 0..body.element_count() {
-                offsets.push(offsets.last().copied().unwrap_or(0) + D + 1);
-                types.push(if D == 2 { TRIANGLE } else { TETRAHEDRON });
-                body_index.push(b as f64);
+        let marks = (self.stats.len(), self.rigid.len());
+        let written = self.append(frame, &name, time, steps);
+        if written.is_err() {
+            self.stats.cut(marks.0)?;
+            self.rigid.cut(marks.1)?;
+            let _ = fs::remove_file(self.dir.join(&name));
+        }
+        written
+    }
+
+    fn append<const D: usize>(
+        &mut self,
+        frame: &Frame<D>,
+        name: &str,
+        time: f64,
+        steps: usize,
+    ) -> io::Result<()>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        write_atomically(&self.dir.join(name), false, |w| frame.write_vtu(w))?;
+        let mut row = String::new();
+        // Writing into a String cannot fail.
+        let _ = write!(row, "{time}");
+        for value in frame.totals {
+            let _ = write!(row, ",{value:e}");
+        }
+        let _ = writeln!(row, ",{},{steps}", frame.intersections);
+        self.stats.append(row.as_bytes())?;
+        row.clear();
+        for (r, (name, values)) in frame.rigid.iter().enumerate() {
+            let _ = write!(row, "{time},{r},{}", csv_field(name));
+            for value in values {
+                let _ = write!(row, ",{value:e}");
             }
-            positions.extend_from_slice(&s.positions);
-            displacement.extend(
+            row.push('\n');
+        }
+        self.rigid.append(row.as_bytes())?;
+        self.frames.push((time, name.to_string()));
+        if let Err(e) = self.write_collection() {
+            self.frames.pop();
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn write_collection(&mut self) -> io::Result<()> {
+        write_atomically(&self.dir.join("scene.pvd"), false, |w| {
+            write_pvd(w, &self.frames)
+        })
+    }
+}
+
+/// The outputs of one frame, gathered and checked finite before any of
+/// them is written: the `.vtu` arrays, the `stats.csv` totals and the
+/// `rigid.csv` values.
+pub struct Frame<'a, const D: usize>
+where
+    Dim<D>: Spatial<D>,
+{
+    positions: Vec<Vector<D>>,
+    elements: Vec<u32>,
+    offsets: Vec<usize>,
+    types: Vec<u8>,
+    displacement: Vec<[f64; 3]>,
+    velocity: Vec<[f64; 3]>,
+    j: Vec<f64>,
+    von_mises: Vec<f64>,
+    activation: Vec<f64>,
+    body_index: Vec<f64>,
+    /// Kinetic, elastic and gravitational energy, momentum (3), angular
+    /// momentum (3), the deepest penetration: `stats.csv` in its order.
+    totals: [f64; 10],
+    intersections: usize,
+    /// Per rigid body its name and position (3), orientation (4),
+    /// velocity (3), angular velocity (3).
+    rigid: Vec<(&'a str, [f64; 13])>,
+}
+
+const TOTALS: [&str; 10] = [
+    "kinetic energy",
+    "elastic energy",
+    "gravitational energy",
+    "momentum",
+    "momentum",
+    "momentum",
+    "angular momentum",
+    "angular momentum",
+    "angular momentum",
+    "max penetration",
+];
+
+/// A written value: a number or a 3-vector.
+trait Written {
+    fn is_finite(&self) -> bool;
+}
+
+impl Written for f64 {
+    fn is_finite(&self) -> bool {
+        f64::is_finite(*self)
+    }
+}
+
+impl Written for [f64; 3] {
+    fn is_finite(&self) -> bool {
+        self.iter().all(|c| c.is_finite())
+    }
+}
+
+/// The first entry of `values` that is not finite, as an error naming `quantity` at `location`.
+fn check<T: Written>(
+    values: &[T],
+    quantity: &'static str,
+    location: impl Fn(usize) -> String,
+    time: f64,
+) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(PiolaError::NonFinite {
+            quantity,
+            location: location(i),
+            time,
+        }),
+    }
+}
+
+impl<'a, const D: usize> Frame<'a, D>
+where
+    Dim<D>: Spatial<D>,
+{
+    /// The outputs of `state`; `max_penetration` is the deepest contact
+    /// penetration the caller measured over the frame's steps. Fails,
+    /// naming the body and the quantity, when any of them is not finite.
+    pub fn gather(model: &'a Model<D>, state: &State<D>, max_penetration: f64) -> Result<Self> {
+        let time = state.time;
+        model.check_finite(state)?;
+        let mut frame = Self {
+            positions: Vec::new(),
+            elements: Vec::new(),
+            offsets: Vec::new(),
+            types: Vec::new(),
+            displacement: Vec::new(),
+            velocity: Vec::new(),
+            j: Vec::new(),
+            von_mises: Vec::new(),
+            activation: Vec::new(),
+            body_index: Vec::new(),
+            totals: [0.0; 10],
+            intersections: 0,
+            rigid: Vec::new(),
+        };
+        for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
+            let offset = frame.positions.len() as u32;
+            let (first_point, first_cell) = (frame.displacement.len(), frame.j.len());
+            frame
+                .elements
+                .extend(body.mesh.elements.iter().map(|n| n + offset));
+            for _ in 0..body.element_count() {
+                frame.push_cell(D + 1, if D == 2 { TRIANGLE } else { TETRAHEDRON }, b);
+            }
+            frame.positions.extend_from_slice(&s.positions);
+            frame.displacement.extend(
                 s.positions
                     .iter()
                     .zip(&body.mesh.positions)
                     .map(|(x, r)| pad3(&(x - r))),
             );
-            velocity.extend(s.velocities.iter().map(pad3));
+            frame.velocity.extend(s.velocities.iter().map(pad3));
             for out in element_outputs(body, &s.positions, &s.activations) {
-                j.push(out.volume_ratio);
-                von_mises.push(out.von_mises);
+                frame.j.push(out.volume_ratio);
+                frame.von_mises.push(out.von_mises);
             }
-            activation.extend_from_slice(&s.activations);
+            frame.activation.extend_from_slice(&s.activations);
+            let node = |n| format!("body '{}' node {n}", body.name);
+            let element = |e| format!("body '{}' element {e}", body.name);
+            check(
+                &frame.displacement[first_point..],
+                "displacement",
+                node,
+                time,
+            )?;
+            check(&frame.j[first_cell..], "volume ratio J", element, time)?;
+            check(
+                &frame.von_mises[first_cell..],
+                "von Mises stress",
+                element,
+                time,
+            )?;
         }
-        for (r, (body, s)) in model.rigid_bodies.iter().zip(&state.rigid).enumerate() {
-            let Some(collider) = &body.collider else {
-                continue;
-            };
-            let surface = tessellate(collider).map_err(io::Error::other)?;
-            let offset = positions.len() as u32;
-            for v in &surface.vertices {
-                let x = s.world_point(v);
-                positions.push(x);
-                displacement.push(pad3(&(x - body.initial.world_point(v))));
-                velocity.push(pad3(&s.point_velocity(&body.model, &x)));
-            }
-            for t in &surface.triangles {
-                elements.extend(t.iter().map(|n| n + offset));
-                offsets.push(offsets.last().copied().unwrap_or(0) + 3);
-                types.push(TRIANGLE);
-                body_index.push((model.deformables.len() + r) as f64);
-                // A rigid body does not deform: volume ratio 1, no stress.
-                j.push(1.0);
-                von_mises.push(0.0);
-                activation.push(0.0);
-            }
-        }
-        let mut w = BufWriter::new(File::create(self.dir.join(&name))?);
-        let points = [
-            Field::Vector("displacement", &displacement),
-            Field::Vector("velocity", &velocity),
-        ];
-        let cells = [
-            Field::Scalar("J", &j),
-            Field::Scalar("von_mises", &von_mises),
-            Field::Scalar("activation", &activation),
-            Field::Scalar("body", &body_index),
-        ];
-        write_cells(
-            &mut w, &positions, &elements, &offsets, &types, &points, &cells,
-        )?;
-        w.flush()?;
-        self.frames.push((state.time, name));
-        let p = model.linear_momentum(state);
-        let l = model.angular_momentum(state);
-        let p3 = pad3(&p);
-        let l3 = if D == 3 {
-            [l[0], l[1], l[2]]
-        } else {
-            [0.0, 0.0, l[0]]
-        };
-        writeln!(
-            self.stats,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{steps}",
-            state.time,
-            model.kinetic_energy(state),
-            model.elastic_energy(state),
-            model.gravitational_energy(state),
-            p3[0],
-            p3[1],
-            p3[2],
-            l3[0],
-            l3[1],
-            l3[2],
-            max_penetration,
-            model.surface_intersections(state)
-        )?;
         for (r, (body, s)) in model.rigid_bodies.iter().zip(&state.rigid).enumerate() {
             let x = pad3(&s.position);
             let q = Dim::<D>::quaternion_wxyz(&s.orientation);
@@ -253,34 +358,103 @@ impl FrameSeries {
             } else {
                 [0.0, 0.0, Dim::<D>::angular_component(&w, 0)]
             };
-            writeln!(
-                self.rigid,
-                "{},{r},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-                state.time,
-                csv_field(&body.name),
-                x[0],
-                x[1],
-                x[2],
-                q[0],
-                q[1],
-                q[2],
-                q[3],
-                v[0],
-                v[1],
-                v[2],
-                w[0],
-                w[1],
-                w[2]
+            let mut values = [0.0; 13];
+            for (slot, value) in values
+                .iter_mut()
+                .zip(x.iter().chain(&q).chain(&v).chain(&w))
+            {
+                *slot = *value;
+            }
+            frame.rigid.push((&body.name, values));
+            let Some(collider) = &body.collider else {
+                continue;
+            };
+            let surface = tessellate(collider)?;
+            let offset = frame.positions.len() as u32;
+            let first_point = frame.displacement.len();
+            for v in &surface.vertices {
+                let x = s.world_point(v);
+                frame.positions.push(x);
+                frame
+                    .displacement
+                    .push(pad3(&(x - body.initial.world_point(v))));
+                frame
+                    .velocity
+                    .push(pad3(&s.point_velocity(&body.model, &x)));
+            }
+            let vertex = |v| format!("rigid body '{}' surface vertex {v}", body.name);
+            check(
+                &frame.displacement[first_point..],
+                "displacement",
+                vertex,
+                time,
             )?;
+            check(&frame.velocity[first_point..], "velocity", vertex, time)?;
+            for t in &surface.triangles {
+                frame.elements.extend(t.iter().map(|n| n + offset));
+                frame.push_cell(3, TRIANGLE, model.deformables.len() + r);
+                // A rigid body does not deform: volume ratio 1, no stress.
+                frame.j.push(1.0);
+                frame.von_mises.push(0.0);
+                frame.activation.push(0.0);
+            }
         }
-        self.write_collection()
+        let p = pad3(&model.linear_momentum(state));
+        let l = model.angular_momentum(state);
+        let l = if D == 3 {
+            [l[0], l[1], l[2]]
+        } else {
+            [0.0, 0.0, l[0]]
+        };
+        frame.totals = [
+            model.kinetic_energy(state),
+            model.elastic_energy(state),
+            model.gravitational_energy(state),
+            p[0],
+            p[1],
+            p[2],
+            l[0],
+            l[1],
+            l[2],
+            max_penetration,
+        ];
+        if let Some(k) = frame.totals.iter().position(|v| !v.is_finite()) {
+            return Err(PiolaError::NonFinite {
+                quantity: TOTALS[k],
+                location: "the whole scene".into(),
+                time,
+            });
+        }
+        frame.intersections = model.surface_intersections(state);
+        Ok(frame)
     }
 
-    fn write_collection(&mut self) -> io::Result<()> {
-        self.stats.flush()?;
-        self.rigid.flush()?;
-        let mut w = BufWriter::new(File::create(self.dir.join("scene.pvd"))?);
-        write_pvd(&mut w, &self.frames)?;
-        w.flush()
+    fn push_cell(&mut self, corners: usize, kind: u8, body: usize) {
+        self.offsets
+            .push(self.offsets.last().copied().unwrap_or(0) + corners);
+        self.types.push(kind);
+        self.body_index.push(body as f64);
+    }
+
+    fn write_vtu(&self, w: &mut impl Write) -> io::Result<()> {
+        let points = [
+            Field::Vector("displacement", &self.displacement),
+            Field::Vector("velocity", &self.velocity),
+        ];
+        let cells = [
+            Field::Scalar("J", &self.j),
+            Field::Scalar("von_mises", &self.von_mises),
+            Field::Scalar("activation", &self.activation),
+            Field::Scalar("body", &self.body_index),
+        ];
+        write_cells(
+            w,
+            &self.positions,
+            &self.elements,
+            &self.offsets,
+            &self.types,
+            &points,
+            &cells,
+        )
     }
 }

@@ -23,14 +23,15 @@
 //! quaternions, activations in [0, 1], time not negative.
 
 use std::fmt::Write as _;
-use std::fs::{self, File};
-use std::io::{self, BufReader, BufWriter, Read, Write};
+use std::fs::File;
+use std::io::{self, BufReader, Read, Write};
 use std::path::Path;
 
 use crate::contact::{Candidate, ContactCarry, ContactMaterial, PairMemory};
 use crate::deformable::{DeformableState, Motion};
 use crate::dim::{Dim, Matrix, Spatial};
 use crate::io::binary::*;
+use crate::io::output_file::write_atomically;
 use crate::world::{Model, State};
 
 const TAG: &[u8; 8] = b"PIOLACK3";
@@ -136,8 +137,8 @@ impl<R: Read> Read for Checksummed<R> {
     }
 }
 
-/// Writes `dir/checkpoint.bin` through a temporary file and a rename, so a
-/// run stopped while writing leaves the previous checkpoint intact.
+/// Writes `dir/checkpoint.bin` through a temporary file, synced, and a
+/// rename, so a run stopped while writing leaves the previous checkpoint intact.
 pub fn save<const D: usize>(
     dir: &Path,
     checkpoint: &Checkpoint<D>,
@@ -146,11 +147,7 @@ pub fn save<const D: usize>(
 where
     Dim<D>: Spatial<D>,
 {
-    let tmp = dir.join("checkpoint.bin.tmp");
-    let mut w = BufWriter::new(File::create(&tmp)?);
-    write(&mut w, checkpoint, model)?;
-    w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-    fs::rename(tmp, dir.join(FILE_NAME))
+    write_atomically(&dir.join(FILE_NAME), true, |w| write(w, checkpoint, model))
 }
 
 /// Reads `dir/checkpoint.bin`, checking it fits the model.

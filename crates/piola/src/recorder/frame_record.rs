@@ -12,13 +12,14 @@
 //! orientation, velocity, angular momentum). Every frame has the same
 //! size, so a resumed run truncates the record to the frames it keeps.
 
-use std::fs::{File, OpenOptions};
-use std::io::{self, BufReader, BufWriter, Seek, SeekFrom, Write};
+use std::fs::{self, File};
+use std::io::{self, BufReader, Seek, SeekFrom};
 use std::path::Path;
 
 use crate::deformable::DeformableState;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::io::binary::*;
+use crate::io::output_file::AppendFile;
 use crate::world::{Model, State};
 
 const TAG: &[u8; 8] = b"PIOLAFR2";
@@ -46,7 +47,9 @@ where
 
 /// Appends frames as a run writes them.
 pub struct FrameRecord {
-    file: BufWriter<File>,
+    file: AppendFile,
+    /// One frame's bytes, appended in one write.
+    frame: Vec<u8>,
 }
 
 impl FrameRecord {
@@ -55,17 +58,18 @@ impl FrameRecord {
     where
         Dim<D>: Spatial<D>,
     {
-        let mut file = BufWriter::new(File::create(dir.join(FILE_NAME))?);
-        file.write_all(TAG)?;
-        write_u64(&mut file, D as u64)?;
-        write_u64(&mut file, model.deformables.len() as u64)?;
+        let mut head = TAG.to_vec();
+        write_u64(&mut head, D as u64)?;
+        write_u64(&mut head, model.deformables.len() as u64)?;
         for b in &model.deformables {
-            write_u64(&mut file, b.node_count() as u64)?;
-            write_u64(&mut file, b.element_count() as u64)?;
+            write_u64(&mut head, b.node_count() as u64)?;
+            write_u64(&mut head, b.element_count() as u64)?;
         }
-        write_u64(&mut file, model.rigid_bodies.len() as u64)?;
-        file.flush()?;
-        Ok(Self { file })
+        write_u64(&mut head, model.rigid_bodies.len() as u64)?;
+        Ok(Self {
+            file: AppendFile::create(&dir.join(FILE_NAME), &head)?,
+            frame: Vec::new(),
+        })
     }
 
     /// The record of a run being resumed, cut to its first `frames` frames.
@@ -75,33 +79,46 @@ impl FrameRecord {
     {
         let path = dir.join(FILE_NAME);
         let keep = header_len(model) + frames as u64 * frame_len(model);
-        let mut file = OpenOptions::new().write(true).open(&path)?;
-        if file.metadata()?.len() < keep {
+        let len = fs::metadata(&path)
+            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?
+            .len();
+        if len < keep {
             return Err(io::Error::new(
                 io::ErrorKind::UnexpectedEof,
                 format!("{} holds fewer than {frames} frames", path.display()),
             ));
         }
-        file.set_len(keep)?;
-        file.seek(SeekFrom::End(0))?;
         Ok(Self {
-            file: BufWriter::new(file),
+            file: AppendFile::reopen(&path, keep)?,
+            frame: Vec::new(),
         })
     }
 
+    /// Bytes recorded: what [`FrameRecord::cut`] returns to.
+    pub fn end(&self) -> u64 {
+        self.file.len()
+    }
+
+    /// Drops the frames after the first `len` bytes.
+    pub fn cut(&mut self, len: u64) -> io::Result<()> {
+        self.file.cut(len)
+    }
+
+    /// Appends `state` whole, or on failure nothing.
     pub fn append<const D: usize>(&mut self, state: &State<D>) -> io::Result<()>
     where
         Dim<D>: Spatial<D>,
     {
-        write_f64(&mut self.file, state.time)?;
+        self.frame.clear();
+        write_f64(&mut self.frame, state.time)?;
         for s in &state.deformables {
-            write_vectors(&mut self.file, &s.positions)?;
-            write_f64s(&mut self.file, &s.activations)?;
+            write_vectors(&mut self.frame, &s.positions)?;
+            write_f64s(&mut self.frame, &s.activations)?;
         }
         for s in &state.rigid {
-            write_rigid_state(&mut self.file, s)?;
+            write_rigid_state(&mut self.frame, s)?;
         }
-        self.file.flush()
+        self.file.append(&self.frame)
     }
 }
 
@@ -149,6 +166,20 @@ where
     }
     // A frame cut short by a crash while appending is left out.
     let frames = len.saturating_sub(header_len(model)) / frame_len(model);
+    // Frame times increase from 0 (zero padding or a foreign tail fails here).
+    let mut previous = f64::NEG_INFINITY;
+    for i in 0..frames {
+        r.seek(SeekFrom::Start(header_len(model) + i * frame_len(model)))
+            .map_err(fail)?;
+        let time = read_f64(&mut r).map_err(fail)?;
+        if !(time.is_finite() && time >= 0.0 && time > previous) {
+            return Err(format!(
+                "{}: frame {i} has time {time}, not a finite time after the previous frame's {previous}",
+                path.display()
+            ));
+        }
+        previous = time;
+    }
     let picked = pick(frames as usize);
     let mut states = Vec::with_capacity(picked.len());
     for i in picked.into_iter().filter(|&i| (i as u64) < frames) {
@@ -170,11 +201,15 @@ where
             .map(|_| read_rigid_state::<D>(&mut r))
             .collect::<io::Result<Vec<_>>>()
             .map_err(fail)?;
-        states.push(State {
+        let state = State {
             time,
             deformables,
             rigid,
-        });
+        };
+        model
+            .check_finite(&state)
+            .map_err(|e| format!("{}: frame {i}: {e}", path.display()))?;
+        states.push(state);
     }
     Ok(states)
 }

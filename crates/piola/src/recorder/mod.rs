@@ -10,16 +10,18 @@
 pub mod checkpoint;
 mod energy_plot;
 mod frame_record;
+mod output_lock;
 mod preview;
 
 use std::path::Path;
 
 use crate::dim::{Dim, Spatial};
-use crate::io::series::FrameSeries;
+use crate::io::series::{Frame, FrameSeries};
 use crate::world::{Model, State};
 use frame_record::FrameRecord;
 
 pub use frame_record::FILE_NAME as FRAME_RECORD;
+pub use output_lock::OutputLock;
 pub use preview::write as write_pictures;
 
 /// The manifest `piola run` writes next to its outputs: the scene file
@@ -27,31 +29,67 @@ pub use preview::write as write_pictures;
 pub const MANIFEST: &str = "run.json";
 const PREVIEW_PNG: &str = "preview.png";
 const PREVIEW_GIF: &str = "preview.gif";
+/// What a run writes besides its frames.
+const OUTPUTS: [&str; 9] = [
+    MANIFEST,
+    "scene.pvd",
+    "stats.csv",
+    "rigid.csv",
+    frame_record::FILE_NAME,
+    checkpoint::FILE_NAME,
+    "energy.svg",
+    PREVIEW_PNG,
+    PREVIEW_GIF,
+];
 
 /// Records the frames of one run into its directory.
 pub struct Recorder {
     series: FrameSeries,
     record: FrameRecord,
+    _lock: OutputLock,
 }
 
 impl Recorder {
-    /// A fresh recording in `dir` (created if missing), with no frame yet.
-    /// First removes what an earlier run there left that this one might not
-    /// overwrite (frames past its own count, pictures) or that would
-    /// mislead (its checkpoint, its manifest).
-    pub fn create<const D: usize>(dir: &Path, model: &Model<D>) -> Result<Self, String>
+    /// A fresh recording in `dir` (created if missing), with no frame yet,
+    /// holding the directory's [`OutputLock`] while it lives. A directory
+    /// that holds another run's outputs is refused unless `overwrite`;
+    /// then what that run left that this one might not overwrite (frames
+    /// past its own count, pictures) or that would mislead (its
+    /// checkpoint, its manifest) is removed first.
+    pub fn create<const D: usize>(
+        dir: &Path,
+        model: &Model<D>,
+        overwrite: bool,
+    ) -> Result<Self, String>
     where
         Dim<D>: Spatial<D>,
     {
+        let lock = OutputLock::acquire(dir)?;
         let fail = |e: std::io::Error| format!("{}: {e}", dir.display());
-        clear_stale_outputs(dir).map_err(fail)?;
+        let earlier = earlier_outputs(dir).map_err(fail)?;
+        if !earlier.is_empty() && !overwrite {
+            return Err(format!(
+                "{} holds the outputs of an earlier run ({}); replace them with --overwrite \
+                 (Python: overwrite=True), continue that run with --resume, or choose another directory",
+                dir.display(),
+                earlier.join(", ")
+            ));
+        }
+        for path in earlier.iter().map(|name| dir.join(name)) {
+            std::fs::remove_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        }
         let series = FrameSeries::create(dir).map_err(fail)?;
         let record = FrameRecord::create(dir, model).map_err(fail)?;
-        Ok(Self { series, record })
+        Ok(Self {
+            series,
+            record,
+            _lock: lock,
+        })
     }
 
     /// The recording of a stopped run in `dir`, continued after its first
-    /// `frames` frames (later frames are dropped).
+    /// `frames` frames (later frames are dropped), holding the directory's
+    /// [`OutputLock`].
     pub fn resume<const D: usize>(
         dir: &Path,
         model: &Model<D>,
@@ -60,15 +98,22 @@ impl Recorder {
     where
         Dim<D>: Spatial<D>,
     {
-        let fail = |e: std::io::Error| format!("{}: {e}", dir.display());
-        let series = FrameSeries::resume(dir, frames).map_err(fail)?;
-        let record = FrameRecord::resume(dir, model, frames).map_err(fail)?;
-        Ok(Self { series, record })
+        let lock = OutputLock::acquire(dir)?;
+        let series = FrameSeries::resume(dir, frames).map_err(|e| e.to_string())?;
+        let record = FrameRecord::resume(dir, model, frames).map_err(|e| e.to_string())?;
+        Ok(Self {
+            series,
+            record,
+            _lock: lock,
+        })
     }
 
     /// Appends the frame of `state`: `steps` is the number of time steps
     /// taken since the run began, `max_penetration` the deepest contact
-    /// penetration found during the frame's steps.
+    /// penetration found during the frame's steps. Every output of the
+    /// frame is checked finite first; a frame that fails (a non-finite
+    /// output, a full disk) leaves the outputs as they were after the
+    /// previous frame.
     pub fn record<const D: usize>(
         &mut self,
         model: &Model<D>,
@@ -79,11 +124,25 @@ impl Recorder {
     where
         Dim<D>: Spatial<D>,
     {
+        let index = self.frame_count();
+        let frame = Frame::gather(model, state, max_penetration)
+            .map_err(|e| format!("frame {index} not written: {e}"))?;
+        let mark = self.record.end();
         let written = self
-            .series
-            .write_frame(model, state, steps, max_penetration)
-            .and_then(|()| self.record.append(state));
-        written.map_err(|e| format!("{}: {e}", self.series.dir().display()))
+            .record
+            .append(state)
+            .and_then(|()| self.series.write_frame(&frame, state.time, steps));
+        if let Err(e) = written {
+            let cut = self.record.cut(mark);
+            let dir = self.series.dir().display();
+            return Err(match cut {
+                Ok(()) => format!("{dir}: frame {index} not written: {e}"),
+                Err(c) => {
+                    format!("{dir}: frame {index} not written: {e}; then {c} while undoing it")
+                }
+            });
+        }
+        Ok(())
     }
 
     /// Frames recorded so far (frame 0, the initial state, included).
@@ -98,27 +157,30 @@ impl Recorder {
     }
 }
 
-/// See [`Recorder::create`].
-fn clear_stale_outputs(dir: &Path) -> std::io::Result<()> {
-    for name in [checkpoint::FILE_NAME, MANIFEST, PREVIEW_PNG, PREVIEW_GIF] {
-        match std::fs::remove_file(dir.join(name)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
-            _ => {}
+/// The files of an earlier run in `dir` (relative names), frames included.
+fn earlier_outputs(dir: &Path) -> std::io::Result<Vec<String>> {
+    let mut found = Vec::new();
+    for name in OUTPUTS {
+        if dir.join(name).try_exists()? {
+            found.push(name.to_string());
         }
     }
     let Ok(entries) = std::fs::read_dir(dir.join("frames")) else {
-        return Ok(());
+        return Ok(found);
     };
+    let mut frames = Vec::new();
     for entry in entries {
-        let path = entry?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let name = entry?.file_name();
+        let name = name.to_str().unwrap_or("");
         // Only files named like our frames, `NNNNN.vtu`.
         let is_frame = name.len() == 9
             && name.ends_with(".vtu")
             && name[..5].bytes().all(|b| b.is_ascii_digit());
         if is_frame {
-            std::fs::remove_file(path)?;
+            frames.push(format!("frames/{name}"));
         }
     }
-    Ok(())
+    frames.sort();
+    found.extend(frames);
+    Ok(found)
 }

@@ -200,10 +200,11 @@ impl SceneFile {
                     ));
                 }
                 let cfl = e.cfl;
-                if !(cfl.is_finite() && cfl > 0.0) {
+                // Symplectic Euler is unstable beyond the CFL limit itself.
+                if !(cfl > 0.0 && cfl <= 1.0) {
                     return Err(at(
                         "settings.integrator.explicit.cfl",
-                        format!("cfl {cfl} must be a positive number"),
+                        format!("cfl {cfl} must be in (0, 1]: a fraction of the stable step"),
                     ));
                 }
                 let stable = stable_time_step(&model, cfl);

@@ -43,8 +43,9 @@ pub enum IntegratorSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExplicitSpec {
-    /// Fraction of the CFL limit used per sub-step (default 0.5).
+    /// Fraction of the CFL limit used per sub-step, in (0, 1] (default 0.5).
     #[serde(default = "default_cfl")]
+    #[schemars(range(max = 1.0), extend("exclusiveMinimum" = 0.0))]
     pub cfl: f64,
 }
 
