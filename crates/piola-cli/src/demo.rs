@@ -39,6 +39,7 @@ pub fn run(out: &Path, overwrite: bool) -> Result<RunOutcome, String> {
         render: true,
         checkpoint_every: None,
         resume: None,
+        no_limits: false,
         overwrite: overwrite || earlier_demo,
     })?;
     outcome.text = format!(

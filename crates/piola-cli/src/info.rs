@@ -1,19 +1,23 @@
-//! `piola info SCENE`: what a scene contains and the explicit step it allows,
-//! after the same validation as `piola run`.
+//! `piola info SCENE`: what a scene contains, the explicit step it allows
+//! and the work of its run (steps, frames, memory, output), after the same
+//! validation as `piola run`; the limits that `run` would hold the work to
+//! are reported, not enforced (except the memory of generating meshes).
 
 use std::path::Path;
 
 use piola::integrator::stable_time_step;
 use piola::material::MaterialModel;
 use piola::rigid::BodyKind;
-use piola::scene::{BuiltScene, IntegratorChoice, SceneFile};
+use piola::scene::{BuiltScene, IntegratorChoice, Limits, SceneFile};
 use piola::{Dim, Spatial};
 
 /// CFL fraction quoted for implicit scenes, which have none of their own.
 const DEFAULT_CFL: f64 = 0.5;
 
 pub fn run(scene: &Path) -> Result<String, String> {
-    let file = SceneFile::load(scene).map_err(|e| e.to_string())?;
+    let mut file = SceneFile::load(scene).map_err(|e| e.to_string())?;
+    file.limits.steps = None;
+    file.limits.frames = None;
     match file.dimension() {
         2 => describe(&file, &file.build::<2>().map_err(|e| e.to_string())?),
         3 => describe(&file, &file.build::<3>().map_err(|e| e.to_string())?),
@@ -103,11 +107,13 @@ where
         stable_time_step(model, cfl)
     ));
     lines.push(format!(
-        "frames: {} over {} s at {} frames/s",
-        built.schedule.frame_count(),
-        built.schedule.duration,
-        built.schedule.frame_rate
+        "frames: {:.0} over {} s at {} frames/s",
+        built.work.frames, built.schedule.duration, built.schedule.frame_rate
     ));
+    lines.push(built.work.describe());
+    for (setting, message) in built.work.excesses(&Limits::of_machine()) {
+        lines.push(format!("over the limits ({setting}): {message}"));
+    }
     Ok(lines.join("\n"))
 }
 

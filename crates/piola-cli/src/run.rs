@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use clap::Args;
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{self, Recorder, MANIFEST};
-use piola::scene::{Run, SceneFile};
+use piola::scene::{Limits, Run, SceneFile};
 use piola::{Dim, Spatial};
 
 use crate::progress::Progress;
@@ -45,6 +45,10 @@ pub struct RunArgs {
     /// Replace the outputs of an earlier run in the output directory.
     #[arg(long)]
     pub overwrite: bool,
+    /// Run even where the work estimate exceeds the limits (memory, free
+    /// disk, steps, frames: `piola info` shows them).
+    #[arg(long)]
+    pub no_limits: bool,
 }
 
 /// What a run printed and whether Ctrl-C stopped it.
@@ -55,6 +59,9 @@ pub struct RunOutcome {
 
 pub fn run(args: &RunArgs) -> Result<RunOutcome, String> {
     let mut file = SceneFile::load(&args.scene).map_err(|e| e.to_string())?;
+    if args.no_limits {
+        file.limits = Limits::none();
+    }
     if let Some(t) = args.duration {
         if !(t.is_finite() && t > 0.0) {
             return Err(format!(
@@ -108,6 +115,9 @@ where
     let mut total = built.schedule.frame_count();
     if let Some(n) = args.frames {
         total = total.min(n);
+    }
+    if !args.no_limits {
+        built.work.check_disk(out, total as f64)?;
     }
     let mut sim = Run::new(built).map_err(|e| format!("{}: {e}", file.path.display()))?;
 

@@ -10,7 +10,7 @@ use pyo3::types::{PyBytes, PyDict};
 use piola::contact::ContactBody;
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{write_pictures, Recorder};
-use piola::scene::{equal_steps, FrameSchedule, SceneFile};
+use piola::scene::{equal_steps, FrameSchedule, Limits, SceneFile};
 
 use crate::arrays::{assign_vectors, flatten, float_array, matrix, value_error};
 use crate::dims::{angular_of, orientation_of, set_angular, set_orientation};
@@ -61,11 +61,17 @@ pub struct World {
     engine: AnyEngine,
     /// Where the buffers NumPy views alias are (see `views`).
     views: ViewedBuffers,
+    /// Whether `run(out=...)` checks the free disk (off with `limits=False`).
+    disk_limit: bool,
 }
 
-/// Builds a world from scene text, parsed as if read from `origin`.
-fn build(text: &str, origin: &Path) -> PyResult<World> {
-    let file = SceneFile::parse(text, origin).map_err(|e| value_error(e.to_string()))?;
+/// Builds a world from scene text, parsed as if read from `origin`;
+/// `limits` false lifts the work limits (`piola run --no-limits`).
+fn build(text: &str, origin: &Path, limits: bool) -> PyResult<World> {
+    let mut file = SceneFile::parse(text, origin).map_err(|e| value_error(e.to_string()))?;
+    if !limits {
+        file.limits = Limits::none();
+    }
     from_file(&file)
 }
 
@@ -83,6 +89,7 @@ fn from_file(file: &SceneFile) -> PyResult<World> {
     Ok(World {
         engine,
         views: ViewedBuffers::default(),
+        disk_limit: file.limits != Limits::none(),
     })
 }
 
@@ -105,6 +112,9 @@ fn run_recorded(
     let mut recorder = {
         let w = slf.borrow();
         dispatch!(&w.engine, e => {
+            if w.disk_limit {
+                e.run.work.check_disk(out, frames as f64).map_err(value_error)?;
+            }
             let mut recorder = Recorder::create(out, &e.run.model, overwrite).map_err(value_error)?;
             recorder.record(&e.run.model, &e.run.state, 0, 0.0).map_err(value_error)?;
             recorder
@@ -158,30 +168,37 @@ impl World {
 #[pymethods]
 impl World {
     /// Loads a scene file (the JSON format of docs/scene-format.md);
-    /// relative paths in it resolve against the file's directory.
+    /// relative paths in it resolve against the file's directory. A scene
+    /// whose estimated work exceeds the limits (memory, steps, frames) is
+    /// refused unless `limits=False`.
     #[staticmethod]
-    fn from_scene(path: PathBuf) -> PyResult<World> {
-        let file = SceneFile::load(&path).map_err(|e| value_error(e.to_string()))?;
+    #[pyo3(signature = (path, limits=true))]
+    fn from_scene(path: PathBuf, limits: bool) -> PyResult<World> {
+        let mut file = SceneFile::load(&path).map_err(|e| value_error(e.to_string()))?;
+        if !limits {
+            file.limits = Limits::none();
+        }
         from_file(&file)
     }
 
     /// Builds a scene given as a dict of the scene-file schema (serialised
     /// with `json`); relative paths in it resolve against the current
-    /// directory.
+    /// directory; `limits` as in `from_scene`.
     #[staticmethod]
-    fn from_dict(py: Python<'_>, scene: &Bound<'_, PyDict>) -> PyResult<World> {
+    #[pyo3(signature = (scene, limits=true))]
+    fn from_dict(py: Python<'_>, scene: &Bound<'_, PyDict>, limits: bool) -> PyResult<World> {
         let text: String = py
             .import("json")?
             .call_method1("dumps", (scene,))
             .map_err(|e| value_error(format!("the scene dict is not JSON: {e}")))?
             .extract()?;
-        build(&text, Path::new("<dict>"))
+        build(&text, Path::new("<dict>"), limits)
     }
 
     /// Used by `piola.Model.build`: the model's scene as JSON.
     #[staticmethod]
     fn _from_model(scene_json: &str) -> PyResult<World> {
-        build(scene_json, Path::new("<model>"))
+        build(scene_json, Path::new("<model>"), true)
     }
 
     /// 2 or 3.

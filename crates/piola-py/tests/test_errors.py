@@ -1,5 +1,7 @@
 """Bad input from Python raises ValueError with the engine's message."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -20,6 +22,21 @@ def test_unknown_key_and_missing_file(scene_2d, tmp_path):
         piola.World.from_scene(tmp_path / "missing.json")
     with pytest.raises(ValueError, match="not JSON"):
         piola.World.from_dict({"settings": {1j: 2}})
+
+
+def test_work_beyond_the_limits_is_refused_unless_lifted(scene_2d, tmp_path):
+    # 1e11 frames per second over the scene's duration: far more frames
+    # than the limit of 1e5 (docs/scene-format.md, "Limits").
+    scene_2d["settings"]["frame_rate"] = 1e11
+    with pytest.raises(ValueError, match=r"settings.duration: the run writes .* frames, more than the limit of 1e5"):
+        piola.World.from_dict(scene_2d)
+    world = piola.World.from_dict(scene_2d, limits=False)
+    assert world.time == 0.0
+    path = tmp_path / "many-frames.json"
+    path.write_text(json.dumps(scene_2d))
+    with pytest.raises(ValueError, match="more than the limit of 1e5"):
+        piola.World.from_scene(path)
+    assert piola.World.from_scene(path, limits=False).dimension == 2
 
 
 def test_bad_arrays():

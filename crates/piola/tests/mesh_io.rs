@@ -233,3 +233,42 @@ fn random_bytes_and_truncations_are_errors_never_panics() {
         }
     }
 }
+
+#[test]
+fn a_file_of_another_kind_is_refused_from_its_first_bytes() {
+    // A zip archive, a PNG and an empty file under mesh and scene names:
+    // each refused, naming the format expected, before being read whole.
+    let dir = std::env::temp_dir().join(format!("piola-first-bytes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let zip = b"PK\x03\x04\x14\x00\x00\x00\x08\x00 not a mesh".repeat(100);
+    let cases: [(&str, &[u8], &str); 6] = [
+        ("a.msh", &zip, "not a Gmsh file ($MeshFormat)"),
+        ("a.vtu", b"\x89PNG\r\n\x1a\n", "not a VTK XML file"),
+        ("a.vtk", b"", "not a legacy VTK file"),
+        ("a.mesh", b"# comment\nVertices\n", "not a MEDIT file"),
+        ("a.stl", &zip, "not an STL file"),
+        ("a.obj", &zip[..40], "not an OBJ text file"),
+    ];
+    for (name, bytes, expected) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let message = match name.ends_with(".stl") || name.ends_with(".obj") {
+            true => piola::io::mesh_file::read_surface_mesh(&path).map(|_| ()),
+            false => piola::io::mesh_file::read_volume_mesh(&path).map(|_| ()),
+        }
+        .unwrap_err()
+        .to_string();
+        assert!(
+            message.starts_with(&format!("{}: {expected}", path.display())),
+            "{name}: {message}"
+        );
+    }
+    let scene = dir.join("scene.json");
+    std::fs::write(&scene, &zip).unwrap();
+    let message = piola::scene::SceneFile::load(&scene)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("not a JSON scene"), "{message}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

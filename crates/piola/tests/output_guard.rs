@@ -218,3 +218,71 @@ fn a_frame_record_with_padding_or_a_nan_time_is_refused_naming_the_frame() {
     render().unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The estimated bytes of one frame of `file`, and the bytes its second
+/// recorded frame (after a frame of motion, so every value has its full
+/// digits) added to `dir`.
+fn frame_bytes<const D: usize>(file: &SceneFile, dir: &Path) -> (f64, f64)
+where
+    piola::Dim<D>: piola::Spatial<D>,
+{
+    let written = || -> u64 {
+        walk(dir)
+            .iter()
+            .map(|f| std::fs::metadata(f).unwrap().len())
+            .sum()
+    };
+    let mut run = Run::new(file.build::<D>().unwrap()).unwrap();
+    let mut recorder = Recorder::create(dir, &run.model, false).unwrap();
+    run.advance_frame().unwrap();
+    recorder
+        .record(&run.model, &run.state, run.steps, 0.0)
+        .unwrap();
+    let before = written();
+    run.advance_frame().unwrap();
+    recorder
+        .record(&run.model, &run.state, run.steps, 0.0)
+        .unwrap();
+    (run.work.frame_bytes, (written() - before) as f64)
+}
+
+#[test]
+fn the_output_estimate_of_a_frame_is_within_a_quarter_of_what_it_writes() {
+    // Tetrahedra, triangles and rigid bodies: the per cell, per point and
+    // per rigid body terms of the estimate (`scene/work.rs`) against the
+    // bytes a recorded frame adds to the directory.
+    for name in [
+        "cantilever-3d.json",
+        "box-stack.json",
+        "feature-tour-2d.json",
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenes")
+            .join(name);
+        let file = SceneFile::load(&path).unwrap();
+        let dir = fresh_dir(&format!("estimate-{name}"));
+        let (estimate, frame) = match file.dimension() {
+            2 => frame_bytes::<2>(&file, &dir),
+            _ => frame_bytes::<3>(&file, &dir),
+        };
+        assert!(
+            (estimate / frame - 1.0).abs() < 0.25,
+            "{name}: estimated {estimate} B per frame, wrote {frame} B"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// Every file under `dir`.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
+}

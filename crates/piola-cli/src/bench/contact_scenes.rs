@@ -12,7 +12,7 @@ use piola::rigid::{RigidBodyState, RigidSpace};
 use piola::world::{Model, State};
 use piola::{Dim, Simulation};
 
-use super::{BenchArgs, JsonLine};
+use super::{checked_steps, BenchArgs, JsonLine};
 
 struct Run {
     ms_per_step: f64,
@@ -67,7 +67,7 @@ fn simulate(
 ) -> Result<Run, String> {
     let mut sim = Simulation::explicit(model);
     let starts: Vec<Vector3<f64>> = state.rigid.iter().map(|s| s.position).collect();
-    let steps = (duration / dt).round().max(1.0) as usize;
+    let steps = checked_steps(duration, dt)?;
     let mut times = Vec::with_capacity(steps);
     let (mut max_penetration, mut max_drift) = (0.0f64, 0.0f64);
     for _ in 0..steps {

@@ -5,7 +5,7 @@ use std::time::Instant;
 use piola::integrator::{stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
 use piola::scenarios::{beam_tip_nodes, mean_y_displacement, standard_beam};
 
-use super::{BenchArgs, JsonLine};
+use super::{checked_steps, BenchArgs, JsonLine};
 use crate::materials::material_by_name;
 
 /// Fraction of the CFL estimate used by `--dt auto` for explicit runs.
@@ -45,7 +45,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         ));
     }
     let steps = match (args.duration, args.steps) {
-        (Some(t), _) => (t / dt).round().max(1.0) as usize,
+        (Some(t), _) => checked_steps(t, dt)?,
         (None, Some(n)) => n,
         (None, None) if implicit => 6,
         (None, None) => 1000,

@@ -8,6 +8,7 @@ mod json;
 mod soft_pile;
 
 use clap::Args;
+use piola::scene::MAX_STEPS;
 
 pub use json::JsonLine;
 
@@ -41,7 +42,40 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+/// Most threads `--threads` may ask for, per core of the machine.
+const THREADS_PER_CORE: usize = 8;
+
+/// Time steps of `duration` seconds at `dt`, at most [`MAX_STEPS`].
+pub fn checked_steps(duration: f64, dt: f64) -> Result<usize, String> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!(
+            "--duration {duration} must be a positive number of seconds"
+        ));
+    }
+    let steps = (duration / dt).round().max(1.0);
+    if !(0.0..=MAX_STEPS).contains(&steps) {
+        return Err(format!(
+            "--duration {duration} at dt {dt} s is {steps:.3e} steps, more than the limit of {MAX_STEPS:.0e}"
+        ));
+    }
+    Ok(steps as usize)
+}
+
 pub fn run(args: &BenchArgs) -> Result<String, String> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(n) = args.threads {
+        if !(1..=THREADS_PER_CORE * cores).contains(&n) {
+            return Err(format!(
+                "--threads {n} must be from 1 to {} ({THREADS_PER_CORE} per core of this machine's {cores})",
+                THREADS_PER_CORE * cores
+            ));
+        }
+    }
+    if let Some(n) = args.steps {
+        if !(1..=MAX_STEPS as usize).contains(&n) {
+            return Err(format!("--steps {n} must be from 1 to {MAX_STEPS:.0e}"));
+        }
+    }
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

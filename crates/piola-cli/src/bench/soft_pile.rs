@@ -11,7 +11,7 @@ use std::time::Instant;
 use piola::integrator::NewtonTimes;
 use piola::scene::{Run, SceneFile};
 
-use super::{BenchArgs, JsonLine};
+use super::{checked_steps, BenchArgs, JsonLine};
 
 /// The scene, from the source tree the binary was built in.
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/soft-pile.json");
@@ -22,7 +22,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         Run::new(scene.build::<3>().map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
     let dt = run.max_step();
     let steps = match (args.duration, args.steps) {
-        (Some(t), _) => (t / dt).round().max(1.0) as usize,
+        (Some(t), _) => checked_steps(t, dt)?,
         (None, Some(n)) => n,
         (None, None) => 60,
     };

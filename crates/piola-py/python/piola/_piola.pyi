@@ -19,11 +19,14 @@ class World:
     """
 
     @staticmethod
-    def from_scene(path: str | PathLike[str]) -> World:
-        """Loads a JSON scene file; relative paths resolve against its directory."""
+    def from_scene(path: str | PathLike[str], limits: bool = True) -> World:
+        """Loads a JSON scene file; relative paths resolve against its directory.
+
+        A scene whose estimated work (memory, steps, frames; ``run(out=...)``
+        also free disk) exceeds the limits is refused unless ``limits=False``."""
     @staticmethod
-    def from_dict(scene: dict[str, Any]) -> World:
-        """Builds a scene dict (scene-file schema); relative paths resolve against the current directory."""
+    def from_dict(scene: dict[str, Any], limits: bool = True) -> World:
+        """Builds a scene dict (scene-file schema); relative paths resolve against the current directory; ``limits`` as in ``from_scene``."""
     @staticmethod
     def _from_model(scene_json: str) -> World: ...
     @property

@@ -23,5 +23,5 @@ pub use collider::{
 pub use detection::Candidate;
 pub use material::ContactMaterial;
 pub use memory::{ContactCarry, PairMemory};
-pub use settings::SolverSettings;
+pub use settings::{SolverSettings, MAX_ITERATIONS};
 pub use solver::{ContactBody, ContactPoint, ContactSolver};

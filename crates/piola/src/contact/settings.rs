@@ -49,24 +49,56 @@ impl Default for SolverSettings {
     }
 }
 
+/// Most sweeps or rounds any iteration count may ask for per step.
+pub const MAX_ITERATIONS: usize = 10_000;
+
 impl SolverSettings {
     /// The contact pass needs at least one sweep (its last sweep is the
-    /// one with restitution 0); everything else may be zero.
+    /// one with restitution 0); everything else may be zero; no count
+    /// above [`MAX_ITERATIONS`].
     pub fn validate(&self) -> Result<()> {
+        match self.invalid_field() {
+            None => Ok(()),
+            Some((_, message)) => Err(PiolaError::InvalidInput(format!(
+                "solver settings: {message}"
+            ))),
+        }
+    }
+
+    /// The first setting out of its range: its name and why.
+    pub fn invalid_field(&self) -> Option<(&'static str, String)> {
         if self.contact_iterations == 0 {
-            return Err(PiolaError::InvalidInput(
-                "solver settings: contact_iterations must be at least 1".into(),
+            return Some((
+                "contact_iterations",
+                "contact_iterations must be at least 1".into(),
             ));
         }
-        if !(0.0..=1.0).contains(&self.recovery_rate)
-            || self.recovery_slop.is_nan()
-            || self.recovery_slop < 0.0
-        {
-            return Err(PiolaError::InvalidInput(format!(
-                "solver settings: recovery_rate {} must lie in [0, 1] and recovery_slop {} be >= 0",
-                self.recovery_rate, self.recovery_slop
-            )));
+        let counts = [
+            ("collision_iterations", self.collision_iterations),
+            ("contact_iterations", self.contact_iterations),
+            ("shock_iterations", self.shock_iterations),
+            ("recovery_iterations", self.recovery_iterations),
+            ("joint_velocity_iterations", self.joint_velocity_iterations),
+            ("joint_drift_iterations", self.joint_drift_iterations),
+        ];
+        if let Some((name, n)) = counts.into_iter().find(|&(_, n)| n > MAX_ITERATIONS) {
+            return Some((name, format!("{name} {n} must be at most {MAX_ITERATIONS}")));
         }
-        Ok(())
+        if !(0.0..=1.0).contains(&self.recovery_rate) {
+            return Some((
+                "recovery_rate",
+                format!("recovery_rate {} must lie in [0, 1]", self.recovery_rate),
+            ));
+        }
+        if !(self.recovery_slop >= 0.0 && self.recovery_slop.is_finite()) {
+            return Some((
+                "recovery_slop",
+                format!(
+                    "recovery_slop {} must be a finite length >= 0",
+                    self.recovery_slop
+                ),
+            ));
+        }
+        None
     }
 }

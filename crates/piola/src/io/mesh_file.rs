@@ -4,7 +4,7 @@
 //! for closed surfaces. Every error names the file.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use super::gmsh::{read_msh, write_msh, MshVersion};
@@ -60,9 +60,94 @@ impl MeshFormat {
     }
 }
 
-fn read(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path)
-        .map_err(|e| PiolaError::InvalidInput(format!("{}: cannot read: {e}", path.display())))
+/// Bytes read to judge a file by its beginning.
+const HEAD_BYTES: usize = 512;
+
+/// Reads `path` as a file of `format`: first its beginning, which must
+/// look like the format, so that a large file of another kind is refused
+/// before it is read whole.
+fn read(path: &Path, format: MeshFormat) -> Result<Vec<u8>> {
+    let fail = |e: std::io::Error| {
+        PiolaError::InvalidInput(format!("{}: cannot read: {e}", path.display()))
+    };
+    let mut file = File::open(path).map_err(fail)?;
+    let len = file.metadata().map_err(fail)?.len();
+    let mut head = Vec::with_capacity(HEAD_BYTES);
+    (&mut file)
+        .take(HEAD_BYTES as u64)
+        .read_to_end(&mut head)
+        .map_err(fail)?;
+    if let Some(expected) = format.mismatch(&head, len) {
+        let shown = String::from_utf8_lossy(&head[..head.len().min(24)]).into_owned();
+        return Err(PiolaError::InvalidInput(format!(
+            "{}: not {expected}: it begins with {shown:?}",
+            path.display()
+        )));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    bytes.extend_from_slice(&head);
+    file.read_to_end(&mut bytes).map_err(fail)?;
+    Ok(bytes)
+}
+
+/// The text after leading whitespace and `comment`-prefixed lines.
+fn first_token(head: &[u8], comment: u8) -> &[u8] {
+    let mut rest = head;
+    loop {
+        let start = rest
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+            .unwrap_or(rest.len());
+        rest = &rest[start..];
+        if rest.first() != Some(&comment) {
+            return rest;
+        }
+        let end = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+        rest = &rest[end..];
+    }
+}
+
+impl MeshFormat {
+    /// What a file of this format begins with, if `head` (its first bytes,
+    /// of a file of `len` bytes) does not: `None` when it may be one.
+    fn mismatch(self, head: &[u8], len: u64) -> Option<&'static str> {
+        let starts = |prefix: &[u8], comment: u8| {
+            let token = first_token(head, comment);
+            token.len() >= prefix.len() && token[..prefix.len()].eq_ignore_ascii_case(prefix)
+        };
+        // UTF-8, up to a character cut by the end of `head`.
+        let text = || {
+            !head.contains(&0)
+                && std::str::from_utf8(head).map_or_else(|e| e.error_len().is_none(), |_| true)
+        };
+        let fits = match self {
+            Self::Msh => starts(b"$MeshFormat", 0),
+            Self::Vtu => starts(b"<?xml", 0) || starts(b"<VTKFile", 0),
+            Self::VtkLegacy => starts(b"# vtk DataFile", 0),
+            Self::Medit => starts(b"MeshVersionFormatted", b'#'),
+            Self::TetGen => first_token(head, b'#')
+                .first()
+                .is_none_or(|b| b.is_ascii_digit()),
+            Self::Obj => text(),
+            // Binary: an 80-byte header, a triangle count, 50 bytes per triangle.
+            Self::Stl => {
+                let binary = head.len() >= 84 && {
+                    let count = u32::from_le_bytes([head[80], head[81], head[82], head[83]]);
+                    len == 84 + 50 * count as u64
+                };
+                binary || starts(b"solid", 0)
+            }
+        };
+        (!fits).then_some(match self {
+            Self::Msh => "a Gmsh file ($MeshFormat)",
+            Self::Vtu => "a VTK XML file (<?xml or <VTKFile)",
+            Self::VtkLegacy => "a legacy VTK file (# vtk DataFile Version)",
+            Self::Medit => "a MEDIT file (MeshVersionFormatted)",
+            Self::TetGen => "a TetGen file (a line of counts)",
+            Self::Obj => "an OBJ text file",
+            Self::Stl => "an STL file (solid, or a binary header with its triangle count)",
+        })
+    }
 }
 
 fn tetgen_pair(path: &Path) -> (PathBuf, PathBuf) {
@@ -73,19 +158,19 @@ fn tetgen_pair(path: &Path) -> (PathBuf, PathBuf) {
 pub fn read_volume_mesh(path: &Path) -> Result<VolumeMesh> {
     let name = path.display().to_string();
     match MeshFormat::of(path)? {
-        MeshFormat::Msh => read_msh(&read(path)?, &name),
+        MeshFormat::Msh => read_msh(&read(path, MeshFormat::Msh)?, &name),
         MeshFormat::TetGen => {
             let (node, ele) = tetgen_pair(path);
             read_tetgen(
-                &read(&node)?,
+                &read(&node, MeshFormat::TetGen)?,
                 &node.display().to_string(),
-                &read(&ele)?,
+                &read(&ele, MeshFormat::TetGen)?,
                 &ele.display().to_string(),
             )
         }
-        MeshFormat::Vtu => read_vtu(&read(path)?, &name),
-        MeshFormat::VtkLegacy => read_vtk(&read(path)?, &name),
-        MeshFormat::Medit => read_medit(&read(path)?, &name),
+        MeshFormat::Vtu => read_vtu(&read(path, MeshFormat::Vtu)?, &name),
+        MeshFormat::VtkLegacy => read_vtk(&read(path, MeshFormat::VtkLegacy)?, &name),
+        MeshFormat::Medit => read_medit(&read(path, MeshFormat::Medit)?, &name),
         MeshFormat::Obj | MeshFormat::Stl => Err(PiolaError::InvalidInput(format!(
             "{name}: a surface, not a volume mesh (tetrahedralise it with the mesher)"
         ))),
@@ -96,8 +181,8 @@ pub fn read_volume_mesh(path: &Path) -> Result<VolumeMesh> {
 pub fn read_surface_mesh(path: &Path) -> Result<SurfaceMesh<3>> {
     let name = path.display().to_string();
     match MeshFormat::of(path)? {
-        MeshFormat::Obj => read_obj(&read(path)?, &name),
-        MeshFormat::Stl => read_stl(&read(path)?, &name),
+        MeshFormat::Obj => read_obj(&read(path, MeshFormat::Obj)?, &name),
+        MeshFormat::Stl => read_stl(&read(path, MeshFormat::Stl)?, &name),
         _ => Err(PiolaError::InvalidInput(format!(
             "{name}: not a surface file (expected .obj or .stl)"
         ))),

@@ -65,11 +65,13 @@ pub enum MotionSpec {
     /// Rigid rotation of the region about `center` by `degrees` (about
     /// `axis` in 3D, counter-clockwise in 2D), at a constant rate from t = 0
     /// to `duration`, then held. Expanded into keyframes at most 2 degrees
-    /// apart per node (chord error below 1.6e-4 of the radius).
+    /// apart per node (chord error below 1.6e-4 of the radius); `degrees`
+    /// within ±36000 (100 turns).
     Rotation {
         center: VectorSpec,
         #[serde(default)]
         axis: Option<VectorSpec>,
+        #[schemars(range(min = -36000.0, max = 36000.0))]
         degrees: f64,
         duration: f64,
     },
@@ -94,6 +96,8 @@ pub enum LoadSpec {
 
 /// Largest rotation between two keys of an expanded rotation motion.
 const ROTATION_KEY_DEGREES: f64 = 2.0;
+/// Largest rotation of a rotation motion (100 turns).
+const MAX_ROTATION_DEGREES: f64 = 36_000.0;
 
 impl RegionSpec {
     pub(crate) fn build<const D: usize>(&self, path: &str) -> LocatedResult<Region<D>> {
@@ -240,6 +244,13 @@ impl<const D: usize> RotationMotion<D> {
             return Err(at(
                 format!("{path}.duration"),
                 format!("duration {duration} must be positive"),
+            ));
+        }
+        // Keyframes every ROTATION_KEY_DEGREES per node: the range bounds their memory.
+        if !(-MAX_ROTATION_DEGREES..=MAX_ROTATION_DEGREES).contains(&degrees) {
+            return Err(at(
+                format!("{path}.degrees"),
+                format!("degrees {degrees} must be within ±{MAX_ROTATION_DEGREES} (100 turns)"),
             ));
         }
         let axis = rotation_axis::<D>(axis, path)?;

@@ -8,8 +8,10 @@ use super::material::{BuiltMaterial, MaterialRef};
 use super::render::RenderOptions;
 use super::run::FrameSchedule;
 use super::settings::{IntegratorSpec, SoftContactSpec};
+use super::work::{preflight, Work};
 use super::{SceneError, SceneFile};
 use crate::contact::ContactMaterial;
+use crate::contact::MAX_ITERATIONS;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::integrator::{explicit::prescribe_positions, stable_time_step, NewtonSettings};
 use crate::ipc::intersection::face_intersections;
@@ -36,6 +38,8 @@ where
     pub integrator: IntegratorChoice,
     pub schedule: FrameSchedule,
     pub render: RenderOptions,
+    /// The estimated work of the run.
+    pub work: Work,
 }
 
 impl SceneFile {
@@ -62,6 +66,7 @@ impl SceneFile {
                 format!("dimension {} built as a {D}D scene", settings.dimension),
             ));
         }
+        preflight(scene, &self.limits)?;
         let positive = |name: &str, v: f64| -> LocatedResult<f64> {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
@@ -230,10 +235,13 @@ impl SceneFile {
                         format!("tolerance {} must be a positive number", i.tolerance),
                     ));
                 }
-                if i.max_iterations == 0 {
+                if !(1..=MAX_ITERATIONS).contains(&i.max_iterations) {
                     return Err(at(
                         "settings.integrator.implicit.max_iterations",
-                        "needs at least one iteration",
+                        format!(
+                            "max_iterations {} must be from 1 to {MAX_ITERATIONS}",
+                            i.max_iterations
+                        ),
                     ));
                 }
                 let spec = match &i.soft_contact {
@@ -283,12 +291,15 @@ impl SceneFile {
         if model.soft_contact.is_some() {
             check_separated(&model, &state)?;
         }
+        let work = Work::of(&model, &integrator, &schedule);
+        work.check(&self.limits)?;
         Ok(BuiltScene {
             model,
             state,
             integrator,
             schedule,
             render,
+            work,
         })
     }
 }

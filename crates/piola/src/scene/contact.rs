@@ -102,27 +102,31 @@ impl ContactRef {
 
 /// The iteration counts and switches of the world step's collision,
 /// contact and joint solvers; every key is optional (defaults of
-/// `contact::SolverSettings`).
+/// `contact::SolverSettings`); every count is at most 10000.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
     /// Sweeps of the collision pass (default 5).
     #[serde(default)]
+    #[schemars(range(max = 10000))]
     pub collision_iterations: Option<usize>,
     /// Sweeps of the contact pass, at least 1 (default 10).
     #[serde(default)]
+    #[schemars(range(max = 10000))]
     pub contact_iterations: Option<usize>,
     /// Shock propagation after the contact pass (default true).
     #[serde(default)]
     pub shock_propagation: Option<bool>,
     /// Contact sweeps per level of shock propagation (default 4).
     #[serde(default)]
+    #[schemars(range(max = 10000))]
     pub shock_iterations: Option<usize>,
     /// Move bouncing bodies to where the bounce would have put them (default true).
     #[serde(default)]
     pub impact_correction: Option<bool>,
     /// Sweeps of penetration recovery, 0 disables it (default 4).
     #[serde(default)]
+    #[schemars(range(max = 10000))]
     pub recovery_iterations: Option<usize>,
     /// Fraction of the penetration beyond the slop removed per step, in [0, 1] (default 0.5).
     #[serde(default)]
@@ -132,9 +136,11 @@ pub struct SolverSpec {
     pub recovery_slop: Option<f64>,
     /// Gauss-Seidel sweeps of the joint velocity solve (default 8).
     #[serde(default)]
+    #[schemars(range(max = 10000))]
     pub joint_velocity_iterations: Option<usize>,
     /// Rounds of joint drift correction (default 4).
     #[serde(default)]
+    #[schemars(range(max = 10000))]
     pub joint_drift_iterations: Option<usize>,
 }
 
@@ -157,16 +163,9 @@ impl SolverSpec {
                 .joint_drift_iterations
                 .unwrap_or(d.joint_drift_iterations),
         };
-        settings.validate().map_err(|e| {
-            let key = if settings.contact_iterations == 0 {
-                "contact_iterations"
-            } else if (0.0..=1.0).contains(&settings.recovery_rate) {
-                "recovery_slop"
-            } else {
-                "recovery_rate"
-            };
-            engine_at(format!("{path}.{key}"), e)
-        })?;
-        Ok(settings)
+        match settings.invalid_field() {
+            None => Ok(settings),
+            Some((key, message)) => Err(at(format!("{path}.{key}"), message)),
+        }
     }
 }

@@ -22,6 +22,7 @@ mod rigid;
 mod run;
 mod settings;
 mod vector;
+mod work;
 
 pub use attachment::AttachmentSpec;
 pub use body::{BodySpec, DampingSpec, RotationSpec, TransformSpec};
@@ -43,6 +44,7 @@ pub use rigid::{
 pub use run::{equal_steps, FrameSchedule, Run};
 pub use settings::{ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings, SoftContactSpec};
 pub use vector::VectorSpec;
+pub use work::{bytes, free_disk, Limits, Work, MAX_FRAMES, MAX_STEPS};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -88,13 +90,40 @@ pub struct SceneFile {
     pub scene: Scene,
     /// The JSON text, kept to give validation errors their line.
     pub text: String,
+    /// What building and running it may ask of the machine (its own by
+    /// default; [`Limits::none`] lifts them).
+    pub limits: Limits,
 }
 
 impl SceneFile {
     /// Reads and parses a scene file.
+    /// Its first bytes must open a JSON object, so that another kind of
+    /// file is refused before it is read whole.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::new(path, "", format!("cannot read the scene: {e}")))?;
+        use std::io::Read;
+        let fail =
+            |e: std::io::Error| SceneError::new(path, "", format!("cannot read the scene: {e}"));
+        let mut file = std::fs::File::open(path).map_err(fail)?;
+        let mut head = Vec::new();
+        (&mut file).take(512).read_to_end(&mut head).map_err(fail)?;
+        let first = head.iter().find(|b| !b.is_ascii_whitespace());
+        if first != Some(&b'{') {
+            let shown = String::from_utf8_lossy(&head[..head.len().min(24)]).into_owned();
+            return Err(SceneError::new(
+                path,
+                "",
+                format!("not a JSON scene (a scene is one JSON object, '{{ ... }}'): it begins with {shown:?}"),
+            ));
+        }
+        let mut bytes = head;
+        file.read_to_end(&mut bytes).map_err(fail)?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            SceneError::new(
+                path,
+                "",
+                format!("cannot read the scene: not UTF-8 text ({e})"),
+            )
+        })?;
         Self::parse(&text, path)
     }
 
@@ -127,6 +156,7 @@ impl SceneFile {
             path: path.to_path_buf(),
             scene,
             text: text.to_string(),
+            limits: Limits::of_machine(),
         })
     }
 

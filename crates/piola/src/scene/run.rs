@@ -2,6 +2,7 @@
 //! integrator it asks for.
 
 use super::build::{BuiltScene, IntegratorChoice};
+use super::work::Work;
 use crate::contact::ContactCarry;
 use crate::dim::{Dim, Spatial};
 use crate::error::Result;
@@ -48,7 +49,12 @@ impl FrameSchedule {
 
 /// `ceil(x)`, except that x within `COUNT_ROUNDING` above an integer is that integer.
 fn whole_steps(x: f64) -> usize {
-    (x * (1.0 - COUNT_ROUNDING)).ceil().max(1.0) as usize
+    whole_count(x) as usize
+}
+
+/// [`whole_steps`] as a float, which does not saturate (for estimates).
+pub(crate) fn whole_count(x: f64) -> f64 {
+    (x * (1.0 - COUNT_ROUNDING)).ceil().max(1.0)
 }
 
 /// The fewest equal steps no longer than `max_step` that cover `length`:
@@ -68,6 +74,8 @@ where
     pub model: Model<D>,
     pub state: State<D>,
     pub schedule: FrameSchedule,
+    /// The work estimate of the scene it was built from.
+    pub work: Work,
     /// Frames completed (0 = at the initial state).
     pub frame: usize,
     /// Time steps taken since t = 0.
@@ -109,6 +117,7 @@ where
             model: scene.model,
             state: scene.state,
             schedule: scene.schedule,
+            work: scene.work,
             frame: 0,
             steps: 0,
             max_penetration: 0.0,

@@ -55,8 +55,9 @@ pub struct ImplicitSpec {
     /// Newton tolerance relative to the reference force (default 1e-6).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Newton iterations before a step fails (default 50).
+    /// Newton iterations before a step fails, 1 to 10000 (default 50).
     #[serde(default = "default_max_iterations")]
+    #[schemars(range(min = 1, max = 10000))]
     pub max_iterations: usize,
     /// Barrier contact (IPC) between and within the deformable bodies that
     /// have a `contact` material. On by default when two or more bodies

@@ -1,0 +1,353 @@
+//! The work a scene asks for, estimated before any of it is done: element
+//! and node counts (overflow-checked), steps, frames, bytes of memory and
+//! of output. A scene build refuses what exceeds its [`Limits`] (the
+//! machine's by default; `--no-limits` lifts them), and generated meshes
+//! are counted before they are generated, so a scene that would not fit
+//! fails at once instead of in an allocation abort.
+//!
+//! The per-element costs are measured peak resident memory of `piola run`
+//! on box meshes (docs/benchmarks.md, "Memory and output estimates").
+
+use std::path::Path;
+
+use super::build::IntegratorChoice;
+use super::error::{at, LocatedResult};
+use super::mesh::MeshSpec;
+use super::run::{whole_count, FrameSchedule};
+use super::Scene;
+use crate::dim::{Dim, Spatial};
+use crate::integrator::stable_time_step;
+use crate::rigid::tessellate;
+use crate::world::Model;
+
+/// Most steps a run may take unless the limits are lifted (about a day of
+/// a small scene's steps on one core).
+pub const MAX_STEPS: f64 = 1e8;
+/// Most output frames a run may write unless the limits are lifted.
+pub const MAX_FRAMES: f64 = 1e5;
+
+/// Explicit integration: peak memory per element, the model, state, force
+/// scratch and output of one frame together (602 B measured, 3k to 24k tets).
+const EXPLICIT_BYTES_PER_ELEMENT: f64 = 650.0;
+/// Implicit: `a + b n^(1/3)` bytes per element for n elements, the sparse
+/// Cholesky factor's fill growing as n^(4/3) (fit to 9.1 KB at 24k tets and
+/// 13.5 KB at 192k).
+const IMPLICIT_BYTES_PER_ELEMENT: (f64, f64) = (4_700.0, 152.0);
+/// A rigid body with its collider, its contact scratch included.
+const BYTES_PER_RIGID_BODY: f64 = 16_384.0;
+/// An ASCII `.vtu` frame: per cell and per point (100 and 83 B measured).
+const VTU_BYTES: (f64, f64) = (110.0, 90.0);
+/// `stats.csv` and `rigid.csv` rows per frame (about 250 and 200 B).
+const ROW_BYTES: (f64, f64) = (260.0, 210.0);
+/// Elements per BCC lattice cube (each of its 6 faces between two cube
+/// centres carries 4 tetrahedra shared by 2 cubes): an upper bound of a
+/// BCC mesh's count over its bounding box.
+const BCC_ELEMENTS_PER_CUBE: f64 = 12.0;
+
+/// What a run may use. `None` is no limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Bytes of memory (the machine's available memory).
+    pub memory_bytes: Option<f64>,
+    pub steps: Option<f64>,
+    pub frames: Option<f64>,
+}
+
+impl Limits {
+    /// This machine's: its available memory, [`MAX_STEPS`], [`MAX_FRAMES`].
+    pub fn of_machine() -> Self {
+        Self {
+            memory_bytes: available_memory(),
+            steps: Some(MAX_STEPS),
+            frames: Some(MAX_FRAMES),
+        }
+    }
+
+    /// No limit (`--no-limits`).
+    pub fn none() -> Self {
+        Self {
+            memory_bytes: None,
+            steps: None,
+            frames: None,
+        }
+    }
+}
+
+/// `MemAvailable` of `/proc/meminfo` (Linux), else unknown.
+fn available_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Free bytes of the file system that will hold `dir` (measured at its
+/// nearest existing ancestor), if the system tells.
+pub fn free_disk(dir: &Path) -> Option<f64> {
+    let existing = dir.ancestors().find(|d| d.exists())?;
+    fs4::available_space(existing).ok().map(|b| b as f64)
+}
+
+/// The work of a built scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Work {
+    pub nodes: u64,
+    pub elements: u64,
+    pub rigid_bodies: u64,
+    /// Time steps of the whole run.
+    pub steps: f64,
+    /// Output frames after frame 0.
+    pub frames: f64,
+    /// Peak memory of the run (bytes).
+    pub memory_bytes: f64,
+    /// Bytes one output frame adds (`.vtu`, `frames.bin`, CSV rows).
+    pub frame_bytes: f64,
+}
+
+/// `n` as bytes in the nearest binary unit, `1.5 GiB`.
+pub fn bytes(n: f64) -> String {
+    let units = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut value = n;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < units.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    if unit == 0 {
+        format!("{value:.0} B")
+    } else {
+        format!("{value:.1} {}", units[unit])
+    }
+}
+
+impl Work {
+    pub fn of<const D: usize>(
+        model: &Model<D>,
+        integrator: &IntegratorChoice,
+        schedule: &FrameSchedule,
+    ) -> Self
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let nodes: u64 = model
+            .deformables
+            .iter()
+            .map(|b| b.node_count() as u64)
+            .sum();
+        let elements: u64 = model
+            .deformables
+            .iter()
+            .map(|b| b.element_count() as u64)
+            .sum();
+        let rigid_bodies = model.rigid_bodies.len() as u64;
+        let n = elements as f64;
+        let (per_element, step) = match *integrator {
+            IntegratorChoice::Explicit { cfl, max_dt } => {
+                let stable = if model.deformables.is_empty() {
+                    max_dt
+                } else {
+                    stable_time_step(model, cfl).min(max_dt)
+                };
+                (EXPLICIT_BYTES_PER_ELEMENT, stable)
+            }
+            IntegratorChoice::Implicit { dt, .. } => {
+                let (a, b) = IMPLICIT_BYTES_PER_ELEMENT;
+                (a + b * n.cbrt(), dt)
+            }
+        };
+        let frames = whole_count(schedule.duration * schedule.frame_rate);
+        // Each frame takes whole steps: at least one.
+        let steps = whole_count(schedule.duration / step).max(frames);
+        let rigid = rigid_bodies as f64;
+        // Rigid bodies are drawn in the frames as their tessellated surfaces.
+        let (mut rigid_cells, mut rigid_points) = (0.0, 0.0);
+        for collider in model
+            .rigid_bodies
+            .iter()
+            .filter_map(|b| b.collider.as_ref())
+        {
+            if let Ok(surface) = tessellate(collider) {
+                rigid_cells += surface.triangles.len() as f64;
+                rigid_points += surface.vertices.len() as f64;
+            }
+        }
+        let frame_bytes = VTU_BYTES.0 * (n + rigid_cells)
+            + VTU_BYTES.1 * (nodes as f64 + rigid_points)
+            + 8.0 * (1.0 + D as f64 * nodes as f64 + n + 13.0 * rigid)
+            + ROW_BYTES.0
+            + ROW_BYTES.1 * rigid;
+        Self {
+            nodes,
+            elements,
+            rigid_bodies,
+            steps,
+            frames,
+            memory_bytes: per_element * n + BYTES_PER_RIGID_BODY * rigid,
+            frame_bytes,
+        }
+    }
+
+    /// Bytes of output of the whole run, frame 0 included.
+    pub fn output_bytes(&self) -> f64 {
+        (self.frames + 1.0) * self.frame_bytes
+    }
+
+    /// The `piola info` lines.
+    pub fn describe(&self) -> String {
+        format!(
+            "work: {} nodes, {} elements, {} rigid bodies; {:.0} steps, {:.0} frames\nmemory: about {} (estimate); output: about {} ({} per frame)",
+            self.nodes,
+            self.elements,
+            self.rigid_bodies,
+            self.steps,
+            self.frames,
+            bytes(self.memory_bytes),
+            bytes(self.output_bytes()),
+            bytes(self.frame_bytes),
+        )
+    }
+
+    /// Where the work exceeds `limits`: per excess the scene setting to
+    /// change and the message.
+    pub fn excesses(&self, limits: &Limits) -> Vec<(&'static str, String)> {
+        let lift = "or lift the limits (piola --no-limits, Python limits=False)";
+        let mut found = Vec::new();
+        if let Some(max) = limits.frames {
+            if !(0.0..=max).contains(&self.frames) {
+                found.push((
+                    "settings.duration",
+                    format!(
+                        "the run writes {:.3e} frames, more than the limit of {max:.0e}: shorten the duration, lower the frame rate, {lift}",
+                        self.frames
+                    ),
+                ));
+            }
+        }
+        if let Some(max) = limits.steps {
+            if !(0.0..=max).contains(&self.steps) {
+                found.push((
+                    "settings.dt",
+                    format!(
+                        "the run takes {:.3e} steps, more than the limit of {max:.0e}: shorten the duration, lengthen dt, {lift}",
+                        self.steps
+                    ),
+                ));
+            }
+        }
+        if let Some(available) = limits.memory_bytes {
+            if self.memory_bytes > available {
+                found.push((
+                    "bodies",
+                    format!(
+                        "the run needs about {} of memory for {} elements, more than the {} this machine has available: use coarser meshes, {lift}",
+                        bytes(self.memory_bytes),
+                        self.elements,
+                        bytes(available)
+                    ),
+                ));
+            }
+        }
+        found
+    }
+
+    /// The first of [`Work::excesses`] as an error at its setting.
+    pub(super) fn check(&self, limits: &Limits) -> LocatedResult<()> {
+        match self.excesses(limits).into_iter().next() {
+            None => Ok(()),
+            Some((path, message)) => Err(at(path, message)),
+        }
+    }
+
+    /// Fails where the outputs of `frames` frames after frame 0 would not
+    /// fit the free space under `dir`.
+    pub fn check_disk(&self, dir: &Path, frames: f64) -> Result<(), String> {
+        let Some(free) = free_disk(dir) else {
+            return Ok(());
+        };
+        let needed = (frames + 1.0) * self.frame_bytes;
+        if needed > free {
+            return Err(format!(
+                "{}: the run writes about {} of output, more than the {} free there: write fewer frames (--frames), or lift the limits (piola --no-limits, Python limits=False)",
+                dir.display(),
+                bytes(needed),
+                bytes(free)
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Before building: the elements of every generated mesh, counted with
+/// overflow-checked arithmetic (an overflow is always an error) and held to
+/// the memory limit at the cheapest (explicit) cost per element.
+pub(super) fn preflight(scene: &Scene, limits: &Limits) -> LocatedResult<()> {
+    for (i, body) in scene.bodies.iter().enumerate() {
+        let (path, elements) = match &body.mesh {
+            MeshSpec::Box(grid) | MeshSpec::Rectangle(grid) => {
+                let (kind, per_cell) = match &body.mesh {
+                    MeshSpec::Box(_) => ("box", 6),
+                    _ => ("rectangle", 2),
+                };
+                let path = format!("bodies[{i}].mesh.{kind}.cells");
+                let count = grid
+                    .cells
+                    .iter()
+                    .try_fold(per_cell as u64, |n, &c| n.checked_mul(c as u64))
+                    .filter(|&n| n <= u32::MAX as u64)
+                    .ok_or_else(|| {
+                        at(
+                            &path,
+                            format!(
+                                "cells {:?} give more than {} elements, the most one body can have (node indices are 32-bit)",
+                                grid.cells,
+                                u32::MAX
+                            ),
+                        )
+                    })?;
+                (path, count as f64)
+            }
+            MeshSpec::Sphere(s) => {
+                let cubes = (2.0 * s.radius / s.spacing + 2.0).powi(3);
+                (
+                    format!("bodies[{i}].mesh.sphere.spacing"),
+                    BCC_ELEMENTS_PER_CUBE * cubes,
+                )
+            }
+            MeshSpec::Cylinder(c) => {
+                let across = 2.0 * c.radius / c.spacing + 2.0;
+                let cubes = across * across * (c.height / c.spacing + 2.0);
+                (
+                    format!("bodies[{i}].mesh.cylinder.spacing"),
+                    BCC_ELEMENTS_PER_CUBE * cubes,
+                )
+            }
+            _ => continue,
+        };
+        if let Some(available) = limits.memory_bytes {
+            let needed = EXPLICIT_BYTES_PER_ELEMENT * elements;
+            if needed > available {
+                return Err(at(
+                    path,
+                    format!(
+                        "about {elements:.3e} elements need at least {} of memory, more than the {} this machine has available: use a coarser mesh, or lift the limits (piola --no-limits, Python limits=False)",
+                        bytes(needed),
+                        bytes(available)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bytes;
+
+    #[test]
+    fn bytes_read_in_binary_units() {
+        assert_eq!(bytes(512.0), "512 B");
+        assert_eq!(bytes(1536.0), "1.5 KiB");
+        assert_eq!(bytes(7.5 * 1024.0 * 1024.0 * 1024.0), "7.5 GiB");
+    }
+}
