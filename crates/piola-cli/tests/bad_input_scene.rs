@@ -68,6 +68,7 @@ const CASES: &[(&str, &str)] = &[
         "restitution-above-one.json",
         "contact_materials.flubber.restitution",
     ),
+    ("rigid-box-too-elongated.json", "rigid_bodies[0].shape"),
     ("rigid-negative-density.json", "rigid_bodies[0].density"),
     ("rigid-unknown-shape.json", "rigid_bodies[0].shape"),
     ("rigid-without-dt.json", "settings.dt"),

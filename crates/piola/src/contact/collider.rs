@@ -104,6 +104,12 @@ impl<const D: usize> Collider<D> {
     pub fn new(shape: Shape<D>, material: ContactMaterial) -> Result<Self> {
         shape.validate()?;
         material.validate()?;
+        let lattice = sample_lattice_size(&shape);
+        if !(0.0..=MAX_SAMPLE_LATTICE).contains(&lattice) {
+            return Err(PiolaError::InvalidInput(format!(
+                "{shape:?}: too elongated for contact: its surface samples, spaced by its smallest dimension, would number {lattice:.3e} (at most {MAX_SAMPLE_LATTICE:.0e}); use a mesh collider or split it"
+            )));
+        }
         let (samples, spans) = primitive_samples(&shape);
         let bounding_radius = match shape {
             Shape::HalfSpace { .. } => f64::INFINITY,
@@ -252,6 +258,33 @@ fn lattice(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {
 }
 
 /// Number of lattice points that keeps neighbours within `spacing` over `length`.
+/// Most lattice points a primitive's samples are chosen from.
+const MAX_SAMPLE_LATTICE: f64 = 1e6;
+
+/// The lattice points [`primitive_samples`] walks (as a float: it may not
+/// fit a count), from the same spacings.
+fn sample_lattice_size<const D: usize>(shape: &Shape<D>) -> f64 {
+    let points = |length: f64, spacing: f64| (length / spacing).ceil() + 1.0;
+    match *shape {
+        Shape::Box { half_extents } => {
+            let inner = half_extents.map(|h| h - EDGE_ROUNDING * half_extents.min());
+            inner
+                .iter()
+                .map(|&h| points(2.0 * h, inner.min()))
+                .product()
+        }
+        Shape::Capsule {
+            radius,
+            half_length,
+        } => points(2.0 * half_length, radius),
+        Shape::Cylinder {
+            radius,
+            half_length,
+        } => points(2.0 * half_length, 2.0 * radius) * 13.0,
+        _ => 1.0,
+    }
+}
+
 fn count(length: f64, spacing: f64) -> usize {
     ((length / spacing).ceil() as usize + 1).max(2)
 }
