@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::affine_body::AffinePotential;
 use super::contact_term::{ContactScratch, ContactTerm};
-use super::sparse::SparseSpd;
+use super::sparse::{Pattern, SparseSpd};
 use crate::deformable::forces::{accumulate_forces, per_element, ForceScratch};
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
@@ -365,13 +365,23 @@ struct LinearSystem {
     /// Free index of DOF `node * D + axis`, or `u32::MAX` if prescribed.
     dof: Vec<u32>,
     matrix: SparseSpd,
-    /// The rows (>= j) of each column that the elements and masses fill;
-    /// the matrix pattern is this plus the couplings of barrier contacts.
-    element_columns: Vec<Vec<usize>>,
-    /// The barrier couplings `(row, column)`, row > column, in the pattern now.
-    contact_entries: Vec<(usize, usize)>,
+    /// The pattern the elements and masses fill; the matrix pattern is this
+    /// plus the couplings of barrier contacts.
+    element_pattern: Pattern,
+    /// For each element Hessian entry, its index into the values of
+    /// `element_pattern` (`u32::MAX` when it is prescribed or in the upper
+    /// triangle).
+    element_slots: Vec<u32>,
+    /// The node pairs `(a, b)`, a >= b, that barrier Hessian blocks may
+    /// join, in the pattern now (sorted).
+    couplings: Vec<(u32, u32)>,
+    /// The couplings needed at the latest point (sorted).
+    needed: Vec<(u32, u32)>,
+    /// Whether the pattern grew in a minimisation (its ordering is then
+    /// that of an earlier pattern, which a minimisation must not inherit).
+    pattern_grown: bool,
     /// For each element Hessian entry, its index into the matrix values
-    /// (`u32::MAX` when it is prescribed or in the upper triangle).
+    /// (`u32::MAX` as in `element_slots`).
     entries: Vec<u32>,
     element_hessians: Vec<f64>,
     /// The matrix values of the potentials alone (without the barrier).
@@ -467,17 +477,32 @@ where
             }
             element_offsets.push(element_offsets.last().unwrap() + body.element_count());
         }
-        let matrix = SparseSpd::new(element_columns.clone())?;
+        let element_pattern = Pattern::from_columns(element_columns);
+        let element_slots: Vec<u32> = bodies
+            .iter()
+            .zip(&node_offsets)
+            .flat_map(|(body, &offset)| element_pairs(body, &dof, offset))
+            .map(|pair| match pair {
+                Some((i, j)) if i >= j => {
+                    element_pattern.find(i, j).expect("an element entry") as u32
+                }
+                _ => u32::MAX,
+            })
+            .collect();
+        let matrix = SparseSpd::new(element_pattern.clone())?;
         let local2 = ((D + 1) * D).pow(2);
-        let mut system = LinearSystem {
+        let system = LinearSystem {
             dof,
             element_hessians: vec![0.0; element_offsets.last().unwrap() * local2],
             elastic_values: Vec::new(),
-            entries: Vec::new(),
+            entries: element_slots.clone(),
+            element_slots,
             element_offsets,
             matrix,
-            element_columns,
-            contact_entries: Vec::new(),
+            element_pattern,
+            couplings: Vec::new(),
+            needed: Vec::new(),
+            pattern_grown: false,
             rhs: vec![0.0; free],
             force_floor: bodies
                 .iter()
@@ -499,7 +524,6 @@ where
             reference_key: None,
             retired_factorisations: 0,
         };
-        system.map_entries(bodies, &node_offsets);
         Ok(Self {
             system,
             buffers: Buffers {
@@ -646,66 +670,76 @@ impl LinearSystem {
         self.retired_factorisations + self.matrix.factorisations()
     }
 
-    /// Recomputes the map from element Hessian entries to matrix values
-    /// (after the pattern changed).
-    fn map_entries<const D: usize>(
-        &mut self,
-        bodies: &[&DeformableModel<D>],
-        node_offsets: &[usize],
-    ) where
-        Dim<D>: Spatial<D>,
-    {
-        let matrix = &self.matrix;
-        self.entries = bodies
-            .iter()
-            .zip(node_offsets)
-            .flat_map(|(body, &offset)| element_pairs(body, &self.dof, offset))
-            .map(|pair| match pair {
-                Some((i, j)) if i >= j => matrix.entry(i, j) as u32,
-                _ => u32::MAX,
-            })
-            .collect();
-    }
-
     /// Makes the matrix pattern hold every coupling the barrier needs at
-    /// `x` (refactoring the symbolic structure when that set changed).
+    /// `x`. At the start of a minimisation (`start`) the pattern becomes
+    /// exactly the one needed there, so that it depends on the step's
+    /// starting state alone; later it only grows, so that the symbolic
+    /// factorisation is redone only when a new coupling appears.
     fn fit_pattern<const D: usize>(
         &mut self,
-        potentials: &[Potential<'_, D>],
-        node_offsets: &[usize],
         scratch: &mut ContactScratch<D>,
         x: &[Vector<D>],
+        start: bool,
     ) -> Result<()>
     where
         Dim<D>: Spatial<D>,
     {
-        let mut needed = Vec::new();
-        let dof = &self.dof;
+        let mut needed = std::mem::take(&mut self.needed);
+        needed.clear();
         scratch.for_each_coupling(x, |a, b| {
-            for i in 0..D {
-                for k in 0..D {
-                    let (r, c) = (dof[a * D + i], dof[b * D + k]);
-                    if r != u32::MAX && c != u32::MAX && r > c {
-                        needed.push((r as usize, c as usize));
-                    }
-                }
-            }
+            needed.push((a.max(b) as u32, a.min(b) as u32));
         });
         needed.sort_unstable();
         needed.dedup();
-        if needed == self.contact_entries {
+        let grown = if start {
+            (needed != self.couplings || self.pattern_grown).then(|| needed.clone())
+        } else {
+            let mut known = self.couplings.iter().peekable();
+            let covered = needed.iter().all(|pair| {
+                while known.next_if(|&k| k < pair).is_some() {}
+                known.peek() == Some(&pair)
+            });
+            (!covered).then(|| {
+                let mut union = self.couplings.clone();
+                union.extend_from_slice(&needed);
+                union.sort_unstable();
+                union.dedup();
+                union
+            })
+        };
+        self.needed = needed;
+        let Some(couplings) = grown else {
             return Ok(());
+        };
+        let dof = &self.dof;
+        let mut extra = Vec::new();
+        for &(a, b) in &couplings {
+            for i in 0..D {
+                for k in 0..D {
+                    let (r, c) = (dof[a as usize * D + i], dof[b as usize * D + k]);
+                    if r != u32::MAX && c != u32::MAX && r != c {
+                        extra.push((r.min(c) as usize, r.max(c) as usize));
+                    }
+                }
+            }
         }
-        let mut columns = self.element_columns.clone();
-        for &(r, c) in &needed {
-            columns[c].push(r);
+        extra.sort_unstable();
+        extra.dedup();
+        let (pattern, moved) = self.element_pattern.merged(&extra);
+        if start {
+            self.retired_factorisations += self.matrix.factorisations();
+            self.matrix = SparseSpd::new(pattern)?;
+        } else {
+            self.matrix.grow_pattern(pattern)?;
         }
-        self.retired_factorisations += self.matrix.factorisations();
-        self.matrix = SparseSpd::new(columns)?;
-        self.contact_entries = needed;
+        self.pattern_grown = !start;
+        self.couplings = couplings;
         self.reference_key = None;
-        let bodies: Vec<&DeformableModel<D>> = potentials.iter().map(|p| p.body).collect();
-        self.map_entries(&bodies, node_offsets);
+        for (entry, &slot) in self.entries.iter_mut().zip(&self.element_slots) {
+            if slot != u32::MAX {
+                *entry = moved[slot as usize] as u32;
+            }
+        }
         Ok(())
     }
 
@@ -1045,7 +1079,7 @@ impl LinearSystem {
         while report.iterations < settings.max_iterations {
             report.iterations += 1;
             if let Some(c) = contact.as_mut() {
-                self.fit_pattern(potentials, node_offsets, c, x)?;
+                self.fit_pattern(c, x, report.iterations == 1)?;
             }
             for (n, g) in grad.iter().enumerate() {
                 for k in 0..D {

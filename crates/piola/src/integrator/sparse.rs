@@ -25,8 +25,11 @@
 //! faer runs sequentially here (`Par::Seq`) and CG sums in a fixed order, so
 //! a solve is bitwise reproducible whatever the thread count.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -50,6 +53,9 @@ pub(crate) struct SparseSpd {
     /// Numeric factorisations computed so far (attempts that met a
     /// non-positive pivot included).
     factorisations: usize,
+    /// Conjugate-gradient solves that failed in a row since the last
+    /// `forget_factor`.
+    cg_failures: usize,
     shifted: Vec<f64>,
     scratch: MemBuffer,
     /// Conjugate-gradient vectors: iterate, residual, preconditioned
@@ -70,6 +76,13 @@ enum Factor {
 /// a factorisation, which is what a failed attempt wastes at most.
 const CG_ITERATIONS: usize = 6;
 
+/// Failed conjugate-gradient solves in a row after which a minimisation
+/// factors every matrix without trying them: its Hessian then changes too
+/// much between iterations for an earlier factor to precondition it (as
+/// when barrier contacts come and go), and each attempt costs two
+/// triangular solves with the factor and two products with the matrix.
+const CG_FAILURES: usize = 2;
+
 /// How far above the tolerance the extrapolated residual may lie before CG
 /// gives up early. CG converges superlinearly, faster than the geometric
 /// rate of its first iterations predicts: over the ~2,800 preconditioned
@@ -82,54 +95,137 @@ const CG_PREDICTION_MARGIN: f64 = 100.0;
 /// inexact solve does not change the Newton iteration.
 const CG_TOLERANCE: f64 = 1e-10;
 
-impl SparseSpd {
-    /// `columns[j]`: the row indices (>= j, including j) present in column j.
-    pub fn new(columns: Vec<Vec<usize>>) -> Result<Self> {
-        let n = columns.len();
-        let mut col_ptr = Vec::with_capacity(n + 1);
+/// The pattern of a lower triangle (row >= column) in compressed-column
+/// form, the rows of each column sorted, the diagonal first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Pattern {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl Pattern {
+    /// `columns[j]`: the row indices (>= j, including j) present in column
+    /// j, in any order, repetitions allowed.
+    pub fn from_columns(columns: Vec<Vec<usize>>) -> Self {
+        let mut col_ptr = Vec::with_capacity(columns.len() + 1);
         let mut row_idx = Vec::new();
-        let mut diagonal = Vec::with_capacity(n);
         col_ptr.push(0);
         for (j, mut rows) in columns.into_iter().enumerate() {
             rows.sort_unstable();
             rows.dedup();
             debug_assert!(rows.first() == Some(&j));
-            diagonal.push(row_idx.len());
             row_idx.extend(rows);
             col_ptr.push(row_idx.len());
         }
-        let pattern = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern,
-            Side::Lower,
-            Default::default(),
-            Default::default(),
-        )
-        .map_err(|e| {
-            PiolaError::InvalidInput(format!("sparse symbolic factorisation failed: {e:?}"))
-        })?;
-        let scratch = MemBuffer::new(
-            symbolic
-                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
-        );
-        let nnz = row_idx.len();
-        Ok(Self {
-            n,
-            col_ptr,
-            row_idx,
-            values: vec![0.0; nnz],
-            diagonal,
-            factor_values: vec![0.0; symbolic.len_val()],
+        Self { col_ptr, row_idx }
+    }
+
+    /// Index into the values of entry (row, col), row >= col, if present.
+    pub fn find(&self, row: usize, col: usize) -> Option<usize> {
+        let start = self.col_ptr[col];
+        let rows = &self.row_idx[start..self.col_ptr[col + 1]];
+        rows.binary_search(&row).ok().map(|k| start + k)
+    }
+
+    /// This pattern with the entries `extra` (`(column, row)`, row > column,
+    /// sorted, no repetitions) added, and for each entry of this pattern its
+    /// index in the new one.
+    pub fn merged(&self, extra: &[(usize, usize)]) -> (Self, Vec<usize>) {
+        let n = self.col_ptr.len() - 1;
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(self.row_idx.len() + extra.len());
+        let mut moved = Vec::with_capacity(self.row_idx.len());
+        let mut extra = extra.iter().peekable();
+        col_ptr.push(0);
+        for j in 0..n {
+            for &row in &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]] {
+                while let Some(&&(_, r)) = extra.peek().filter(|&&&(c, r)| c == j && r < row) {
+                    row_idx.push(r);
+                    extra.next();
+                }
+                if extra.peek().is_some_and(|&&e| e == (j, row)) {
+                    extra.next();
+                }
+                moved.push(row_idx.len());
+                row_idx.push(row);
+            }
+            while let Some(&&(_, r)) = extra.peek().filter(|&&&(c, _)| c == j) {
+                row_idx.push(r);
+                extra.next();
+            }
+            col_ptr.push(row_idx.len());
+        }
+        debug_assert!(extra.next().is_none(), "an extra entry is out of range");
+        (Self { col_ptr, row_idx }, moved)
+    }
+}
+
+impl SparseSpd {
+    /// A matrix of `pattern`, zero, ordered by approximate minimum degree.
+    pub fn new(pattern: Pattern) -> Result<Self> {
+        let mut matrix = Self {
+            n: 0,
+            col_ptr: Vec::new(),
+            row_idx: Vec::new(),
+            values: Vec::new(),
+            diagonal: Vec::new(),
+            symbolic: symbolic_cholesky(&pattern, SymmetricOrdering::Amd)?,
+            factor_values: Vec::new(),
             factored: false,
-            reference_values: vec![0.0; symbolic.len_val()],
+            reference_values: Vec::new(),
             has_reference: false,
             factorisations: 0,
-            symbolic,
-            shifted: vec![0.0; nnz],
-            scratch,
-            cg: std::array::from_fn(|_| vec![0.0; n]),
-        })
+            cg_failures: 0,
+            shifted: Vec::new(),
+            scratch: MemBuffer::new(StackReq::EMPTY),
+            cg: Default::default(),
+        };
+        matrix.take_pattern(pattern);
+        Ok(matrix)
+    }
+
+    /// Gives the matrix the pattern `pattern`, which must hold the current
+    /// one, keeping its fill-reducing ordering (computing one afresh costs
+    /// more than the rest of the symbolic factorisation, and a few added
+    /// entries change little what a good order is). The values become zero
+    /// and the held factors are dropped.
+    pub fn grow_pattern(&mut self, pattern: Pattern) -> Result<()> {
+        let (forward, inverse) = match self.symbolic.perm() {
+            Some(perm) => {
+                let (f, i) = perm.arrays();
+                (f.to_vec(), i.to_vec())
+            }
+            None => ((0..self.n).collect(), (0..self.n).collect()),
+        };
+        let perm = PermRef::new_checked(&forward, &inverse, self.n);
+        self.symbolic = symbolic_cholesky(&pattern, SymmetricOrdering::Custom(perm))?;
+        self.take_pattern(pattern);
+        Ok(())
+    }
+
+    /// Sizes the storage for `pattern` (of which `symbolic` is the analysis),
+    /// reusing the allocations.
+    fn take_pattern(&mut self, pattern: Pattern) {
+        let Pattern { col_ptr, row_idx } = pattern;
+        let n = col_ptr.len() - 1;
+        let nnz = row_idx.len();
+        self.n = n;
+        self.diagonal.clear();
+        self.diagonal.extend_from_slice(&col_ptr[..n]);
+        (self.col_ptr, self.row_idx) = (col_ptr, row_idx);
+        self.values.clear();
+        self.values.resize(nnz, 0.0);
+        self.shifted.resize(nnz, 0.0);
+        self.factor_values.resize(self.symbolic.len_val(), 0.0);
+        (self.factored, self.has_reference) = (false, false);
+        self.scratch = MemBuffer::new(
+            self.symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                .or(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
+        );
+        for v in &mut self.cg {
+            v.resize(n, 0.0);
+        }
     }
 
     /// Drops the latest factor: the next solve tries the reference factor,
@@ -139,6 +235,7 @@ impl SparseSpd {
     /// uninterrupted run would).
     pub fn forget_factor(&mut self) {
         self.factored = false;
+        self.cg_failures = 0;
     }
 
     /// Factors the current `values` as the reference factor, which
@@ -146,6 +243,7 @@ impl SparseSpd {
     /// the next call. Returns whether the matrix was positive definite; if
     /// not, there is no reference factor.
     pub fn set_reference(&mut self) -> bool {
+        self.reference_values.resize(self.symbolic.len_val(), 0.0);
         self.has_reference = self.factorize(Factor::Reference, 0.0);
         self.has_reference
     }
@@ -291,8 +389,9 @@ impl SparseSpd {
 
     /// Index into `values` of entry (row, col) with row >= col.
     pub fn entry(&self, row: usize, col: usize) -> usize {
-        let rows = &self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]];
-        self.col_ptr[col]
+        let start = self.col_ptr[col];
+        let rows = &self.row_idx[start..self.col_ptr[col + 1]];
+        start
             + rows
                 .binary_search(&row)
                 .expect("entry is in the sparsity pattern")
@@ -322,8 +421,14 @@ impl SparseSpd {
         } else {
             self.has_reference.then_some(Factor::Reference)
         };
-        if held.is_some_and(|with| self.solve_preconditioned(with, rhs)) {
-            return Ok(0.0);
+        if self.cg_failures < CG_FAILURES {
+            if let Some(with) = held {
+                if self.solve_preconditioned(with, rhs) {
+                    self.cg_failures = 0;
+                    return Ok(0.0);
+                }
+                self.cg_failures += 1;
+            }
         }
         let mut shift = 0.0;
         for _ in 0..12 {
@@ -341,6 +446,19 @@ impl SparseSpd {
     }
 }
 
+/// The symbolic Cholesky factorisation of `pattern` with the ordering `ordering`.
+fn symbolic_cholesky(
+    pattern: &Pattern,
+    ordering: SymmetricOrdering<'_, usize>,
+) -> Result<SymbolicCholesky<usize>> {
+    let n = pattern.col_ptr.len() - 1;
+    let structure =
+        SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
+    factorize_symbolic_cholesky(structure, Side::Lower, ordering, Default::default()).map_err(|e| {
+        PiolaError::InvalidInput(format!("sparse symbolic factorisation failed: {e:?}"))
+    })
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a * b).sum()
 }
@@ -354,7 +472,7 @@ mod tests {
         let n = 60;
         let columns = (0..n).map(|j| (j..(j + 2).min(n)).collect()).collect();
         let b = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
-        (SparseSpd::new(columns).unwrap(), b)
+        (SparseSpd::new(Pattern::from_columns(columns)).unwrap(), b)
     }
 
     /// `A^-1 b`, asserting that no diagonal shift was needed.
@@ -381,6 +499,64 @@ mod tests {
         m.multiply(x, &mut ax);
         let r: f64 = ax.iter().zip(b).map(|(a, b)| (a - b).powi(2)).sum();
         r.sqrt() / dot(b, b).sqrt()
+    }
+
+    #[test]
+    fn a_merged_pattern_is_the_union_and_maps_every_old_entry() {
+        // Two columns of rows {j, j + 3, j + 5} in a matrix of order 9, plus
+        // entries before, between, equal to and after the existing ones.
+        let n = 9;
+        let columns: Vec<Vec<usize>> = (0..n)
+            .map(|j| [j, j + 3, j + 5].into_iter().filter(|&r| r < n).collect())
+            .collect();
+        let pattern = Pattern::from_columns(columns.clone());
+        let extra = [(0, 1), (0, 3), (0, 4), (0, 8), (2, 6), (7, 8)];
+        let (merged, moved) = pattern.merged(&extra);
+        let mut union = columns;
+        for &(c, r) in &extra {
+            union[c].push(r);
+        }
+        assert_eq!(merged, Pattern::from_columns(union));
+        for j in 0..n {
+            let range = pattern.col_ptr[j]..pattern.col_ptr[j + 1];
+            for (&row, &slot) in pattern.row_idx[range.clone()].iter().zip(&moved[range]) {
+                assert_eq!(Some(slot), merged.find(row, j), "entry ({row}, {j})");
+            }
+        }
+    }
+
+    #[test]
+    fn a_grown_pattern_keeps_the_ordering_and_solves_exactly() {
+        let (mut m, b) = tridiagonal_system();
+        let order: Vec<usize> = m
+            .symbolic
+            .perm()
+            .map_or(Vec::new(), |p| p.arrays().0.to_vec());
+        // The tridiagonal matrix plus a coupling of the two ends, filled as
+        // the SPD matrix 2.5 on the diagonal, -1 beside it and at the ends.
+        let grown = Pattern::from_columns(
+            (0..m.n)
+                .map(|j| {
+                    let mut rows: Vec<usize> = (j..(j + 2).min(m.n)).collect();
+                    if j == 0 {
+                        rows.push(m.n - 1);
+                    }
+                    rows
+                })
+                .collect(),
+        );
+        m.grow_pattern(grown.clone()).unwrap();
+        let order_after: Vec<usize> = m
+            .symbolic
+            .perm()
+            .map_or(Vec::new(), |p| p.arrays().0.to_vec());
+        assert_eq!(order_after, order);
+        fill(&mut m, |_| 2.5);
+        let corner = grown.find(m.n - 1, 0).unwrap();
+        m.values[corner] = -1.0;
+        let x = solve_unshifted(&mut m, &b);
+        // Condition number below 10 (Gershgorin: eigenvalues in [0.5, 4.5]).
+        assert!(residual(&m, &x, &b) < 1e-13);
     }
 
     #[test]
