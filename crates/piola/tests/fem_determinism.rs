@@ -60,3 +60,36 @@ fn implicit_steps_are_bitwise_identical_for_1_and_3_threads() {
     let one = run_implicit(1);
     assert_eq!(one, run_implicit(3));
 }
+
+#[test]
+fn barrier_contact_steps_are_bitwise_identical_for_1_and_3_threads() {
+    // The four soft cubes of `scenes/soft-cube-stack.json` pressing on each
+    // other and the ground: barrier pairs, their gradients and Hessians
+    // evaluated in parallel, the matrix pattern grown within the steps.
+    let run = |threads: usize| {
+        with_threads(threads, || {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenes/soft-cube-stack.json");
+            let built = piola::scene::SceneFile::load(&path)
+                .unwrap()
+                .build::<3>()
+                .unwrap();
+            let mut run = piola::scene::Run::new(built).unwrap();
+            let dt = run.max_step();
+            let mut pairs = 0;
+            for _ in 0..4 {
+                run.step(dt).unwrap();
+                pairs += run
+                    .world()
+                    .newton_reports()
+                    .iter()
+                    .map(|r| r.contact_pairs)
+                    .sum::<usize>();
+            }
+            (run.state, pairs)
+        })
+    };
+    let (one, pairs) = run(1);
+    assert!(pairs > 0, "the cubes touch");
+    assert!(one == run(3).0);
+}

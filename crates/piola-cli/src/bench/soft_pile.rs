@@ -1,7 +1,7 @@
 //! `piola bench soft-pile`: the twenty soft balls of `scenes/soft-pile.json`
 //! poured into the static bowl, implicit with barrier contact at
 //! dt = 1/60 s, stepped as `piola run` steps it (outputs off). Reports the
-//! median wall time per step, the Newton iterations, the contact pairs, the
+//! median, mean and longest wall time per step, the Newton iterations, the contact pairs, the
 //! time split of the minimisation (contact, CCD, linear solves, the rest)
 //! and the surface intersections (checked after every step).
 
@@ -39,6 +39,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         }
         intersections += run.model.surface_intersections(&run.state);
     }
+    let mean = times.iter().sum::<f64>() / steps as f64;
     times.sort_by(f64::total_cmp);
     let tets: usize = run
         .model
@@ -61,6 +62,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         .number("dt", dt)
         .integer("steps", steps as i64)
         .number("ms_per_step", times[times.len() / 2])
+        .number("mean_ms_per_step", mean)
         .number("max_ms_per_step", times[times.len() - 1])
         .number("newton_iterations", iterations as f64 / steps as f64)
         .integer("contact_pairs", pairs as i64)

@@ -5,6 +5,8 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::ipc::barrier::{barrier, barrier_first_derivative, barrier_second_derivative};
 use crate::ipc::ccd::{additive_ccd, CONSERVATIVE_RESCALING};
@@ -182,6 +184,14 @@ pub(crate) struct ContactScratch<const D: usize> {
     pub candidates: Vec<Candidate>,
     /// Which candidates enter the potential at `x1` (`count_nearest_in_patches`).
     counted: Vec<bool>,
+    /// Per candidate, its squared distance at the latest evaluation.
+    distances: Vec<f64>,
+    /// The counted candidates within `dhat` then, in candidate order.
+    active: Vec<u32>,
+    /// The active pairs' barrier gradients, or Hessians, at the latest
+    /// gradient, or Hessian, evaluation.
+    pair_gradients: Vec<[Vector<D>; 4]>,
+    pair_hessians: Vec<[[Matrix<D>; 4]; 4]>,
     pub barrier: BarrierPotential,
     stiffness_max: f64,
     /// Smallest squared distance over the candidates at the last accepted point.
@@ -231,6 +241,10 @@ where
             x1: vec![Vector::<D>::zeros(); mesh.vertices.len()],
             candidates: Vec::new(),
             counted: Vec::new(),
+            distances: Vec::new(),
+            active: Vec::new(),
+            pair_gradients: Vec::new(),
+            pair_hessians: Vec::new(),
             barrier: BarrierPotential {
                 dhat: 0.0,
                 stiffness: 0.0,
@@ -367,6 +381,25 @@ where
         }
     }
 
+    /// The candidates' squared distances at `x1` (in parallel) and the
+    /// counted ones within `dhat`, in candidate order.
+    fn find_active(&mut self, x1: &[Vector<D>]) {
+        count_nearest_in_patches(&self.candidates, x1, &mut self.counted);
+        let candidates = &self.candidates;
+        self.distances.clear();
+        self.distances.resize(candidates.len(), 0.0);
+        self.distances
+            .par_iter_mut()
+            .zip(candidates.par_iter())
+            .for_each(|(d, c)| *d = c.kind.distance_squared(&c.points(x1)));
+        let dhat2 = self.barrier.dhat * self.barrier.dhat;
+        self.active.clear();
+        self.active.extend(
+            (0..candidates.len() as u32)
+                .filter(|&k| self.counted[k as usize] && self.distances[k as usize] < dhat2),
+        );
+    }
+
     /// Adds the barrier gradient at `x` to `grad` (per global node);
     /// returns the number of pairs within `dhat` and records the smallest
     /// squared distance.
@@ -374,21 +407,31 @@ where
         let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
-        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
-        let (mut active, mut min_distance) = (0, f64::INFINITY);
-        for (c, &counted) in self.candidates.iter().zip(&self.counted) {
-            let points = c.points(&x1);
-            min_distance = min_distance.min(c.kind.distance_squared(&points));
-            if !counted {
-                continue;
-            }
-            if let Some(f) = self.barrier.pair_derivatives(c, &points) {
-                active += 1;
-                for a in 0..c.kind.point_count(D) {
-                    scatter(&self.embedding, c.vertices[a], &f.gradient[a], grad);
+        self.find_active(&x1);
+        // Each active pair's gradient in parallel into its own slot, then
+        // added in candidate order: the same sum for any thread count.
+        let (candidates, barrier) = (&self.candidates, &self.barrier);
+        let mut gradients = std::mem::take(&mut self.pair_gradients);
+        gradients.clear();
+        gradients.resize(self.active.len(), [Vector::<D>::zeros(); 4]);
+        gradients
+            .par_iter_mut()
+            .zip(self.active.par_iter())
+            .for_each(|(g, &k)| {
+                let c = &candidates[k as usize];
+                if let Some(f) = barrier.pair_derivatives(c, &c.points(&x1)) {
+                    *g = f.gradient;
                 }
+            });
+        for (g, &k) in gradients.iter().zip(&self.active) {
+            let c = &candidates[k as usize];
+            for (a, ga) in g.iter().enumerate().take(c.kind.point_count(D)) {
+                scatter(&self.embedding, c.vertices[a], ga, grad);
             }
         }
+        self.pair_gradients = gradients;
+        let mut active = self.active.len();
+        let mut min_distance = self.distances.iter().copied().fold(f64::INFINITY, f64::min);
         let embedding = &self.embedding;
         self.for_each_obstacle_contact(&x1, |v, o, s, b1, _| {
             active += 1;
@@ -418,28 +461,39 @@ where
         let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
-        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
-        for (c, _) in self.candidates.iter().zip(&self.counted).filter(|p| *p.1) {
-            if let Some(f) = self.barrier.pair_derivatives(c, &c.points(&x1)) {
-                let h = if project {
-                    project_psd(
-                        &f,
-                        c.vertices.map(|v| !self.embedding[v as usize].is_fixed()),
-                    )
-                } else {
-                    f.hessian
-                };
-                // The vertices are linear in the nodes: the nodes' Hessian
-                // is J^T H J, PSD when H is.
-                let n = c.kind.point_count(D);
-                for (row, &va) in h.iter().zip(&c.vertices).take(n) {
-                    for (hab, &vb) in row.iter().zip(&c.vertices).take(n) {
-                        spread_block(&self.embedding, va, vb, hab, &mut block);
-                    }
+        self.find_active(&x1);
+        // As in `add_gradient`: each active pair's (projected) Hessian in
+        // parallel, then spread in candidate order.
+        let (candidates, barrier) = (&self.candidates, &self.barrier);
+        let embedding = &self.embedding;
+        let mut hessians = std::mem::take(&mut self.pair_hessians);
+        hessians.clear();
+        hessians.resize(self.active.len(), [[Matrix::<D>::zeros(); 4]; 4]);
+        hessians
+            .par_iter_mut()
+            .zip(self.active.par_iter())
+            .for_each(|(h, &k)| {
+                let c = &candidates[k as usize];
+                if let Some(f) = barrier.pair_derivatives(c, &c.points(&x1)) {
+                    *h = if project {
+                        project_psd(&f, c.vertices.map(|v| !embedding[v as usize].is_fixed()))
+                    } else {
+                        f.hessian
+                    };
+                }
+            });
+        for (h, &k) in hessians.iter().zip(&self.active) {
+            let c = &candidates[k as usize];
+            // The vertices are linear in the nodes: the nodes' Hessian
+            // is J^T H J, PSD when H is.
+            let n = c.kind.point_count(D);
+            for (row, &va) in h.iter().zip(&c.vertices).take(n) {
+                for (hab, &vb) in row.iter().zip(&c.vertices).take(n) {
+                    spread_block(embedding, va, vb, hab, &mut block);
                 }
             }
         }
-        let embedding = &self.embedding;
+        self.pair_hessians = hessians;
         self.for_each_obstacle_contact(&x1, |v, o, s, b1, b2| {
             // Hessian of b(s^2): (4 s^2 b'' + 2 b') n n^T, rank one: its
             // projection to PSD clamps the coefficient at zero.
@@ -473,15 +527,13 @@ where
         let began = Instant::now();
         let mut x1 = std::mem::take(&mut self.x1);
         self.gather(x, &mut x1);
-        let dhat2 = self.barrier.dhat * self.barrier.dhat;
-        count_nearest_in_patches(&self.candidates, &x1, &mut self.counted);
-        for (c, _) in self.candidates.iter().zip(&self.counted).filter(|p| *p.1) {
-            if c.kind.distance_squared(&c.points(&x1)) < dhat2 {
-                let n = c.kind.point_count(D);
-                for a in 0..n {
-                    for b in 0..n {
-                        self.couple(c.vertices[a], c.vertices[b], &mut pair);
-                    }
+        self.find_active(&x1);
+        for &k in &self.active {
+            let c = &self.candidates[k as usize];
+            let n = c.kind.point_count(D);
+            for a in 0..n {
+                for b in 0..n {
+                    self.couple(c.vertices[a], c.vertices[b], &mut pair);
                 }
             }
         }
