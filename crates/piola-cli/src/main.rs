@@ -10,6 +10,7 @@ mod render_command;
 mod run;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 
 #[derive(Parser)]
 #[command(
@@ -75,7 +76,15 @@ fn main() {
     };
     match result {
         Ok(text) => {
-            println!("{text}");
+            // A reader that closed the pipe (`piola schema | head`) ends the
+            // output quietly, as other Unix tools do.
+            let mut stdout = std::io::stdout().lock();
+            if let Err(e) = writeln!(stdout, "{text}").and_then(|()| stdout.flush()) {
+                if e.kind() != std::io::ErrorKind::BrokenPipe {
+                    eprintln!("error: writing the output: {e}");
+                    std::process::exit(2);
+                }
+            }
             // 128 + SIGINT, the shell's code for a run stopped by Ctrl-C.
             if interrupted {
                 std::process::exit(130);

@@ -12,6 +12,7 @@ const PLAIN_INTERVAL: Duration = Duration::from_secs(1);
 pub struct Progress {
     bar: Option<ProgressBar>,
     total: usize,
+    frame_period: f64,
     start: Instant,
     last_line: Option<Instant>,
     first_frame: usize,
@@ -19,8 +20,9 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// Progress over frames `first_frame + 1 ..= total`, after `first_steps` steps.
-    pub fn new(total: usize, first_frame: usize, first_steps: usize) -> Self {
+    /// Progress over frames `first_frame + 1 ..= total`, `frame_period` s
+    /// apart, after `first_steps` steps.
+    pub fn new(total: usize, frame_period: f64, first_frame: usize, first_steps: usize) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(total as u64);
             if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} frames  {msg}") {
@@ -32,6 +34,7 @@ impl Progress {
         Self {
             bar,
             total,
+            frame_period,
             start: Instant::now(),
             last_line: None,
             first_frame,
@@ -45,7 +48,11 @@ impl Progress {
         let rate = (steps - self.first_steps) as f64 / elapsed.max(1e-9);
         let done = (frame - self.first_frame) as f64;
         let eta = elapsed / done.max(1.0) * (self.total - frame) as f64;
-        let message = format!("t = {time:.4} s, {rate:.0} steps/s, ETA {}", clock(eta));
+        let message = format!(
+            "t = {} s, {rate:.0} steps/s, ETA {}",
+            crate::run::time_text(time, self.frame_period),
+            clock(eta)
+        );
         match &self.bar {
             Some(bar) => {
                 bar.set_position(frame as u64);

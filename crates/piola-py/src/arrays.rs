@@ -41,6 +41,28 @@ pub fn flatten<const D: usize>(vs: &[Vector<D>]) -> Vec<f64> {
 }
 
 /// Reads an (n, D) array into `target` (n = its length).
+/// One vector of shape (D,), finite, into `target`.
+pub fn assign_vector<const D: usize>(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+    target: &mut Vector<D>,
+    what: &str,
+) -> PyResult<()> {
+    let array = float_array(py, obj, what)?;
+    let shape = array.shape().to_vec();
+    if shape != [D] {
+        return Err(value_error(format!(
+            "{what}: shape {shape:?}, expected ({D},)"
+        )));
+    }
+    let values = array.as_slice()?;
+    if let Some(bad) = values.iter().find(|x| !x.is_finite()) {
+        return Err(value_error(format!("{what}: value {bad} is not finite")));
+    }
+    *target = Vector::<D>::from_column_slice(values);
+    Ok(())
+}
+
 pub fn assign_vectors<const D: usize>(
     py: Python<'_>,
     obj: &Bound<'_, PyAny>,

@@ -12,7 +12,7 @@ use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{write_pictures, Recorder};
 use piola::scene::{equal_steps, FrameSchedule, Limits, SceneFile};
 
-use crate::arrays::{assign_vectors, flatten, float_array, matrix, value_error};
+use crate::arrays::{assign_vector, assign_vectors, flatten, float_array, matrix, value_error};
 use crate::dims::{angular_of, orientation_of, set_angular, set_orientation};
 use crate::engine::Engine;
 use crate::views::{element_view, node_view, ViewedBuffers};
@@ -548,10 +548,8 @@ impl World {
     ) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
             let i = e.rigid(body)?;
-            let mut p = [e.run.state.rigid[i].position];
-            assign_vectors(py, position, &mut p, "position")?;
             let mut next = e.run.state.rigid[i];
-            next.position = p[0];
+            assign_vector(py, position, &mut next.position, "position")?;
             if let Some(o) = orientation {
                 let values = float_array(py, o, "orientation")?;
                 if !set_orientation(&mut next, values.as_slice()?) {
@@ -574,10 +572,8 @@ impl World {
     ) -> PyResult<()> {
         dispatch!(&mut self.engine, e => {
             let i = e.rigid(body)?;
-            let mut v = [e.run.state.rigid[i].velocity];
-            assign_vectors(py, velocity, &mut v, "velocity")?;
             let mut next = e.run.state.rigid[i];
-            next.velocity = v[0];
+            assign_vector(py, velocity, &mut next.velocity, "velocity")?;
             if let Some(o) = angular_momentum {
                 let values = float_array(py, o, "angular_momentum")?;
                 if !set_angular(&mut next, values.as_slice()?) {

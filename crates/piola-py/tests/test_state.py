@@ -1,6 +1,7 @@
 """Saving and restoring state: exact, through bytes and through NumPy arrays."""
 
 import numpy as np
+import pytest
 
 import piola
 from conftest import REPO
@@ -76,3 +77,26 @@ def test_restore_in_contact_continues_bitwise():
     for _ in range(20):
         world.step()
     assert world.save_state() == after_a
+
+
+@pytest.mark.parametrize(
+    "name, body, position, orientation, velocity",
+    [
+        ("rigid-2d.json", "disk", [0.1, 0.5], [0.3], [1.0, -2.0]),
+        ("box-stack.json", "box 1", [0.1, 0.5, -0.2], [0.0, 0.0, 1.0, 0.0], [1.0, -2.0, 0.5]),
+    ],
+)
+def test_rigid_setters_take_one_vector_of_shape_d(name, body, position, orientation, velocity):
+    world = piola.World.from_scene(str(REPO / "scenes" / name))
+    world.set_rigid_pose(body, position, orientation)
+    world.set_rigid_velocity(body, np.array(velocity))
+    assert world.rigid_position(body).tolist() == position
+    assert world.rigid_velocity(body).tolist() == velocity
+    assert np.allclose(world.rigid_orientation(body), orientation, rtol=0, atol=1e-15)
+    d = len(position)
+    with pytest.raises(ValueError, match=rf"position: shape \[1, {d}\], expected \({d},\)"):
+        world.set_rigid_pose(body, [position])
+    with pytest.raises(ValueError, match="velocity: value nan is not finite"):
+        world.set_rigid_velocity(body, [float("nan")] * d)
+    # A refused value leaves the body as it was.
+    assert world.rigid_position(body).tolist() == position

@@ -109,11 +109,11 @@ class World:
     def set_rigid_pose(
         self, body: Body, position: npt.ArrayLike, orientation: npt.ArrayLike | None = None
     ) -> None:
-        """Sets the position and optionally the orientation of a rigid body."""
+        """Sets the position (D,) and optionally the orientation ((1,) angle in 2D, (4,) quaternion w, x, y, z in 3D) of a rigid body."""
     def set_rigid_velocity(
         self, body: Body, velocity: npt.ArrayLike, angular_momentum: npt.ArrayLike | None = None
     ) -> None:
-        """Sets the velocity and optionally the angular momentum of a rigid body."""
+        """Sets the velocity (D,) and optionally the angular momentum ((1,) in 2D, (3,) in 3D) of a rigid body."""
     def kinetic_energy(self) -> float:
         """Kinetic energy of nodes and dynamic rigid bodies."""
     def elastic_energy(self) -> float:

@@ -1,0 +1,43 @@
+//! What `piola` writes to standard output: times a reader can read, and a
+//! quiet end when the reader goes away.
+
+mod common;
+
+use std::process::{Command, Stdio};
+
+use common::{fresh_dir, piola_ok, scene};
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    // `piola schema | head -c 0`: the reader is gone before piola writes.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_piola"))
+        .arg("schema")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{:?}: {stderr}", output.status);
+    assert!(stderr.is_empty(), "{stderr}");
+}
+
+#[test]
+fn the_run_summary_gives_the_time_at_the_frame_precision() {
+    // 24 frames at 30 frames/s: the summed steps end within rounding of
+    // 0.8 s, which the summary prints as 0.8.
+    let out = fresh_dir("summary-time");
+    let path = scene("jelly-drop.json").to_string_lossy().into_owned();
+    let output = piola_ok(&[
+        "run",
+        &path,
+        "--out",
+        &out.to_string_lossy(),
+        "--frames",
+        "24",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("steps, t = 0.8 s)"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&out);
+}
