@@ -1,6 +1,7 @@
 """A body built from NumPy arrays steps exactly like the same scene from JSON."""
 
 import numpy as np
+import pytest
 
 import piola
 
@@ -87,3 +88,30 @@ def test_handwritten_2d_mesh_equals_inline_json(scene_file):
     # what the element's stiffness holds back).
     drop = 0.25 - from_numpy.positions(0)[2:, 1]
     assert np.all((drop > 0) & (drop < 4.9e-4 * 1.01))
+
+
+def test_pins_as_a_boolean_mask_equal_pins_as_indices():
+    # A 3 x 3 grid of two-triangle squares, the x = 0 column pinned.
+    g = np.linspace(0.0, 0.25, 4)
+    nodes = np.array([[x, y] for y in g for x in g])
+    tris = np.array([t for j in range(3) for i in range(3)
+                     for t in ([4 * j + i, 4 * j + i + 1, 4 * j + i + 5],
+                               [4 * j + i, 4 * j + i + 5, 4 * j + i + 4])])
+    mask = nodes[:, 0] == 0.0
+
+    def world(pins):
+        model = piola.Model(2, integrator="explicit", cfl=0.5, duration=0.01, frame_rate=100)
+        model.add_deformable(nodes, tris, piola.StableNeoHookean(1e4, 0.3), 10, "grid", pins=pins)
+        w = model.build()
+        w.run()
+        return w
+
+    by_mask, by_index = world(mask), world(np.flatnonzero(mask))
+    assert by_mask.save_state() == by_index.save_state()
+    moved = by_mask.positions(0)
+    assert np.array_equal(moved[mask], nodes[mask])
+    assert np.all(moved[~mask, 1] < nodes[~mask, 1])
+    with pytest.raises(ValueError, match=r"pins: a boolean mask of shape \(3,\), expected \(16,\)"):
+        world(mask[:3])
+    with pytest.raises(ValueError, match="pins: node indices"):
+        world([0.0, 4.0])

@@ -96,7 +96,7 @@ def test_rigid_setters_take_one_vector_of_shape_d(name, body, position, orientat
     d = len(position)
     with pytest.raises(ValueError, match=rf"position: shape \[1, {d}\], expected \({d},\)"):
         world.set_rigid_pose(body, [position])
-    with pytest.raises(ValueError, match="velocity: value nan is not finite"):
+    with pytest.raises(ValueError, match="velocity: value NaN is not finite"):
         world.set_rigid_velocity(body, [float("nan")] * d)
     # A refused value leaves the body as it was.
     assert world.rigid_position(body).tolist() == position

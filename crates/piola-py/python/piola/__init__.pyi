@@ -1,6 +1,6 @@
 """Type stubs of the ``piola`` package."""
 
-from typing import Any, Iterable, Sequence
+from typing import Any, Sequence
 
 from ._piola import World as World, __version__ as __version__
 from .ensemble import OUTPUTS as OUTPUTS
@@ -64,7 +64,7 @@ class Model:
         density: float,
         name: str | None = None,
         *,
-        pins: Iterable[int] = (),
+        pins: Any = (),
         velocity: Sequence[float] | None = None,
         damping: dict[str, float] | None = None,
         plane_mode: str | None = None,

@@ -11,7 +11,7 @@ same scene read from a JSON file give bitwise-identical worlds.
 from __future__ import annotations
 
 import json
-from typing import Any, Iterable, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -36,6 +36,23 @@ def _points(value: Any, dimension: int, what: str) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise ValueError(f"{what}: every coordinate must be finite")
     return x
+
+
+def _pin_indices(pins: Any, n: int) -> list[int]:
+    """The node indices of ``pins``: indices, or a boolean mask of the n nodes."""
+    array = np.asarray(pins)
+    if array.dtype == np.bool_:
+        if array.shape != (n,):
+            raise ValueError(f"pins: a boolean mask of shape {array.shape}, expected ({n},)")
+        return np.flatnonzero(array).tolist()
+    if array.size == 0:
+        return []
+    if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
+        raise ValueError(
+            f"pins: node indices (integers, shape (k,)) or a boolean mask of shape ({n},), "
+            f"got dtype {array.dtype} and shape {array.shape}"
+        )
+    return array.tolist()
 
 
 def _indices(value: Any, width: int, count: int, what: str, of: str) -> np.ndarray:
@@ -127,7 +144,7 @@ class Model:
         density: float,
         name: str | None = None,
         *,
-        pins: Iterable[int] = (),
+        pins: Any = (),
         velocity: Sequence[float] | None = None,
         damping: dict[str, float] | None = None,
         plane_mode: str | None = None,
@@ -137,8 +154,9 @@ class Model:
         ``vertices``: (n, D) float64 rest positions (m). ``elements``: (m, D+1)
         integer node indices per triangle / tetrahedron, positively oriented.
         ``material``: a class of ``piola.materials`` or a dict;
-        ``density`` in kg/m³ (kg/m² in 2D). ``pins``: node indices held at
-        their rest positions. ``velocity``: initial velocity of every node.
+        ``density`` in kg/m³ (kg/m² in 2D). ``pins``: the nodes held at
+        their rest positions, as node indices or as a boolean mask of shape
+        (n,) (``vertices[:, 0] == 0``). ``velocity``: initial velocity of every node.
         ``damping``: the scene's damping object, e.g.
         ``{"stiffness_proportional": 0.01}``. ``plane_mode`` (2D):
         ``"plane_strain"`` (default) or ``"plane_stress"``.
@@ -155,8 +173,7 @@ class Model:
         if name is not None:
             body["name"] = str(name)
         constraints = []
-        for p in pins:
-            p = int(p)
+        for p in _pin_indices(pins, len(x)):
             if not 0 <= p < len(x):
                 raise ValueError(f"pins: node {p} is not in [0, {len(x)})")
             # A zero-size box selects exactly the nodes at that rest position.
