@@ -2,8 +2,12 @@
 //! exit code 2 and exactly one stderr line, `error: FILE: JSON-PATH: ...`
 //! with the line of the value, never a panic.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use common::{piola_ok, piola_refused};
 
 /// Every file of the corpus and the JSON path its error must name.
 const CASES: &[(&str, &str)] = &[
@@ -180,29 +184,17 @@ fn no_limits_runs_a_scene_whose_work_exceeds_them() {
     std::fs::write(&scene, text).unwrap();
     let (scene_arg, out) = (scene.to_string_lossy().into_owned(), dir.join("run"));
     let out_arg = out.to_string_lossy().into_owned();
-    let refused = Command::new(env!("CARGO_BIN_EXE_piola"))
-        .args(["run", &scene_arg, "--out", &out_arg, "--frames", "2"])
-        .output()
-        .unwrap();
-    assert_eq!(refused.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&refused.stderr).contains("more than the limit of 1e5"));
-    let output = Command::new(env!("CARGO_BIN_EXE_piola"))
-        .args([
-            "run",
-            &scene_arg,
-            "--out",
-            &out_arg,
-            "--no-limits",
-            "--frames",
-            "2",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let refused = piola_refused(&["run", &scene_arg, "--out", &out_arg, "--frames", "2"]);
+    assert!(refused.contains("more than the limit of 1e5"), "{refused}");
+    piola_ok(&[
+        "run",
+        &scene_arg,
+        "--out",
+        &out_arg,
+        "--no-limits",
+        "--frames",
+        "2",
+    ]);
     let rows = std::fs::read_to_string(out.join("stats.csv"))
         .unwrap()
         .lines()
