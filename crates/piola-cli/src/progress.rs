@@ -50,7 +50,7 @@ impl Progress {
         let eta = elapsed / done.max(1.0) * (self.total - frame) as f64;
         let message = format!(
             "t = {} s, {rate:.0} steps/s, ETA {}",
-            crate::run::time_text(time, self.frame_period),
+            piola::io::time_text(time, self.frame_period),
             clock(eta)
         );
         match &self.bar {

@@ -213,7 +213,7 @@ where
         "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, energy.svg, {}",
         sim.frame,
         sim.steps - first_steps,
-        time_text(sim.state.time, 1.0 / frame_rate),
+        piola::io::time_text(sim.state.time, 1.0 / frame_rate),
         start.elapsed().as_secs_f64(),
         out.display(),
         recorder.frame_count(),
@@ -240,27 +240,6 @@ where
 
 /// The command that continues this run where it stopped: the same scene,
 /// duration, frame limit and checkpoint period.
-/// `t` rounded to one more decimal than `resolution` (the frame period)
-/// needs, trailing zeros dropped: the sum of a run's steps (3.9999999999996954)
-/// reads as the frame time it stands for (4).
-pub fn time_text(t: f64, resolution: f64) -> String {
-    let decimals = if resolution > 0.0 && resolution.is_finite() {
-        (1.0 - resolution.log10().floor()).clamp(0.0, 15.0) as usize
-    } else {
-        15
-    };
-    let text = format!("{t:.decimals$}");
-    let text = if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        &text
-    };
-    match text {
-        "-0" => "0".to_string(),
-        text => text.to_string(),
-    }
-}
-
 fn resume_command(args: &RunArgs, scene: &Path, out: &Path) -> String {
     let mut command = format!("piola run {} --resume {}", scene.display(), out.display());
     if let Some(t) = args.duration {
@@ -312,19 +291,4 @@ pub fn manifest_scene(dir: &Path) -> Result<PathBuf, String> {
         .as_str()
         .map(PathBuf::from)
         .ok_or_else(|| format!("{}: no scene path", path.display()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::time_text;
-
-    #[test]
-    fn times_read_at_the_frame_precision() {
-        assert_eq!(time_text(3.9999999999996954, 0.05), "4");
-        assert_eq!(time_text(1.0333333333333, 1.0 / 30.0), "1.033");
-        assert_eq!(time_text(2.5000000000001, 0.05), "2.5");
-        assert_eq!(time_text(0.012345678, 1e-3), "0.0123");
-        assert_eq!(time_text(-1e-17, 0.05), "0");
-        assert_eq!(time_text(120.0, 1.0), "120");
-    }
 }

@@ -90,7 +90,7 @@ where
     Ok(format!(
         "pictures: {} (t = {} s), {} ({} frames, von Mises {:.3e} to {:.3e} Pa)",
         png.display(),
-        last.time,
+        crate::io::time_text(last.time, 1.0 / frame_rate),
         gif_path.display(),
         sample.len(),
         stress_range.min,
