@@ -586,3 +586,38 @@ fn a_run_rebuilt_from_its_state_takes_the_same_steps() {
         "the cube reached the ground"
     );
 }
+
+#[test]
+fn twenty_soft_balls_poured_into_the_bowl_rest_inside_it_and_never_intersect() {
+    // `scenes/soft-pile.json`: twenty Neo-Hookean balls (960 tets each)
+    // dropped into the static bowl mesh, implicit with barrier contact at
+    // dt = 1/60 s, for the scene's 3 s.
+    let mut pile = run("soft-pile.json");
+    let dt = pile.max_step();
+    let steps = (pile.schedule.duration / dt).round() as usize;
+    assert_eq!(steps, 180);
+    for _ in 0..steps {
+        pile.step(dt).unwrap();
+        assert_eq!(intersections(&pile), 0, "t = {}", pile.state.time);
+    }
+    // At rest: a mean speed below 1 mm/s, KE < m (1e-3 m/s)^2 / 2.
+    let mass: f64 = pile
+        .model
+        .deformables
+        .iter()
+        .map(|b| b.mass.iter().sum::<f64>())
+        .sum();
+    let kinetic = pile.model.kinetic_energy(&pile.state);
+    assert!(kinetic < 0.5 * mass * 1e-6, "kinetic energy {kinetic} J");
+    // Inside the bowl (`meshes/bowl.obj` at the origin: rim radius
+    // 0.606 m, rim height 0.35 m): every ball's centroid below the rim.
+    for (body, state) in pile.model.deformables.iter().zip(&pile.state.deformables) {
+        let n = state.positions.len() as f64;
+        let c = state.positions.iter().sum::<Vector<3>>() / n;
+        assert!(
+            c.y > 0.0 && c.y < 0.35 && c.x.hypot(c.z) < 0.606,
+            "'{}' ends at {c:?}",
+            body.name
+        );
+    }
+}
