@@ -107,6 +107,13 @@ where
             ),
             DEFAULT_CFL,
         ),
+        IntegratorChoice::Static { dt, ramp, newton } => (
+            format!(
+                "static (loads ramped over {ramp} s in increments of at most {dt} s, Newton tolerance {}, at most {} iterations)",
+                newton.tolerance, newton.max_iterations
+            ),
+            DEFAULT_CFL,
+        ),
     };
     lines.push(format!("integrator: {integrator}"));
     lines.push(format!(

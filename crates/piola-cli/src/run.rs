@@ -147,7 +147,7 @@ where
         let mut recorder = Recorder::create(out, &sim.model, args.overwrite)?;
         write_manifest(out, &file.path, D)?;
         recorder
-            .record(&sim.model, &sim.state, sim.steps, sim.max_penetration)
+            .record(&sim.model, &sim.state, &sim.measures())
             .map_err(|e| format!("{}: {e}", file.path.display()))?;
         recorder
     };
@@ -185,7 +185,7 @@ where
             ));
             break;
         }
-        if let Err(e) = recorder.record(&sim.model, &sim.state, sim.steps, sim.max_penetration) {
+        if let Err(e) = recorder.record(&sim.model, &sim.state, &sim.measures()) {
             failure = Some(format!("{}: {e}", file.path.display()));
             break;
         }
@@ -210,7 +210,7 @@ where
         ));
     }
     let mut text = format!(
-        "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, energy.svg, {}",
+        "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, reactions.csv, energy.svg, {}",
         sim.frame,
         sim.steps - first_steps,
         piola::io::time_text(sim.state.time, 1.0 / frame_rate),

@@ -133,6 +133,20 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
             assert!((norm - 1.0).abs() < 1e-12, "{name}: {row}");
         }
+        // Reactions: from frame 1 on, one row per scene constraint of each
+        // body, for the integrators that compute them.
+        let reactions = std::fs::read_to_string(out.join("reactions.csv")).unwrap();
+        let constraints: usize = bodies(&json)
+            .iter()
+            .map(|b| b["constraints"].as_array().map_or(0, |c| c.len()))
+            .sum();
+        let computed = json["settings"]["integrator"].get("explicit").is_none();
+        let expected = if computed { FRAMES * constraints } else { 0 };
+        assert_eq!(
+            reactions.lines().count(),
+            1 + expected,
+            "{name}: {reactions}"
+        );
         // Every frame numbers its cells by body (rigid surfaces included).
         let first = std::fs::read_to_string(out.join("frames/00000.vtu")).unwrap();
         assert!(first.contains(r#"Name="body""#), "{name}");

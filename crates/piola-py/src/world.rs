@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use piola::contact::ContactBody;
+use piola::io::series::FrameMeasures;
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{write_pictures, Recorder};
 use piola::scene::{equal_steps, FrameSchedule, Limits, SceneFile};
@@ -128,7 +129,7 @@ fn run_recorded(
                 e.run.work.check_disk(out, frames as f64).map_err(value_error)?;
             }
             let mut recorder = Recorder::create(out, &e.run.model, overwrite).map_err(value_error)?;
-            recorder.record(&e.run.model, &e.run.state, 0, 0.0).map_err(value_error)?;
+            recorder.record(&e.run.model, &e.run.state, &e.run.measures()).map_err(value_error)?;
             recorder
         })
     };
@@ -159,8 +160,12 @@ fn run_recorded(
                 }
             }
             let w = slf.borrow();
-            dispatch!(&w.engine, e => recorder.record(&e.run.model, &e.run.state, steps, deepest))
-                .map_err(value_error)?;
+            dispatch!(&w.engine, e => recorder.record(&e.run.model, &e.run.state, &FrameMeasures {
+                steps,
+                max_penetration: deepest,
+                reactions: e.run.world().reactions(),
+            }))
+            .map_err(value_error)?;
         }
         Ok(())
     };
@@ -742,6 +747,33 @@ impl World {
                 d.set_item("impulse", PyArray1::from_slice(py, c.impulse.as_slice()))?;
                 Ok(d)
             }).collect()
+        })
+    }
+
+    /// The reaction of each constraint of each deformable body at the end
+    /// of the last step, one dict each: `body` (name), `constraint` (its
+    /// index in the scene's `constraints`), `force` (D,) that the constraint
+    /// exerts on the body, `moment` about the origin ((1,) in 2D, (3,) in
+    /// 3D). Empty before the first step and for explicit integration.
+    fn reactions<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let dimension = self.dimension();
+        dispatch!(&self.engine, e => {
+            let Some(reactions) = e.run.world().reactions() else {
+                return Ok(Vec::new());
+            };
+            let mut out = Vec::new();
+            for (body, sets) in e.run.model.deformables.iter().zip(reactions) {
+                for (k, r) in sets.iter().enumerate() {
+                    let d = PyDict::new(py);
+                    d.set_item("body", &body.name)?;
+                    d.set_item("constraint", k)?;
+                    d.set_item("force", PyArray1::from_slice(py, &r.force[..dimension]))?;
+                    let moment = if dimension == 2 { &r.moment[2..] } else { &r.moment[..] };
+                    d.set_item("moment", PyArray1::from_slice(py, moment))?;
+                    out.push(d);
+                }
+            }
+            Ok(out)
         })
     }
 

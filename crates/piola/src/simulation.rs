@@ -31,9 +31,12 @@
 
 use crate::attachment::{AttachmentCoupling, ForceForm};
 use crate::contact::{ContactCarry, ContactPoint, ContactSolver};
+use crate::deformable::Reaction;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
-use crate::integrator::{ExplicitIntegrator, ImplicitIntegrator, NewtonReport, NewtonSettings};
+use crate::integrator::{
+    ExplicitIntegrator, ImplicitIntegrator, NewtonReport, NewtonSettings, StaticIntegrator,
+};
 use crate::rigid::{correct_drift, solve_velocities, ForceAccumulator, RigidBodyModel, RigidSpace};
 use crate::world::{Model, State};
 
@@ -44,6 +47,8 @@ where
 {
     Explicit(ExplicitIntegrator<D>),
     Implicit(ImplicitIntegrator<D>),
+    /// Each step one load increment of a static solve (no rigid bodies).
+    Static(StaticIntegrator<D>),
 }
 
 /// The mutable companion of a [`Model`] during a run: integrator scratch,
@@ -94,10 +99,22 @@ where
         ))
     }
 
+    /// Deformables solved for static equilibrium, each step a load
+    /// increment, the loads ramping to their full value over `ramp` seconds
+    /// ([`StaticIntegrator`]).
+    pub fn statics(model: &Model<D>, settings: NewtonSettings, ramp: f64) -> Result<Self> {
+        Ok(Self::with(
+            model,
+            DeformableIntegrator::Static(StaticIntegrator::new(model, settings, ramp)?),
+        ))
+    }
+
     fn with(model: &Model<D>, integrator: DeformableIntegrator<D>) -> Self {
         let form = match integrator {
             DeformableIntegrator::Explicit(_) => ForceForm::Current,
-            DeformableIntegrator::Implicit(_) => ForceForm::FrozenViscous,
+            DeformableIntegrator::Implicit(_) | DeformableIntegrator::Static(_) => {
+                ForceForm::FrozenViscous
+            }
         };
         let mut contact = ContactSolver::new(model);
         let mut in_solve = vec![false; model.rigid_bodies.len()];
@@ -197,6 +214,18 @@ where
         &self.newton_reports
     }
 
+    /// The reaction of each constraint of each deformable body at the end
+    /// of the last step (model order): the implicit and static integrators'
+    /// momentum balance at the constrained axes. `None` before the first
+    /// step and for explicit integration.
+    pub fn reactions(&self) -> Option<Vec<&[Reaction]>> {
+        match &self.integrator {
+            DeformableIntegrator::Explicit(_) => None,
+            DeformableIntegrator::Implicit(integrator) => integrator.reactions(),
+            DeformableIntegrator::Static(integrator) => integrator.reactions(),
+        }
+    }
+
     pub fn max_penetration(&self) -> f64 {
         self.contact.max_penetration()
     }
@@ -284,6 +313,9 @@ where
                     let planes = self.contact.node_planes(dt);
                     self.newton_reports =
                         integrator.step_in_contact(model, state, dt, planes, &self.node_loads)?;
+                }
+                DeformableIntegrator::Static(integrator) => {
+                    self.newton_reports = integrator.step(model, state, dt, &self.node_loads)?;
                 }
             }
         }

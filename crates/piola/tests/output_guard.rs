@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use piola::io::series::FrameMeasures;
 use piola::recorder::{self, Recorder};
 use piola::scene::{Run, SceneFile};
 
@@ -114,7 +115,16 @@ fn a_frame_whose_energy_overflows_is_not_written_and_the_earlier_frames_stay_com
     let mut run = run();
     let dir = fresh_dir("overflow");
     let mut recorder = Recorder::create(&dir, &run.model, false).unwrap();
-    recorder.record(&run.model, &run.state, 0, 0.0).unwrap();
+    recorder
+        .record(
+            &run.model,
+            &run.state,
+            &FrameMeasures {
+                steps: 0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
     let record_len = std::fs::metadata(dir.join(recorder::FRAME_RECORD))
         .unwrap()
         .len();
@@ -127,7 +137,16 @@ fn a_frame_whose_energy_overflows_is_not_written_and_the_earlier_frames_stay_com
     for v in &mut run.state.deformables[0].velocities {
         v[0] = 1e160;
     }
-    let message = recorder.record(&run.model, &run.state, 1, 0.0).unwrap_err();
+    let message = recorder
+        .record(
+            &run.model,
+            &run.state,
+            &FrameMeasures {
+                steps: 1,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
     assert_eq!(
         message,
         "frame 1 not written: non-finite kinetic energy of the whole scene (time 0.01)"
@@ -147,7 +166,16 @@ fn a_frame_whose_energy_overflows_is_not_written_and_the_earlier_frames_stay_com
     // The next good frame continues the series as frame 1.
     let mut next = good;
     next.time = 0.01;
-    recorder.record(&run.model, &next, 1, 0.0).unwrap();
+    recorder
+        .record(
+            &run.model,
+            &next,
+            &FrameMeasures {
+                steps: 1,
+                ..Default::default()
+            },
+        )
+        .unwrap();
     assert_eq!(recorder.frame_count(), 2);
     assert_eq!(lines(&dir.join("stats.csv")), 3);
     assert_eq!(
@@ -174,7 +202,16 @@ fn a_frame_record_with_padding_or_a_nan_time_is_refused_naming_the_frame() {
     let mut state = run.state.clone();
     for k in 0..3 {
         state.time = 0.1 * k as f64;
-        recorder.record(&run.model, &state, k, 0.0).unwrap();
+        recorder
+            .record(
+                &run.model,
+                &state,
+                &FrameMeasures {
+                    steps: k,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
     }
     let path = dir.join(recorder::FRAME_RECORD);
     let clean = std::fs::read(&path).unwrap();
@@ -236,12 +273,26 @@ where
     let mut recorder = Recorder::create(dir, &run.model, false).unwrap();
     run.advance_frame().unwrap();
     recorder
-        .record(&run.model, &run.state, run.steps, 0.0)
+        .record(
+            &run.model,
+            &run.state,
+            &FrameMeasures {
+                steps: run.steps,
+                ..Default::default()
+            },
+        )
         .unwrap();
     let before = written();
     run.advance_frame().unwrap();
     recorder
-        .record(&run.model, &run.state, run.steps, 0.0)
+        .record(
+            &run.model,
+            &run.state,
+            &FrameMeasures {
+                steps: run.steps,
+                ..Default::default()
+            },
+        )
         .unwrap();
     (run.work.frame_bytes, (written() - before) as f64)
 }

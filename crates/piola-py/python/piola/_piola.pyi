@@ -139,6 +139,8 @@ class World:
         """Total angular momentum about the origin: (1,) in 2D, (3,) in 3D."""
     def contacts(self) -> list[dict[str, Any]]:
         """Contacts of the last step: kind, a, node (node contacts), b, point, normal, gap, impulse."""
+    def reactions(self) -> list[dict[str, Any]]:
+        """Reactions of the constraints at the end of the last step: body, constraint, force (D,), moment ((1,) or (3,)); empty for explicit runs."""
     def max_penetration(self) -> float:
         """Deepest penetration at the start of the last step (m)."""
     def save_state(self) -> bytes:

@@ -84,9 +84,12 @@ class Model:
     """A world under construction.
 
     ``dimension`` is 2 (triangles) or 3 (tetrahedra). ``integrator`` is
-    ``"implicit"`` (backward Euler, needs ``dt``) or ``"explicit"``
+    ``"implicit"`` (backward Euler, needs ``dt``), ``"explicit"``
     (symplectic Euler with CFL sub-steps; ``dt`` an optional upper bound,
-    needed by rigid bodies alone). ``duration`` and ``frame_rate`` are the
+    needed by rigid bodies alone) or ``"static"`` (equilibrium of the
+    deformable bodies, the loads ramped to their full value over
+    ``duration``, each step a load increment of ``dt``, by default one per
+    frame; no rigid bodies). ``duration`` and ``frame_rate`` are the
     scene settings (``World.run`` defaults to ``duration``; ``frame_rate``
     spaces the frames of ``run(out=...)``). ``gravity`` defaults to
     9.81 m/s² down y.
@@ -107,7 +110,7 @@ class Model:
     ) -> None:
         if dimension not in (2, 3):
             raise ValueError(f"dimension {dimension} must be 2 or 3")
-        if integrator == "implicit":
+        if integrator in ("implicit", "static"):
             spec: dict[str, Any] = {}
             if tolerance is not None:
                 spec["tolerance"] = float(tolerance)
@@ -118,9 +121,13 @@ class Model:
         elif integrator == "explicit":
             spec = {} if cfl is None else {"cfl": float(cfl)}
             if tolerance is not None or max_iterations is not None:
-                raise ValueError("tolerance and max_iterations belong to the implicit integrator")
+                raise ValueError(
+                    "tolerance and max_iterations belong to the implicit and static integrators"
+                )
         else:
-            raise ValueError(f"integrator '{integrator}' must be 'implicit' or 'explicit'")
+            raise ValueError(
+                f"integrator '{integrator}' must be 'implicit', 'explicit' or 'static'"
+            )
         self.dimension = dimension
         self.settings: dict[str, Any] = {
             "dimension": dimension,
@@ -172,15 +179,13 @@ class Model:
             body["material"]["plane_mode"] = plane_mode
         if name is not None:
             body["name"] = str(name)
-        constraints = []
-        for p in _pin_indices(pins, len(x)):
+        pinned = _pin_indices(pins, len(x))
+        for p in pinned:
             if not 0 <= p < len(x):
                 raise ValueError(f"pins: node {p} is not in [0, {len(x)})")
-            # A zero-size box selects exactly the nodes at that rest position.
-            point = x[p].tolist()
-            constraints.append({"region": {"box": {"min": point, "max": point}}})
-        if constraints:
-            body["constraints"] = constraints
+        if pinned:
+            # One constraint: its reaction is that of every pin together.
+            body["constraints"] = [{"region": {"nodes": sorted({int(p) for p in pinned})}}]
         if velocity is not None:
             body["velocity"] = _vector(velocity, d, "velocity")
         if damping is not None:

@@ -64,6 +64,11 @@ pub struct DeformableDesc<const D: usize> {
     /// Fiber direction per element (rest coordinates); `None` = x axis.
     pub fibers: Option<Vec<Vector<D>>>,
     pub constraints: Vec<Constraint<D>>,
+    /// The reaction set of each constraint, numbered from 0 in order of
+    /// first use (the constraints of one set report one summed reaction,
+    /// e.g. the per-node constraints of a scene's rotation); empty: each
+    /// constraint its own set.
+    pub constraint_sets: Vec<u32>,
     pub loads: Vec<Load<D>>,
     /// Muscle activation over time as piecewise-linear `(time, level)` keys.
     pub activation: Vec<(f64, f64)>,
@@ -84,6 +89,7 @@ impl<const D: usize> DeformableDesc<D> {
             damping: Damping::default(),
             fibers: None,
             constraints: Vec::new(),
+            constraint_sets: Vec::new(),
             loads: Vec::new(),
             activation: Vec::new(),
         }
@@ -115,6 +121,8 @@ pub struct DeformableModel<const D: usize> {
     pub blocks: Vec<ElementBlock>,
     pub fibers: Vec<Vector<D>>,
     pub constraints: Vec<Constraint<D>>,
+    /// The reaction set of each constraint (see [`DeformableDesc::constraint_sets`]).
+    pub constraint_sets: Vec<u32>,
     /// Bit k set: axis k of the node is prescribed by a constraint, or the
     /// node is held by an attachment to a rigid body (then also the bit
     /// [`crate::attachment::HELD`]).
@@ -140,9 +148,31 @@ where
             damping,
             fibers,
             constraints,
+            constraint_sets,
             loads,
             activation,
         } = desc;
+        let constraint_sets = if constraint_sets.is_empty() {
+            (0..constraints.len() as u32).collect()
+        } else {
+            let numbered = constraint_sets.len() == constraints.len()
+                && constraint_sets
+                    .iter()
+                    .scan(0u32, |next, &s| {
+                        let ok = s <= *next;
+                        *next = (*next).max(s + 1);
+                        Some(ok)
+                    })
+                    .all(|ok| ok);
+            if !numbered {
+                return Err(PiolaError::InvalidInput(format!(
+                    "body '{name}': {} constraint sets for {} constraints, or not numbered from 0 in order of first use",
+                    constraint_sets.len(),
+                    constraints.len()
+                )));
+            }
+            constraint_sets
+        };
         if !(density.is_finite() && density > 0.0) {
             return Err(PiolaError::InvalidInput(format!(
                 "body '{name}': density {density} must be positive"
@@ -276,6 +306,7 @@ where
             blocks,
             fibers,
             constraints,
+            constraint_sets,
             constrained_axes,
             loads,
             activation,

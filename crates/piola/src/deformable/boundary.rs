@@ -15,10 +15,13 @@ pub enum Region<const D: usize> {
     HalfSpace { point: Vector<D>, normal: Vector<D> },
     /// Every node.
     All,
+    /// The nodes with these indices (ascending, no repeats).
+    Nodes(Vec<u32>),
 }
 
 impl<const D: usize> Region<D> {
-    pub fn contains(&self, x: &Vector<D>) -> bool {
+    /// Whether node `n`, at rest position `x`, is in the region.
+    pub fn contains(&self, n: u32, x: &Vector<D>) -> bool {
         match self {
             Region::Box { min, max } => {
                 let tol = 1e-9 * (max - min).norm().max(1e-300);
@@ -29,6 +32,7 @@ impl<const D: usize> Region<D> {
                 (x - point).dot(normal) >= -tol
             }
             Region::All => true,
+            Region::Nodes(nodes) => nodes.binary_search(&n).is_ok(),
         }
     }
 
@@ -38,7 +42,7 @@ impl<const D: usize> Region<D> {
         Dim<D>: Spatial<D>,
     {
         (0..mesh.node_count() as u32)
-            .filter(|&n| self.contains(&mesh.positions[n as usize]))
+            .filter(|&n| self.contains(n, &mesh.positions[n as usize]))
             .collect()
     }
 
@@ -52,7 +56,7 @@ impl<const D: usize> Region<D> {
             .filter(|f| {
                 f.nodes
                     .iter()
-                    .all(|&n| self.contains(&mesh.positions[n as usize]))
+                    .all(|&n| self.contains(n, &mesh.positions[n as usize]))
             })
             .collect()
     }

@@ -6,7 +6,9 @@ pub mod forces;
 mod loads;
 mod mesh;
 mod outputs;
+mod reaction;
 mod rest_lanes;
+mod rigid_modes;
 
 pub use body::{
     edge_matrix, Damping, DeformableDesc, DeformableModel, DeformableState, ElementBlock,
@@ -16,4 +18,6 @@ pub use boundary::{Constraint, Motion, Region};
 pub use loads::Load;
 pub use mesh::{facet_area_normal_at, BoundaryFacet, SimplexMesh};
 pub use outputs::{element_outputs, von_mises, ElementOutput};
+pub use reaction::{reactions, Reaction};
 pub use rest_lanes::{group_rest_lanes, MetricLanes, RestGroup, RestLanes};
+pub use rigid_modes::free_rigid_modes;

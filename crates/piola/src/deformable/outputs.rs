@@ -10,7 +10,8 @@ pub struct ElementOutput<const D: usize> {
     pub deformation_gradient: Matrix<D>,
     /// `J = det F` (volume ratio; negative for an inverted element).
     pub volume_ratio: f64,
-    /// Cauchy stress `sigma = P F^T / J` (elastic part).
+    /// Cauchy stress (elastic part): `P F^T / J`, or the small-strain
+    /// stress of the linear models ([`Material::cauchy_stress`]).
     pub cauchy_stress: Matrix<D>,
     pub von_mises: f64,
 }
@@ -45,13 +46,8 @@ where
                 fiber: model.fibers[e],
                 activation: activations[e],
             };
-            let p = model.material.first_piola(&f, &point);
+            let cauchy = model.material.cauchy_stress(&f, &point);
             let j = Dim::<D>::determinant(&f);
-            let cauchy = if j.abs() > f64::MIN_POSITIVE {
-                p * f.transpose() / j
-            } else {
-                Matrix::<D>::zeros()
-            };
             ElementOutput {
                 deformation_gradient: f,
                 volume_ratio: j,

@@ -17,7 +17,7 @@ use super::contact_term::ContactTerm;
 use super::explicit::apply_constraints;
 use super::newton::{ContactPlane, NewtonReport, NewtonSettings, NewtonSolver, Potential};
 use crate::contact::ColliderGeometry;
-use crate::deformable::DeformableModel;
+use crate::deformable::{reactions, DeformableModel, Reaction};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::geometry::Shape;
@@ -36,6 +36,9 @@ where
     scratch: Vec<StepScratch<D>>,
     /// The state at the start of the current step, restored if it fails.
     backup: State<D>,
+    /// Per body, the reaction of each constraint at the end of the last
+    /// step (empty before the first).
+    reactions: Vec<Vec<Reaction>>,
 }
 
 /// Bodies minimised together: one body, or the bodies in barrier contact.
@@ -155,6 +158,7 @@ where
         }
         Ok(Self {
             backup: model.initial_state(),
+            reactions: Vec::new(),
             settings,
             groups,
             scratch: model
@@ -187,6 +191,13 @@ where
         dt: f64,
     ) -> Result<Vec<NewtonReport>> {
         self.step_in_contact(model, state, dt, &[], &[])
+    }
+
+    /// The reaction of each constraint of each body at the end of the last
+    /// step: the momentum balance `m a - f_int - f_ext` of the prescribed
+    /// axes (contact forces on them included). `None` before the first step.
+    pub fn reactions(&self) -> Option<Vec<&[Reaction]>> {
+        (!self.reactions.is_empty()).then(|| self.reactions.iter().map(Vec::as_slice).collect())
     }
 
     /// [`Self::step`] with contact penalties: `planes[i]` on the nodes of
@@ -230,6 +241,16 @@ where
                 &self.settings,
                 (planes, applied),
             )?;
+            self.reactions
+                .resize_with(model.deformables.len(), Vec::new);
+            for (b, &i) in group.bodies.iter().enumerate() {
+                let nodes = group.solver.nodes_of(b);
+                self.reactions[i] = reactions(
+                    &model.deformables[i],
+                    &group.x[nodes.clone()],
+                    &group.solver.gradient()[nodes],
+                );
+            }
             if !report.converged {
                 let names: Vec<&str> = group
                     .bodies

@@ -12,7 +12,7 @@ mod sparse;
 pub use explicit::{stable_time_step, ExplicitIntegrator};
 pub use implicit::ImplicitIntegrator;
 pub use newton::{NewtonReport, NewtonSettings, NewtonTimes};
-pub use quasistatic::solve_static;
+pub use quasistatic::{solve_static, StaticIntegrator};
 
 /// A time step must be a positive finite number of seconds.
 fn check_time_step(dt: f64) -> crate::Result<()> {

@@ -52,6 +52,11 @@ pub struct NewtonReport {
     /// `|grad E(x_final)|` over the reference force (see [`NewtonSettings::tolerance`]).
     pub relative_residual: f64,
     pub converged: bool,
+    /// Converged to round-off rather than to the tolerance: the residual
+    /// fell below the force floor (the rounding of the positions times the
+    /// stiffness), or no step could lower it while the energy could no
+    /// longer tell points apart.
+    pub round_off: bool,
     /// Numeric Cholesky factorisations computed (the reference factor's
     /// included); the other linear solves were conjugate gradients
     /// preconditioned by a factor already held.
@@ -594,6 +599,13 @@ where
         alpha
     }
 
+    /// The gradient of the last minimisation's potential at its final point,
+    /// every DOF included: on a prescribed axis, the force the constraint
+    /// exerts on the body (its momentum balance, `R = m a - f_int - f_ext`).
+    pub fn gradient(&self) -> &[Vector<D>] {
+        &self.buffers.grad
+    }
+
     /// Minimises the potentials (one per body, in the solver's body order)
     /// and the affine bodies' plus the barrier over the free DOFs, starting
     /// from `x` (the bodies' positions concatenated, then the affine
@@ -1109,11 +1121,13 @@ impl LinearSystem {
         // stiffness: no Newton step can reduce them further.
         let floor = self.force_floor;
         let converged = |g: f64| g <= settings.tolerance * g0 || g <= floor;
+        let round_off = |g: f64| g > settings.tolerance * g0 && g <= floor;
         let g_start = self.free_norm(grad);
         let mut report = NewtonReport {
             iterations: 0,
             relative_residual: if g0 > 0.0 { g_start / g0 } else { 0.0 },
             converged: converged(g_start),
+            round_off: round_off(g_start),
             factorisations: 0,
             contact_pairs: active,
             barrier_stiffness: contact.as_ref().map_or(0.0, |c| c.barrier.stiffness),
@@ -1208,6 +1222,7 @@ impl LinearSystem {
             // cancellation), the energy cannot rank the points: then the full
             // step is judged by the gradient norm instead.
             let gradient_norm = self.free_norm(grad);
+            let unresolved = -slope <= ENERGY_RESOLUTION * energy.abs() + self.energy_floor;
             let mut accepted = false;
             let mut gradient_updated = false;
             filter = EigenFilter::Clamp;
@@ -1220,10 +1235,7 @@ impl LinearSystem {
                     accepted = true;
                     break;
                 }
-                if attempt == 0
-                    && e.is_finite()
-                    && -slope <= ENERGY_RESOLUTION * energy.abs() + self.energy_floor
-                {
+                if attempt == 0 && e.is_finite() && unresolved {
                     report.contact_pairs =
                         Self::gradient(terms, &mut contact, trial, scratch, forces, trial_grad);
                     if self.free_norm(trial_grad) < gradient_norm {
@@ -1238,7 +1250,11 @@ impl LinearSystem {
                 filter = EigenFilter::Abs;
             }
             if !accepted {
+                // Stagnation at round-off: the energy cannot rank the
+                // points and the full step did not lower the gradient.
                 report.relative_residual = gradient_norm / g0;
+                report.round_off = unresolved;
+                report.converged = unresolved;
                 break;
             }
             full_step = alpha == 1.0;
@@ -1262,6 +1278,7 @@ impl LinearSystem {
             report.relative_residual = g / g0;
             if converged(g) {
                 report.converged = true;
+                report.round_off = round_off(g);
                 break;
             }
         }

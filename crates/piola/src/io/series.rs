@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use super::output_file::{write_atomically, AppendFile};
 
 use super::vtk::{pad3, write_cells, write_pvd, Field, TETRAHEDRON, TRIANGLE};
-use crate::deformable::element_outputs;
+use crate::deformable::{element_outputs, Reaction};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::rigid::{tessellate, RigidSpace};
@@ -30,6 +30,25 @@ pub const STATS_HEADER: &str = "time,kinetic_energy,elastic_energy,gravitational
 /// the angular velocity, which is about z).
 pub const RIGID_HEADER: &str = "time,id,name,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz";
 
+/// Columns of `reactions.csv`, one row per frame (from frame 1 on) and
+/// constraint of a deformable body: the force the constraint exerts on the
+/// body and its moment about the origin (N and N m; per unit thickness in
+/// 2D, where z of the force and x, y of the moment are 0). Written by the
+/// implicit and static integrators (header only for explicit runs).
+pub const REACTIONS_HEADER: &str = "time,body,constraint,fx,fy,fz,mx,my,mz";
+
+/// What the stepping measured for a frame, besides the state.
+#[derive(Debug, Clone, Default)]
+pub struct FrameMeasures<'a> {
+    /// Time steps taken since the run began.
+    pub steps: usize,
+    /// The deepest contact penetration found during the frame's steps.
+    pub max_penetration: f64,
+    /// The reaction of each constraint of each deformable body at the end
+    /// of the frame's last step (see [`crate::Simulation::reactions`]).
+    pub reactions: Option<Vec<&'a [Reaction]>>,
+}
+
 /// Writes frames as a simulation runs. `scene.pvd` is rewritten after every
 /// frame, so the outputs on disk are complete whenever a run stops.
 pub struct FrameSeries {
@@ -37,6 +56,7 @@ pub struct FrameSeries {
     frames: Vec<(f64, String)>,
     stats: AppendFile,
     rigid: AppendFile,
+    reactions: AppendFile,
 }
 
 /// A CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
@@ -46,6 +66,30 @@ fn csv_field(text: &str) -> String {
     } else {
         text.to_string()
     }
+}
+
+/// Reopens the per-frame rows file `name` (rows starting with their
+/// frame's time) of a stopped run, keeping the rows up to time `last`
+/// (times increase and read back exactly).
+fn reopen_rows(dir: &Path, name: &str, header: &str, last: f64) -> io::Result<AppendFile> {
+    let path = dir.join(name);
+    let text = fs::read_to_string(&path).map_err(|e| about(&path, e))?;
+    let mut lines = text.split_inclusive('\n');
+    if lines.next().map(str::trim_end) != Some(header) {
+        return Err(invalid(&path, format!("not the {name} of a piola run")));
+    }
+    let kept: usize = lines
+        .take_while(|row| {
+            row.ends_with('\n')
+                && row
+                    .split(',')
+                    .next()
+                    .and_then(|t| t.parse::<f64>().ok())
+                    .is_some_and(|t| t <= last)
+        })
+        .map(str::len)
+        .sum();
+    AppendFile::reopen(&path, (header.len() + 1 + kept) as u64).map_err(|e| about(&path, e))
 }
 
 /// `error` with the file it is about.
@@ -72,6 +116,7 @@ impl FrameSeries {
             frames: Vec::new(),
             stats: open("stats.csv", STATS_HEADER)?,
             rigid: open("rigid.csv", RIGID_HEADER)?,
+            reactions: open("reactions.csv", REACTIONS_HEADER)?,
         })
     }
 
@@ -101,37 +146,13 @@ impl FrameSeries {
         if kept.len() < frames {
             return Err(invalid(&path, format!("fewer than {frames} frames")));
         }
-        // Rigid rows of the kept frames: those up to the last kept time
-        // (times increase and read back exactly).
         let last = kept.last().map_or(f64::NEG_INFINITY, |k| k.0);
-        let rigid_path = dir.join("rigid.csv");
-        let rigid_text = fs::read_to_string(&rigid_path).map_err(|e| about(&rigid_path, e))?;
-        let mut rigid_lines = rigid_text.split_inclusive('\n');
-        if rigid_lines.next().map(str::trim_end) != Some(RIGID_HEADER) {
-            return Err(invalid(
-                &rigid_path,
-                "not the rigid bodies of a piola run".into(),
-            ));
-        }
-        let kept_rigid: usize = rigid_lines
-            .take_while(|row| {
-                row.ends_with('\n')
-                    && row
-                        .split(',')
-                        .next()
-                        .and_then(|t| t.parse::<f64>().ok())
-                        .is_some_and(|t| t <= last)
-            })
-            .map(str::len)
-            .sum();
-        let reopen = |path: &Path, len: usize| {
-            AppendFile::reopen(path, len as u64).map_err(|e| about(path, e))
-        };
         let mut series = Self {
             dir: dir.to_path_buf(),
             frames: kept,
-            stats: reopen(&path, stats_len)?,
-            rigid: reopen(&rigid_path, RIGID_HEADER.len() + 1 + kept_rigid)?,
+            stats: AppendFile::reopen(&path, stats_len as u64).map_err(|e| about(&path, e))?,
+            rigid: reopen_rows(dir, "rigid.csv", RIGID_HEADER, last)?,
+            reactions: reopen_rows(dir, "reactions.csv", REACTIONS_HEADER, last)?,
         };
         series.write_collection()?;
         Ok(series)
@@ -159,11 +180,12 @@ impl FrameSeries {
         Dim<D>: Spatial<D>,
     {
         let name = format!("frames/{:05}.vtu", self.frames.len());
-        let marks = (self.stats.len(), self.rigid.len());
+        let marks = (self.stats.len(), self.rigid.len(), self.reactions.len());
         let written = self.append(frame, &name, time, steps);
         if written.is_err() {
             self.stats.cut(marks.0)?;
             self.rigid.cut(marks.1)?;
+            self.reactions.cut(marks.2)?;
             let _ = fs::remove_file(self.dir.join(&name));
         }
         written
@@ -197,6 +219,15 @@ impl FrameSeries {
             row.push('\n');
         }
         self.rigid.append(row.as_bytes())?;
+        row.clear();
+        for (body, k, r) in &frame.reactions {
+            let _ = write!(row, "{time},{},{k}", csv_field(body));
+            for value in r.force.iter().chain(&r.moment) {
+                let _ = write!(row, ",{value:e}");
+            }
+            row.push('\n');
+        }
+        self.reactions.append(row.as_bytes())?;
         self.frames.push((time, name.to_string()));
         if let Err(e) = self.write_collection() {
             self.frames.pop();
@@ -236,6 +267,9 @@ where
     /// Per rigid body its name and position (3), orientation (4),
     /// velocity (3), angular velocity (3).
     rigid: Vec<(&'a str, [f64; 13])>,
+    /// Per constraint of a deformable body: the body's name, the
+    /// constraint's index, its reaction.
+    reactions: Vec<(&'a str, usize, Reaction)>,
 }
 
 const TOTALS: [&str; 10] = [
@@ -289,10 +323,14 @@ impl<'a, const D: usize> Frame<'a, D>
 where
     Dim<D>: Spatial<D>,
 {
-    /// The outputs of `state`; `max_penetration` is the deepest contact
-    /// penetration the caller measured over the frame's steps. Fails,
+    /// The outputs of `state` with what the stepping measured. Fails,
     /// naming the body and the quantity, when any of them is not finite.
-    pub fn gather(model: &'a Model<D>, state: &State<D>, max_penetration: f64) -> Result<Self> {
+    pub fn gather(
+        model: &'a Model<D>,
+        state: &State<D>,
+        measures: &FrameMeasures<'_>,
+    ) -> Result<Self> {
+        let max_penetration = measures.max_penetration;
         let time = state.time;
         model.check_finite(state)?;
         let mut frame = Self {
@@ -309,6 +347,7 @@ where
             totals: [0.0; 10],
             intersections: 0,
             rigid: Vec::new(),
+            reactions: Vec::new(),
         };
         for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
             let offset = frame.positions.len() as u32;
@@ -424,6 +463,22 @@ where
                 location: "the whole scene".into(),
                 time,
             });
+        }
+        for (body, reactions) in model
+            .deformables
+            .iter()
+            .zip(measures.reactions.iter().flatten())
+        {
+            for (k, r) in reactions.iter().enumerate() {
+                if !r.force.iter().chain(&r.moment).all(|v| v.is_finite()) {
+                    return Err(PiolaError::NonFinite {
+                        quantity: "reaction",
+                        location: format!("body '{}' constraint {k}", body.name),
+                        time,
+                    });
+                }
+                frame.reactions.push((&body.name, k, *r));
+            }
         }
         frame.intersections = model.surface_intersections(state);
         Ok(frame)

@@ -202,6 +202,10 @@ where
         super::tangent_from_differential(self, f, point)
     }
 
+    fn cauchy_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        self.first_piola(f, point)
+    }
+
     fn wave_modulus(&self) -> f64 {
         if D == 3 {
             self.wave_modulus_3d

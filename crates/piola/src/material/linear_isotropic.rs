@@ -56,6 +56,10 @@ where
         super::tangent_from_differential(self, f, point)
     }
 
+    fn cauchy_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        self.first_piola(f, point)
+    }
+
     fn wave_modulus(&self) -> f64 {
         self.lame.p_wave_modulus()
     }

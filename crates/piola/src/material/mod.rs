@@ -116,6 +116,18 @@ where
         filter: EigenFilter,
     ) -> Tangent<D>;
 
+    /// Cauchy stress `sigma = P F^T / J` (zero for a collapsed element,
+    /// J = 0). The small-strain models override it with the stress they
+    /// define, `P` itself (Hooke's law exactly, not its push-forward).
+    fn cauchy_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        let j = Dim::<D>::determinant(f);
+        if j.abs() > f64::MIN_POSITIVE {
+            self.first_piola(f, point) * f.transpose() / j
+        } else {
+            Matrix::<D>::zeros()
+        }
+    }
+
     /// Whether the model reads `MaterialPoint` (fiber, activation). Hot loops
     /// skip loading the per-element point data for models that do not.
     fn uses_material_point(&self) -> bool {
@@ -268,6 +280,10 @@ where
     ) -> Tangent<D> {
         self.as_material::<D>()
             .stress_derivative_definite(f, point, filter)
+    }
+
+    fn cauchy_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        self.as_material::<D>().cauchy_stress(f, point)
     }
 
     fn wave_modulus(&self) -> f64 {

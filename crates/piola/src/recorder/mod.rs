@@ -16,7 +16,7 @@ mod preview;
 use std::path::Path;
 
 use crate::dim::{Dim, Spatial};
-use crate::io::series::{Frame, FrameSeries};
+use crate::io::series::{Frame, FrameMeasures, FrameSeries};
 use crate::world::{Model, State};
 use frame_record::FrameRecord;
 
@@ -108,9 +108,8 @@ impl Recorder {
         })
     }
 
-    /// Appends the frame of `state`: `steps` is the number of time steps
-    /// taken since the run began, `max_penetration` the deepest contact
-    /// penetration found during the frame's steps. Every output of the
+    /// Appends the frame of `state` with what the stepping measured
+    /// (`measures`: see [`crate::scene::Run::measures`]). Every output of the
     /// frame is checked finite first; a frame that fails (a non-finite
     /// output, a full disk) leaves the outputs as they were after the
     /// previous frame.
@@ -118,20 +117,19 @@ impl Recorder {
         &mut self,
         model: &Model<D>,
         state: &State<D>,
-        steps: usize,
-        max_penetration: f64,
+        measures: &FrameMeasures<'_>,
     ) -> Result<(), String>
     where
         Dim<D>: Spatial<D>,
     {
         let index = self.frame_count();
-        let frame = Frame::gather(model, state, max_penetration)
+        let frame = Frame::gather(model, state, measures)
             .map_err(|e| format!("frame {index} not written: {e}"))?;
         let mark = self.record.end();
         let written = self
             .record
             .append(state)
-            .and_then(|()| self.series.write_frame(&frame, state.time, steps));
+            .and_then(|()| self.series.write_frame(&frame, state.time, measures.steps));
         if let Err(e) = written {
             let cut = self.record.cut(mark);
             let dir = self.series.dir().display();

@@ -50,10 +50,11 @@ impl AttachmentSpec {
             )
         })?;
         let region_path = format!("{path}.region");
+        let mesh = &model.deformables[body].mesh;
         let nodes = self
             .region
-            .build::<D>(&region_path)?
-            .select_nodes(&model.deformables[body].mesh);
+            .build::<D>(mesh.node_count(), &region_path)?
+            .select_nodes(mesh);
         if nodes.is_empty() {
             return Err(at(
                 region_path,

@@ -131,6 +131,8 @@ impl BodySpec {
         }
         for (c, spec) in self.constraints.iter().enumerate() {
             let built = spec.build::<D>(&desc.mesh, &format!("{path}.constraints[{c}]"))?;
+            desc.constraint_sets
+                .extend(std::iter::repeat_n(c as u32, built.len()));
             desc.constraints.extend(built);
         }
         for (l, spec) in self.loads.iter().enumerate() {

@@ -23,6 +23,8 @@ pub enum RegionSpec {
         point: VectorSpec,
         normal: VectorSpec,
     },
+    /// The nodes with these indices (from 0, in the mesh's own order).
+    Nodes(Vec<u32>),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
@@ -100,9 +102,30 @@ const ROTATION_KEY_DEGREES: f64 = 2.0;
 const MAX_ROTATION_DEGREES: f64 = 36_000.0;
 
 impl RegionSpec {
-    pub(crate) fn build<const D: usize>(&self, path: &str) -> LocatedResult<Region<D>> {
+    /// The region on a mesh of `node_count` nodes.
+    pub(crate) fn build<const D: usize>(
+        &self,
+        node_count: usize,
+        path: &str,
+    ) -> LocatedResult<Region<D>> {
         Ok(match self {
             RegionSpec::All => Region::All,
+            RegionSpec::Nodes(list) => {
+                if let Some((i, n)) = list
+                    .iter()
+                    .enumerate()
+                    .find(|(_, &n)| n as usize >= node_count)
+                {
+                    return Err(at(
+                        format!("{path}.nodes[{i}]"),
+                        format!("node {n} does not exist: the mesh has {node_count} nodes"),
+                    ));
+                }
+                let mut nodes = list.clone();
+                nodes.sort_unstable();
+                nodes.dedup();
+                Region::Nodes(nodes)
+            }
             RegionSpec::Box { min, max } => {
                 let (lo, hi) = (
                     min.to::<D>(&format!("{path}.box.min"))?,
@@ -140,7 +163,9 @@ impl ConstraintSpec {
     where
         Dim<D>: Spatial<D>,
     {
-        let region = self.region.build::<D>(&format!("{path}.region"))?;
+        let region = self
+            .region
+            .build::<D>(mesh.node_count(), &format!("{path}.region"))?;
         let nodes = region.select_nodes(mesh);
         if nodes.is_empty() {
             return Err(at(format!("{path}.region"), "selects no nodes of the body"));
@@ -293,7 +318,9 @@ impl LoadSpec {
     {
         let facets_in = |region: &RegionSpec, sub: &str| -> LocatedResult<_> {
             let region_path = format!("{path}.{sub}.region");
-            let facets = region.build::<D>(&region_path)?.select_facets(mesh);
+            let facets = region
+                .build::<D>(mesh.node_count(), &region_path)?
+                .select_facets(mesh);
             if facets.is_empty() {
                 return Err(at(region_path, "selects no boundary facets of the body"));
             }

@@ -25,6 +25,13 @@ pub enum IntegratorChoice {
     Explicit { cfl: f64, max_dt: f64 },
     /// Backward Euler with step `dt`.
     Implicit { dt: f64, newton: NewtonSettings },
+    /// Static load increments of at most `dt`, the loads ramping to their
+    /// full value over `ramp` seconds.
+    Static {
+        dt: f64,
+        ramp: f64,
+        newton: NewtonSettings,
+    },
 }
 
 /// Everything a run needs, built from a scene file.
@@ -40,6 +47,30 @@ where
     pub render: RenderOptions,
     /// The estimated work of the run.
     pub work: Work,
+}
+
+/// Newton's settings of the `kind` integrator, checked.
+fn newton_settings(
+    kind: &str,
+    tolerance: f64,
+    max_iterations: usize,
+) -> LocatedResult<NewtonSettings> {
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(at(
+            format!("settings.integrator.{kind}.tolerance"),
+            format!("tolerance {tolerance} must be a positive number"),
+        ));
+    }
+    if !(1..=MAX_ITERATIONS).contains(&max_iterations) {
+        return Err(at(
+            format!("settings.integrator.{kind}.max_iterations"),
+            format!("max_iterations {max_iterations} must be from 1 to {MAX_ITERATIONS}"),
+        ));
+    }
+    Ok(NewtonSettings {
+        tolerance,
+        max_iterations,
+    })
 }
 
 impl SceneFile {
@@ -229,21 +260,7 @@ impl SceneFile {
                 }
             }
             IntegratorSpec::Implicit(i) => {
-                if !(i.tolerance.is_finite() && i.tolerance > 0.0) {
-                    return Err(at(
-                        "settings.integrator.implicit.tolerance",
-                        format!("tolerance {} must be a positive number", i.tolerance),
-                    ));
-                }
-                if !(1..=MAX_ITERATIONS).contains(&i.max_iterations) {
-                    return Err(at(
-                        "settings.integrator.implicit.max_iterations",
-                        format!(
-                            "max_iterations {} must be from 1 to {MAX_ITERATIONS}",
-                            i.max_iterations
-                        ),
-                    ));
-                }
+                let newton = newton_settings("implicit", i.tolerance, i.max_iterations)?;
                 let spec = match &i.soft_contact {
                     Some(spec) => Some(spec.clone()),
                     None => (contact_bodies.len() > 1).then(SoftContactSpec::default),
@@ -259,10 +276,33 @@ impl SceneFile {
                             "the implicit integrator needs a time step dt",
                         )
                     })?,
-                    newton: NewtonSettings {
-                        tolerance: i.tolerance,
-                        max_iterations: i.max_iterations,
-                    },
+                    newton,
+                }
+            }
+            IntegratorSpec::Static(st) => {
+                let newton = newton_settings("static", st.tolerance, st.max_iterations)?;
+                if !scene.rigid_bodies.is_empty() {
+                    return Err(at(
+                        "rigid_bodies[0]",
+                        "a static solve covers deformable bodies alone; use the implicit integrator for rigid bodies",
+                    ));
+                }
+                if model.deformables.is_empty() {
+                    return Err(at("bodies", "a static solve needs a deformable body"));
+                }
+                if contact_bodies.len() > 1 {
+                    return Err(at(
+                        "settings.integrator",
+                        format!(
+                            "{} deformable bodies have a contact material, and a static solve has no contact between them: use the implicit integrator",
+                            contact_bodies.len()
+                        ),
+                    ));
+                }
+                IntegratorChoice::Static {
+                    dt: dt.unwrap_or(1.0 / settings.frame_rate),
+                    ramp: settings.duration,
+                    newton,
                 }
             }
         };

@@ -7,6 +7,7 @@ use crate::contact::ContactCarry;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::integrator::stable_time_step;
+use crate::io::series::FrameMeasures;
 use crate::rigid::{RigidBodyState, RigidSpace};
 use crate::simulation::{DeformableIntegrator, Simulation};
 use crate::world::{Model, State};
@@ -109,6 +110,10 @@ where
         IntegratorChoice::Implicit { dt, newton } => {
             (Simulation::implicit(model, newton)?, StepPolicy::Fixed(dt))
         }
+        IntegratorChoice::Static { dt, ramp, newton } => (
+            Simulation::statics(model, newton, ramp)?,
+            StepPolicy::Fixed(dt),
+        ),
     })
 }
 
@@ -117,7 +122,7 @@ where
 enum StepPolicy {
     /// Explicit deformables: the CFL-stable step, never above `max_dt`.
     Stable { max_dt: f64 },
-    /// Implicit deformables: this step.
+    /// Implicit or static deformables: this step (a static one is a load increment).
     Fixed(f64),
 }
 
@@ -219,6 +224,16 @@ where
         self.state.clone_from(&state);
         self.frame = frame;
         self.steps = steps;
+    }
+
+    /// What the frame just integrated measured: steps so far, the deepest
+    /// penetration, the reactions at the end (the recorder's input).
+    pub fn measures(&self) -> FrameMeasures<'_> {
+        FrameMeasures {
+            steps: self.steps,
+            max_penetration: self.max_penetration,
+            reactions: self.world.reactions(),
+        }
     }
 
     /// The world stepper (contacts of the last step, rigid-body loads).

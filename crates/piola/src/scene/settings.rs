@@ -42,6 +42,26 @@ pub enum IntegratorSpec {
     Explicit(ExplicitSpec),
     /// Backward Euler (Newton on the incremental potential).
     Implicit(ImplicitSpec),
+    /// Static equilibrium of the deformable bodies in pseudo-time: the
+    /// loads (gravity included) ramp linearly from 0 at t = 0 to their full
+    /// value at `duration`, each frame a load step solved by Newton (in
+    /// increments of at most `dt` when given); scripted motions follow the
+    /// same clock. Linear materials need one solve. No rigid bodies.
+    Static(StaticSpec),
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StaticSpec {
+    /// Newton tolerance relative to the reference force (default 1e-6);
+    /// a tolerance below round-off stops at round-off, reported as such.
+    #[serde(default = "default_tolerance")]
+    #[schemars(extend("exclusiveMinimum" = 0.0))]
+    pub tolerance: f64,
+    /// Newton iterations before a load step fails, 1 to 10000 (default 50).
+    #[serde(default = "default_max_iterations")]
+    #[schemars(range(min = 1, max = 10000))]
+    pub max_iterations: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]

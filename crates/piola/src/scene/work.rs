@@ -159,7 +159,7 @@ impl Work {
                 };
                 (EXPLICIT_BYTES_PER_ELEMENT, stable)
             }
-            IntegratorChoice::Implicit { dt, .. } => {
+            IntegratorChoice::Implicit { dt, .. } | IntegratorChoice::Static { dt, .. } => {
                 let (a, b) = IMPLICIT_BYTES_PER_ELEMENT;
                 (a + b * n.cbrt(), dt)
             }

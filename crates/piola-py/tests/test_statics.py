@@ -1,0 +1,83 @@
+"""Static solves and reactions from Python, called as docs/python.md
+describes them: the "static" integrator, World.reactions(), pins as one
+constraint, node-list regions."""
+
+import numpy as np
+import pytest
+
+import piola
+from conftest import REPO, cantilever_2d
+
+
+def test_the_patch_test_scene_reads_its_reaction_from_python():
+    # scenes/patch-test.json: 1000 Pa on the x = 1 face of a unit cube on
+    # rollers, a linear material: the x rollers carry exactly -1000 N (1e-12:
+    # rounding of positions near 1 m against displacements near 1e-2 m).
+    world = piola.World.from_scene(REPO / "scenes" / "patch-test.json")
+    assert world.reactions() == []
+    world.run()
+    reactions = world.reactions()
+    assert [(r["body"], r["constraint"]) for r in reactions] == [("cube", 0), ("cube", 1), ("cube", 2)]
+    assert reactions[0]["force"].shape == (3,) and reactions[0]["moment"].shape == (3,)
+    np.testing.assert_allclose(reactions[0]["force"], [-1000.0, 0.0, 0.0], rtol=0, atol=1e-9)
+    # Hooke's law: eps_xx = 1000 / 1e5 on the loaded face.
+    x = world.positions("cube")[:, 0]
+    x0 = world.rest_positions("cube")[:, 0]
+    np.testing.assert_allclose(x - x0, 1e-2 * x0, rtol=0, atol=1e-14)
+
+
+def test_a_static_model_with_pins_carries_its_weight_through_one_constraint():
+    vertices, elements = piola.box_mesh([0.4, 0.1, 0.1], [8, 2, 2])
+    model = piola.Model(3, integrator="static", duration=1.0, frame_rate=2, tolerance=1e-10)
+    model.add_deformable(
+        vertices, elements, piola.NeoHookean(2e4, 0.4), 1000, "bar", pins=vertices[:, 0] == 0
+    )
+    world = model.build()
+    world.run()
+    assert world.time == 1.0
+    (reaction,) = world.reactions()
+    # The clamp holds the bar's weight (Newton tolerance 1e-10 of it).
+    weight = 1000 * 0.4 * 0.1 * 0.1 * 9.81
+    np.testing.assert_allclose(reaction["force"], [0.0, weight, 0.0], rtol=0, atol=1e-8 * weight)
+    assert world.velocities("bar").max() == 0.0
+
+
+def test_reactions_in_2d_have_an_in_plane_force_and_a_moment_about_z():
+    world = piola.World.from_dict(cantilever_2d())
+    world.step()
+    (reaction,) = world.reactions()
+    assert reaction["force"].shape == (2,) and reaction["moment"].shape == (1,)
+    # The clamp at x = 0 holds a beam hanging to the right: it pushes up and
+    # turns it counter-clockwise (positive moment about z).
+    assert reaction["force"][1] > 0 and reaction["moment"][0] > 0
+
+
+def test_explicit_worlds_have_no_reactions():
+    scene = cantilever_2d()
+    scene["settings"]["integrator"] = {"explicit": {}}
+    del scene["settings"]["dt"]
+    world = piola.World.from_dict(scene)
+    world.step()
+    assert world.reactions() == []
+
+
+def test_a_static_solve_of_a_free_body_names_the_free_motion():
+    vertices, elements = piola.box_mesh([0.1, 0.1, 0.1], [1, 1, 1])
+    model = piola.Model(3, integrator="static")
+    model.add_deformable(vertices, elements, piola.NeoHookean(1e5, 0.3), 1000, "cube")
+    with pytest.raises(ValueError, match=r"translation along \(1, 0, 0\)"):
+        model.build()
+
+
+def test_a_node_list_region_selects_those_nodes_and_refuses_missing_ones():
+    scene = cantilever_2d()
+    # The 10 x 2 rectangle numbers its nodes along x first, 11 per row:
+    # nodes 0, 11 and 22 are its left edge.
+    scene["bodies"][0]["constraints"] = [{"region": {"nodes": [0, 11, 22]}}]
+    world = piola.World.from_dict(scene)
+    world.step()
+    np.testing.assert_array_equal(world.positions("beam")[[0, 11, 22]], world.rest_positions("beam")[[0, 11, 22]])
+    assert world.positions("beam")[1, 1] != world.rest_positions("beam")[1, 1]
+    scene["bodies"][0]["constraints"] = [{"region": {"nodes": [0, 999]}}]
+    with pytest.raises(ValueError, match=r"nodes\[1\].*node 999 does not exist: the mesh has 33 nodes"):
+        piola.World.from_dict(scene)
