@@ -42,6 +42,22 @@ where
             body.element_count(),
             model_name(&body.material)
         ));
+        for set in &body.mesh.sets {
+            let what = if !set.facets.is_empty() {
+                format!(", {} boundary facets", set.facets.len() / D)
+            } else if !set.elements.is_empty() {
+                format!(", {} elements", set.elements.len())
+            } else {
+                String::new()
+            };
+            let plural = if set.nodes.len() == 1 { "" } else { "s" };
+            lines.push(format!(
+                "    set '{}' (dimension {}): {} node{plural}{what}",
+                set.name,
+                set.dimension,
+                set.nodes.len()
+            ));
+        }
         nodes += body.node_count();
         elements += body.element_count();
         mass += m;

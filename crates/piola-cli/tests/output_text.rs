@@ -41,3 +41,18 @@ fn the_run_summary_gives_the_time_at_the_frame_precision() {
     assert!(stdout.contains("steps, t = 0.8 s)"), "{stdout}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn info_lists_the_named_sets_of_a_mesh_file_and_the_static_integrator() {
+    let output = piola_ok(&["info", &scene("cook-membrane.json").to_string_lossy()]);
+    let out = String::from_utf8_lossy(&output.stdout);
+    for line in [
+        "    set 'clamp' (dimension 1): 17 nodes, 16 boundary facets",
+        "    set 'load' (dimension 1): 17 nodes, 16 boundary facets",
+        "    set 'C' (dimension 0): 1 node\n",
+        "    set 'membrane' (dimension 2): 289 nodes, 512 elements",
+        "integrator: static (loads ramped over 1 s in increments of at most 0.25 s",
+    ] {
+        assert!(out.contains(line), "{line}\n{out}");
+    }
+}

@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use piola::contact::ContactBody;
-use piola::io::series::FrameMeasures;
+use piola::deformable::{element_outputs, ElementOutput};
+use piola::io::series::{CellField, FrameMeasures};
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{write_pictures, Recorder};
 use piola::scene::{equal_steps, FrameSchedule, Limits, SceneFile};
@@ -453,6 +454,72 @@ impl World {
         dispatch!(&self.engine, e => {
             let s = &e.run.state.deformables[e.body(body)?];
             matrix(py, flatten(&s.positions), s.positions.len(), e.run.model.gravity.len())
+        })
+    }
+
+    /// A per-element array of a deformable body (index or name) at the
+    /// current state, as the frames write it: "J", "von_mises" and
+    /// "activation" (m,), "principal_stresses" (m, 3), or the 3 x 3 tensors
+    /// "cauchy_stress", "second_piola_stress", "green_strain",
+    /// "small_strain", "deformation_gradient" (m, 3, 3; 2D padded).
+    fn cell_field<'py>(
+        &self,
+        py: Python<'py>,
+        body: &Bound<'py, PyAny>,
+        name: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        dispatch!(&self.engine, e => {
+            let b = e.body(body)?;
+            let (model, s) = (&e.run.model.deformables[b], &e.run.state.deformables[b]);
+            let outputs = element_outputs(model, &s.positions, &s.activations);
+            let m = outputs.len();
+            let scalar = |f: fn(&ElementOutput<_>) -> f64| {
+                PyArray1::from_vec(py, outputs.iter().map(f).collect()).reshape(vec![m])
+            };
+            match name {
+                "J" => scalar(|o| o.volume_ratio),
+                "von_mises" => scalar(|o| o.von_mises),
+                "activation" => PyArray1::from_slice(py, &s.activations).reshape(vec![m]),
+                _ => {
+                    let field = CellField::from_name(name).ok_or_else(|| {
+                        let names: Vec<&str> = CellField::ALL.iter().map(|f| f.name()).collect();
+                        value_error(format!(
+                            "cell_field: no field '{name}'; the fields are J, von_mises, activation, {}",
+                            names.join(", ")
+                        ))
+                    })?;
+                    let k = field.components();
+                    let values: Vec<f64> = outputs
+                        .iter()
+                        .flat_map(|o| field.value(o).into_iter().take(k))
+                        .collect();
+                    let shape = if k == 9 { vec![m, 3, 3] } else { vec![m, 3] };
+                    PyArray1::from_vec(py, values).reshape(shape)
+                }
+            }
+        })
+    }
+
+    /// The named sets of a deformable body's mesh file (Gmsh physical
+    /// groups): a dict by name of dicts `dimension`, `nodes` (k,),
+    /// `facets` (f, D) and `elements` (e,), node and element indices.
+    fn sets<'py>(&self, py: Python<'py>, body: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        dispatch!(&self.engine, e => {
+            let mesh = &e.run.model.deformables[e.body(body)?].mesh;
+            let d = e.run.model.gravity.len();
+            let out = PyDict::new(py);
+            for set in &mesh.sets {
+                let item = PyDict::new(py);
+                item.set_item("dimension", set.dimension)?;
+                item.set_item("nodes", PyArray1::from_slice(py, &set.nodes))?;
+                item.set_item(
+                    "facets",
+                    PyArray1::from_slice(py, &set.facets).reshape(vec![set.facets.len() / d, d])?,
+                )?;
+                item.set_item("elements", PyArray1::from_slice(py, &set.elements))?;
+                out.set_item(&set.name, item)?;
+            }
+            Ok(out)
         })
     }
 

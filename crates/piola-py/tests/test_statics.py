@@ -81,3 +81,39 @@ def test_a_node_list_region_selects_those_nodes_and_refuses_missing_ones():
     scene["bodies"][0]["constraints"] = [{"region": {"nodes": [0, 999]}}]
     with pytest.raises(ValueError, match=r"nodes\[1\].*node 999 does not exist: the mesh has 33 nodes"):
         piola.World.from_dict(scene)
+
+
+def test_cell_fields_read_hookes_stress_of_the_patch_test():
+    world = piola.World.from_scene(REPO / "scenes" / "patch-test.json")
+    world.run()
+    sigma = world.cell_field("cube", "cauchy_stress")
+    m = len(world.elements("cube"))
+    assert sigma.shape == (m, 3, 3)
+    expected = np.zeros((3, 3))
+    expected[0, 0] = 1000.0
+    # Linear tetrahedra reproduce the uniform state; 1e-9 Pa of 1000 is
+    # the rounding of displacements near 1e-2 m on positions near 1 m.
+    np.testing.assert_allclose(sigma, np.broadcast_to(expected, sigma.shape), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(world.cell_field("cube", "principal_stresses")[:, 0], 1000.0, rtol=1e-12)
+    np.testing.assert_allclose(world.cell_field("cube", "von_mises"), 1000.0, rtol=1e-12)
+    strain = world.cell_field("cube", "small_strain")
+    np.testing.assert_allclose(strain[:, 0, 0], 1e-2, rtol=1e-12)
+    np.testing.assert_allclose(strain[:, 1, 1], -0.3e-2, rtol=1e-12)
+    assert world.cell_field("cube", "J").shape == (m,)
+    with pytest.raises(ValueError, match="no field 'stress'; the fields are J, von_mises"):
+        world.cell_field("cube", "stress")
+
+
+def test_sets_of_a_gmsh_file_and_cooks_membrane_from_python():
+    world = piola.World.from_scene(REPO / "scenes" / "cook-membrane.json")
+    sets = world.sets("membrane")
+    assert sorted(sets) == ["C", "clamp", "load", "membrane"]
+    assert sets["clamp"]["dimension"] == 1 and sets["clamp"]["facets"].shape == (16, 2)
+    (c,) = sets["C"]["nodes"]
+    np.testing.assert_array_equal(world.rest_positions("membrane")[c], [48.0, 52.0])
+    world.run()
+    # u_y at C on the 16 x 16 mesh (docs/verification.md), to the printed digits.
+    u = world.positions("membrane")[c] - world.rest_positions("membrane")[c]
+    assert abs(u[1] - 23.412000) < 1e-6
+    (clamp,) = world.reactions()
+    np.testing.assert_allclose(clamp["force"], [0.0, -1.0], atol=1e-9)

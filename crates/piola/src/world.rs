@@ -9,6 +9,7 @@ use crate::deformable::{DeformableDesc, DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::geometry::{Shape, SurfaceMesh, SurfaceSpatial};
+use crate::io::series::CellField;
 use crate::ipc::SoftContact;
 use crate::rigid::MassProperties;
 use crate::rigid::{Joint, RigidBodyModel, RigidBodyState, RigidSpace};
@@ -48,6 +49,8 @@ where
     /// Barrier contact between and within the deformable bodies that have
     /// a contact material (implicit integration only); `None`: off.
     pub soft_contact: Option<SoftContact>,
+    /// The per-element arrays frames write besides the fixed ones.
+    pub cell_fields: Vec<CellField>,
 }
 
 /// Everything that evolves.
@@ -98,6 +101,7 @@ where
             gravity,
             solver: SolverSettings::default(),
             soft_contact: None,
+            cell_fields: CellField::DEFAULT.to_vec(),
         }
     }
 

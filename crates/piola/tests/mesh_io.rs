@@ -272,3 +272,50 @@ fn a_file_of_another_kind_is_refused_from_its_first_bytes() {
     assert!(message.contains("not a JSON scene"), "{message}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn gmsh_physical_groups_become_named_sets() {
+    // Gmsh 4.1 as Gmsh 4.15 writes it (scenes/meshes/cook_membrane.py):
+    // groups through $Entities, named by $PhysicalNames.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/meshes/cook-membrane-4.msh");
+    let m = read_msh(&std::fs::read(path).unwrap(), "cook.msh").unwrap();
+    assert_eq!(
+        (m.dimension, m.element_count(), m.points.len()),
+        (2, 32, 25)
+    );
+    let set = |name: &str| m.sets.iter().find(|s| s.name == name).unwrap();
+    let names: Vec<&str> = m.sets.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["C", "clamp", "load", "membrane"]);
+    let (clamp, load, c, membrane) = (set("clamp"), set("load"), set("C"), set("membrane"));
+    assert_eq!(
+        (clamp.dimension, clamp.nodes.len(), clamp.facets.len()),
+        (1, 5, 8)
+    );
+    assert!(clamp.nodes.iter().all(|&n| m.points[n as usize][0] == 0.0));
+    assert_eq!((load.nodes.len(), load.facets.len()), (5, 8));
+    assert_eq!((c.dimension, c.nodes.len()), (0, 1));
+    assert_eq!(m.points[c.nodes[0] as usize], [48.0, 52.0, 0.0]);
+    assert_eq!((membrane.elements.len(), membrane.nodes.len()), (32, 25));
+    // Gmsh 2.2: an element's first tag is its group; an unnamed group is
+    // named by its number.
+    let msh = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n1\n2 5 \"top face\"\n$EndPhysicalNames\n\
+$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n$EndNodes\n\
+$Elements\n3\n1 15 2 7 1 4\n2 2 2 5 1 2 3 4\n3 4 2 1 1 1 2 3 4\n$EndElements\n";
+    let m = read_msh(msh.as_bytes(), "t.msh").unwrap();
+    let names: Vec<(&str, usize)> = m
+        .sets
+        .iter()
+        .map(|s| (s.name.as_str(), s.dimension))
+        .collect();
+    assert_eq!(names, [("7", 0), ("top face", 2), ("1", 3)]);
+    assert_eq!(m.sets[1].facets, [1, 2, 3]);
+    assert_eq!(m.sets[2].elements, [0]);
+    // One name for two groups is ambiguous.
+    let twice = msh.replace(
+        "1\n2 5 \"top face\"",
+        "2\n2 5 \"top face\"\n3 1 \"top face\"",
+    );
+    let error = read_msh(twice.as_bytes(), "t.msh").unwrap_err().to_string();
+    assert!(error.contains("the name 'top face' is given to a group of dimension 2 (line 6) and one of dimension 3"), "{error}");
+}

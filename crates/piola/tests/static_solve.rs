@@ -209,3 +209,252 @@ fn implicit_reactions_close_the_momentum_balance() {
         .replace(r#""tolerance": 1e-10"#, "");
     assert!(run_of(&explicit).world().reactions().is_none());
 }
+
+/// The Cook's membrane scene on the Gmsh mesh of N x N cells: u_y at the
+/// point C = (48, 52), read through the mesh's physical group "C".
+fn cook_membrane(n: usize) -> f64 {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let text = std::fs::read_to_string(dir.join("cook-membrane.json"))
+        .unwrap()
+        .replace("cook-membrane-16", &format!("cook-membrane-{n}"));
+    let scene = SceneFile::parse(&text, &dir.join("cook-membrane.json")).unwrap();
+    let mut run = Run::<2>::new(scene.build::<2>().unwrap()).unwrap();
+    // Four load steps of a quarter each; a linear material, so the last
+    // equals one solve at full load.
+    while run.frame < run.schedule.frame_count() {
+        run.advance_frame().unwrap();
+    }
+    let body = &run.model.deformables[0];
+    let c = body.mesh.set("C").unwrap().nodes[0] as usize;
+    // The clamp carries the whole shear load of 1 (Newton tolerance 1e-10).
+    let r = run.world().reactions().unwrap()[0][0];
+    assert!((r.force[1] + 1.0).abs() < 1e-9, "{r:?}");
+    run.state.deformables[0].positions[c][1] - body.mesh.positions[c][1]
+}
+
+#[test]
+fn cooks_membrane_converges_to_the_published_tip_displacement() {
+    // Plane stress, E = 1, nu = 1/3, shear load 1 on the right edge: u_y at
+    // (48, 52) is 23.96 in the literature. Linear triangles converge from
+    // below at second order, the error falling by 2.9 to 4.0 per halving
+    // (measured: 18.28, 22.02, 23.41, 23.82, 23.92; Richardson: 23.960); at
+    // N = 64 it is 0.036, so 0.05 is the bound, and each refinement must
+    // cut the error by at least 2.5.
+    let values: Vec<f64> = [4, 8, 16, 32, 64]
+        .iter()
+        .map(|&n| cook_membrane(n))
+        .collect();
+    let errors: Vec<f64> = values.iter().map(|u| 23.96 - u).collect();
+    for w in errors.windows(2) {
+        assert!(w[1] > 0.0 && w[0] / w[1] > 2.5, "{values:?}");
+    }
+    assert!(errors[4] < 0.05, "{values:?}");
+}
+
+#[test]
+fn named_sets_that_do_not_exist_or_do_not_fit_the_load_are_refused() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let text = std::fs::read_to_string(dir.join("cook-membrane.json")).unwrap();
+    let refuse = |from: &str, to: &str, expected: &str| {
+        let scene =
+            SceneFile::parse(&text.replace(from, to), &dir.join("cook-membrane.json")).unwrap();
+        let message = scene.build::<2>().unwrap_err().to_string();
+        assert!(message.contains(expected), "{message}");
+    };
+    refuse(
+        r#""set": "clamp""#,
+        r#""set": "clamps""#,
+        "bodies[0].constraints[0].region.set: no set 'clamps' in the mesh; its sets are 'C', 'clamp', 'load', 'membrane'",
+    );
+    refuse(
+        r#""set": "load""#,
+        r#""set": "membrane""#,
+        "bodies[0].loads[0].traction.region.set: set 'membrane' is a group of dimension 2: a traction acts on boundary facets, a group of dimension 1 (lines in 2D)",
+    );
+    refuse(
+        r#""set": "load""#,
+        r#""set": "C""#,
+        "set 'C' is a group of dimension 0",
+    );
+    let generated = text.replace(
+        r#"{ "file": "meshes/cook-membrane-16.msh" }"#,
+        r#"{ "rectangle": { "size": [48, 60], "cells": [4, 4] } }"#,
+    );
+    let scene = SceneFile::parse(&generated, &dir.join("cook-membrane.json")).unwrap();
+    let message = scene.build::<2>().unwrap_err().to_string();
+    assert!(message.contains("the mesh has no named sets"), "{message}");
+}
+
+#[test]
+fn a_nodal_force_on_a_set_is_carried_by_the_constraints() {
+    // Cook's membrane loaded by 0.5 on its node C instead of the traction:
+    // equilibrium makes the clamp's reaction -0.5 (Newton tolerance 1e-10).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let text = std::fs::read_to_string(dir.join("cook-membrane.json"))
+        .unwrap()
+        .replace(
+            r#"{ "traction": { "region": { "set": "load" }, "traction": [0, 0.0625] } }"#,
+            r#"{ "nodal_force": { "region": { "set": "C" }, "force": [0, 0.5] } }"#,
+        );
+    let scene = SceneFile::parse(&text, &dir.join("cook-membrane.json")).unwrap();
+    let mut run = Run::<2>::new(scene.build::<2>().unwrap()).unwrap();
+    while run.frame < run.schedule.frame_count() {
+        run.advance_frame().unwrap();
+    }
+    let r = run.world().reactions().unwrap()[0][0];
+    assert!(
+        (r.force[1] + 0.5).abs() < 1e-10 && r.force[0].abs() < 1e-10,
+        "{r:?}"
+    );
+    let body = &run.model.deformables[0];
+    let c = body.mesh.set("C").unwrap().nodes[0] as usize;
+    assert!(run.state.deformables[0].positions[c][1] > body.mesh.positions[c][1] + 1.0);
+}
+
+/// A unit square (2D) or a 1 x 1 x 0.25 slab (3D) on rollers on its faces
+/// through the origin, nominal traction `traction` on x = 1, static.
+fn rollers_under_traction(dimension: usize, material: &str, extra: &str) -> String {
+    let (mesh, axes, point) = if dimension == 2 {
+        (
+            r#"{ "rectangle": { "size": [1, 1], "cells": [2, 2] } }"#,
+            2,
+            "[1, 0]",
+        )
+    } else {
+        (
+            r#"{ "box": { "size": [1, 1, 0.25], "cells": [2, 2, 1] } }"#,
+            3,
+            "[1, 0, 0]",
+        )
+    };
+    let normal = |k: usize, sign: &str| {
+        let mut n = vec!["0"; axes];
+        n[k] = sign;
+        format!("[{}]", n.join(", "))
+    };
+    let origin = if dimension == 2 {
+        "[0, 0]"
+    } else {
+        "[0, 0, 0]"
+    };
+    let mut constraints = vec![
+        format!(
+            r#"{{ "region": {{ "half_space": {{ "point": {origin}, "normal": {} }} }}, "axes": ["x"] }}"#,
+            normal(0, "-1")
+        ),
+        format!(
+            r#"{{ "region": {{ "half_space": {{ "point": {origin}, "normal": {} }} }}, "axes": ["y"] }}"#,
+            normal(1, "-1")
+        ),
+    ];
+    if dimension == 3 {
+        // Both z faces on rollers: the slab is in plane strain.
+        constraints.push(r#"{ "region": "all", "axes": ["z"] }"#.into());
+    }
+    let traction = if dimension == 2 {
+        "[2e4, 0]"
+    } else {
+        "[2e4, 0, 0]"
+    };
+    format!(
+        r#"{{
+  "settings": {{ "dimension": {dimension}, "duration": 1, "frame_rate": 1, "gravity": {origin}, "integrator": {{ "static": {{ "tolerance": 1e-12 }} }} }},
+  {extra}
+  "materials": {{ "m": {{ "density": 1000, "model": {{ "{material}": {{ "youngs_modulus": 1e5, "poisson_ratio": 0.3 }} }} }} }},
+  "bodies": [{{ "name": "b", "material": "m", "mesh": {mesh},
+    "constraints": [{}],
+    "loads": [{{ "traction": {{ "region": {{ "half_space": {{ "point": {point}, "normal": {} }} }}, "traction": {traction} }} }}] }}]
+}}"#,
+        constraints.join(", "),
+        normal(0, "1")
+    )
+}
+
+/// The element outputs of the first element after the static solve.
+fn solved_outputs<const D: usize>(text: &str) -> piola::deformable::ElementOutput<D>
+where
+    piola::Dim<D>: piola::Spatial<D>,
+{
+    let scene = SceneFile::parse(text, Path::new("rollers.json")).unwrap();
+    let mut run = Run::<D>::new(scene.build::<D>().unwrap()).unwrap();
+    run.advance_frame().unwrap();
+    let (body, s) = (&run.model.deformables[0], &run.state.deformables[0]);
+    element_outputs(body, &s.positions, &s.activations)[0]
+}
+
+#[test]
+fn plane_strain_outputs_carry_the_out_of_plane_stress_of_the_3d_solid() {
+    // Linear, plane strain, uniaxial sigma_xx = 2e4: sigma_zz = nu sigma_xx
+    // exactly, principal stresses (2e4, 6e3, 0), von Mises
+    // sqrt(sx^2 - sx sz + sz^2); 1e-12 relative as in the patch test.
+    let linear = solved_outputs::<2>(&rollers_under_traction(2, "linear", ""));
+    let (sx, sz) = (2e4, 0.3 * 2e4);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * 2e4;
+    assert!(
+        close(linear.cauchy_stress_3d[(2, 2)], sz),
+        "{}",
+        linear.cauchy_stress_3d
+    );
+    let p = linear.principal_stresses;
+    assert!(
+        close(p[0], sx) && close(p[1], sz) && close(p[2], 0.0),
+        "{p:?}"
+    );
+    assert!(close(
+        linear.von_mises,
+        (sx * sx - sx * sz + sz * sz).sqrt()
+    ));
+    // Neo-Hookean at 20% strain: the 2D plane-strain element's sigma_zz and
+    // sigma_xx equal those of a 3D slab held on z rollers, which is plane
+    // strain in fact. Both states are homogeneous, solved to 1e-12 of the
+    // load: 1e-9 relative bounds what the two Newton solves leave.
+    let flat = solved_outputs::<2>(&rollers_under_traction(2, "neo_hookean", ""));
+    let slab = solved_outputs::<3>(&rollers_under_traction(3, "neo_hookean", ""));
+    for (i, j) in [(0, 0), (1, 1), (2, 2)] {
+        let (a, b) = (flat.cauchy_stress_3d[(i, j)], slab.cauchy_stress_3d[(i, j)]);
+        assert!((a - b).abs() <= 1e-9 * 2e4, "sigma_{i}{j}: 2D {a}, 3D {b}");
+    }
+    assert!(
+        flat.cauchy_stress_3d[(2, 2)] > 1e3,
+        "a real out-of-plane stress"
+    );
+    // S = F^-1 P and E = (F^T F - I)/2 against their definitions: the
+    // slab's S_xx is the nominal traction over F_xx (uniaxial, dead load).
+    let f = slab.deformation_gradient;
+    assert!((slab.second_piola_stress[(0, 0)] - 2e4 / f[(0, 0)]).abs() < 1e-8 * 2e4);
+    let e = slab.green_strain;
+    assert!((e[(0, 0)] - 0.5 * (f[(0, 0)].powi(2) - 1.0)).abs() < 1e-14);
+    assert!((slab.small_strain[(0, 0)] - (f[(0, 0)] - 1.0)).abs() < 1e-14);
+}
+
+#[test]
+fn frames_write_the_cell_fields_the_scene_asks_for() {
+    use piola::io::series::FrameMeasures;
+    use piola::recorder::Recorder;
+    let dir = std::env::temp_dir().join(format!("piola-static-fields-{}", std::process::id()));
+    let frame = |extra: &str| {
+        let _ = std::fs::remove_dir_all(&dir);
+        let text = rollers_under_traction(2, "linear", extra);
+        let scene = SceneFile::parse(&text, Path::new("rollers.json")).unwrap();
+        let run = Run::<2>::new(scene.build::<2>().unwrap()).unwrap();
+        let mut recorder = Recorder::create(&dir, &run.model, false).unwrap();
+        recorder
+            .record(&run.model, &run.state, &FrameMeasures::default())
+            .unwrap();
+        std::fs::read_to_string(dir.join("frames/00000.vtu")).unwrap()
+    };
+    let default = frame("");
+    assert!(default.contains(r#"Name="cauchy_stress" NumberOfComponents="9""#));
+    assert!(default.contains(r#"Name="principal_stresses" NumberOfComponents="3""#));
+    let chosen =
+        frame(r#""outputs": { "cell_fields": ["green_strain", "deformation_gradient"] },"#);
+    assert!(!chosen.contains("cauchy_stress") && chosen.contains(r#"Name="green_strain""#));
+    // At rest F = I: its 2D padding has F_zz = 1.
+    assert!(
+        chosen.contains("1e0 0e0 0e0 0e0 1e0 0e0 0e0 0e0 1e0"),
+        "{chosen}"
+    );
+    let none = frame(r#""outputs": { "cell_fields": [] },"#);
+    assert!(!none.contains("NumberOfComponents=\"9\""));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -139,6 +139,10 @@ class World:
         """Total angular momentum about the origin: (1,) in 2D, (3,) in 3D."""
     def contacts(self) -> list[dict[str, Any]]:
         """Contacts of the last step: kind, a, node (node contacts), b, point, normal, gap, impulse."""
+    def cell_field(self, body: int | str, name: str) -> F64Array:
+        """A per-element array at the current state: J, von_mises, activation (m,); principal_stresses (m, 3); cauchy_stress, second_piola_stress, green_strain, small_strain, deformation_gradient (m, 3, 3)."""
+    def sets(self, body: int | str) -> dict[str, dict[str, Any]]:
+        """Named sets of the body's mesh file: dimension, nodes, facets (f, D), elements."""
     def reactions(self) -> list[dict[str, Any]]:
         """Reactions of the constraints at the end of the last step: body, constraint, force (D,), moment ((1,) or (3,)); empty for explicit runs."""
     def max_penetration(self) -> float:

@@ -8,7 +8,7 @@ use super::rest_lanes::{group_rest_lanes, MetricLanes, RestLanes};
 use crate::dim::{inverse, Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::linalg::lanes::LANES;
-use crate::material::{Material, MaterialModel, MaterialPoint};
+use crate::material::{Material, MaterialModel, MaterialPoint, PlaneMode};
 
 /// Viscous damping. The damping stress acts on the Green strain rate
 /// `E_dot = sym(F^T F_dot)`, so rigid motion is never damped:
@@ -63,6 +63,9 @@ pub struct DeformableDesc<const D: usize> {
     pub damping: Damping,
     /// Fiber direction per element (rest coordinates); `None` = x axis.
     pub fibers: Option<Vec<Vector<D>>>,
+    /// 2D: the solid the body stands for (outputs give plane strain its
+    /// out-of-plane stress); ignored in 3D.
+    pub plane_mode: PlaneMode,
     pub constraints: Vec<Constraint<D>>,
     /// The reaction set of each constraint, numbered from 0 in order of
     /// first use (the constraints of one set report one summed reaction,
@@ -88,6 +91,7 @@ impl<const D: usize> DeformableDesc<D> {
             density,
             damping: Damping::default(),
             fibers: None,
+            plane_mode: PlaneMode::default(),
             constraints: Vec::new(),
             constraint_sets: Vec::new(),
             loads: Vec::new(),
@@ -120,6 +124,8 @@ pub struct DeformableModel<const D: usize> {
     /// (see [`super::forces`]); depends on the mesh only, never on the thread count.
     pub blocks: Vec<ElementBlock>,
     pub fibers: Vec<Vector<D>>,
+    /// See [`DeformableDesc::plane_mode`].
+    pub plane_mode: PlaneMode,
     pub constraints: Vec<Constraint<D>>,
     /// The reaction set of each constraint (see [`DeformableDesc::constraint_sets`]).
     pub constraint_sets: Vec<u32>,
@@ -147,6 +153,7 @@ where
             density,
             damping,
             fibers,
+            plane_mode,
             constraints,
             constraint_sets,
             loads,
@@ -305,6 +312,7 @@ where
             mass,
             blocks,
             fibers,
+            plane_mode,
             constraints,
             constraint_sets,
             constrained_axes,

@@ -17,6 +17,9 @@ pub enum Region<const D: usize> {
     All,
     /// The nodes with these indices (ascending, no repeats).
     Nodes(Vec<u32>),
+    /// A set of boundary facets: their nodes (ascending) and the facets,
+    /// D nodes each, each facet's nodes ascending.
+    Facets { nodes: Vec<u32>, facets: Vec<u32> },
 }
 
 impl<const D: usize> Region<D> {
@@ -32,7 +35,7 @@ impl<const D: usize> Region<D> {
                 (x - point).dot(normal) >= -tol
             }
             Region::All => true,
-            Region::Nodes(nodes) => nodes.binary_search(&n).is_ok(),
+            Region::Nodes(nodes) | Region::Facets { nodes, .. } => nodes.binary_search(&n).is_ok(),
         }
     }
 
@@ -46,17 +49,28 @@ impl<const D: usize> Region<D> {
             .collect()
     }
 
-    /// Boundary facets whose nodes all lie in the region.
+    /// Boundary facets whose nodes all lie in the region; of a facet set,
+    /// the boundary facets it lists.
     pub fn select_facets(&self, mesh: &SimplexMesh<D>) -> Vec<BoundaryFacet>
     where
         Dim<D>: Spatial<D>,
     {
+        let listed: std::collections::HashSet<&[u32]> = match self {
+            Region::Facets { facets, .. } => facets.chunks_exact(D).collect(),
+            _ => Default::default(),
+        };
         mesh.boundary_facets()
             .into_iter()
-            .filter(|f| {
-                f.nodes
+            .filter(|f| match self {
+                Region::Facets { .. } => {
+                    let mut sorted = f.nodes.clone();
+                    sorted.sort_unstable();
+                    listed.contains(sorted.as_slice())
+                }
+                _ => f
+                    .nodes
                     .iter()
-                    .all(|&n| self.contains(n, &mesh.positions[n as usize]))
+                    .all(|&n| self.contains(n, &mesh.positions[n as usize])),
             })
             .collect()
     }

@@ -1,5 +1,5 @@
 //! External loads on a deformable body: surface traction and pressure on
-//! boundary facets, and body forces per unit mass.
+//! boundary facets, body forces per unit mass, and forces on nodes.
 
 use super::mesh::{facet_area_normal_at, BoundaryFacet};
 use crate::dim::{Dim, Spatial, Vector};
@@ -22,6 +22,8 @@ pub enum Load<const D: usize> {
     },
     /// Acceleration applied to every node (force `m a`), besides gravity.
     BodyAcceleration { acceleration: Vector<D> },
+    /// A force of fixed direction on each of these nodes (a dead point load).
+    NodalForce { nodes: Vec<u32>, force: Vector<D> },
 }
 
 impl<const D: usize> Load<D>
@@ -58,6 +60,14 @@ where
                 check_facets(facets)?;
                 if !pressure.is_finite() {
                     return bad(format!("pressure {pressure} is not finite"));
+                }
+            }
+            Load::NodalForce { nodes, force } => {
+                if let Some(n) = nodes.iter().find(|&&n| n as usize >= node_count) {
+                    return bad(format!("node {n} out of range ({node_count} nodes)"));
+                }
+                if !force.iter().all(|c| c.is_finite()) {
+                    return bad(format!("nodal force {:?} is not finite", force.as_slice()));
                 }
             }
             Load::BodyAcceleration { acceleration } => {
@@ -102,6 +112,11 @@ where
             Load::BodyAcceleration { acceleration } => {
                 for (f, &m) in forces.iter_mut().zip(masses) {
                     *f += acceleration * m;
+                }
+            }
+            Load::NodalForce { nodes, force } => {
+                for &n in nodes {
+                    forces[n as usize] += force;
                 }
             }
         }

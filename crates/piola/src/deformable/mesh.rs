@@ -11,6 +11,26 @@ use crate::error::{PiolaError, Result};
 pub struct SimplexMesh<const D: usize> {
     pub positions: Vec<Vector<D>>,
     pub elements: Vec<u32>,
+    /// The named sets of the file the mesh was read from (Gmsh physical
+    /// groups); empty for generated meshes.
+    pub sets: Vec<MeshSet>,
+}
+
+/// A named set of a mesh (a Gmsh physical group): nodes, boundary facets
+/// or elements, by index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshSet {
+    /// The group's name, or its number when the file names none.
+    pub name: String,
+    /// The dimension of its entities: 0 points, 1 lines, 2 surfaces, 3 volumes.
+    pub dimension: usize,
+    /// Every node of its entities, ascending.
+    pub nodes: Vec<u32>,
+    /// For a set of facets (dimension D - 1): their nodes, D per facet,
+    /// each facet's nodes ascending.
+    pub facets: Vec<u32>,
+    /// For a set of elements (dimension D): their indices, ascending.
+    pub elements: Vec<u32>,
 }
 
 /// A boundary facet (an edge in 2D, a triangle in 3D) with its nodes ordered
@@ -71,7 +91,13 @@ where
         Ok(Self {
             positions,
             elements,
+            sets: Vec::new(),
         })
+    }
+
+    /// The set named `name`.
+    pub fn set(&self, name: &str) -> Option<&MeshSet> {
+        self.sets.iter().find(|s| s.name == name)
     }
 
     pub fn node_count(&self) -> usize {

@@ -16,7 +16,7 @@ pub use body::{
 };
 pub use boundary::{Constraint, Motion, Region};
 pub use loads::Load;
-pub use mesh::{facet_area_normal_at, BoundaryFacet, SimplexMesh};
+pub use mesh::{facet_area_normal_at, BoundaryFacet, MeshSet, SimplexMesh};
 pub use outputs::{element_outputs, von_mises, ElementOutput};
 pub use reaction::{reactions, Reaction};
 pub use rest_lanes::{group_rest_lanes, MetricLanes, RestGroup, RestLanes};

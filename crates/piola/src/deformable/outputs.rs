@@ -1,8 +1,12 @@
-//! Per-element quantities engineers read: F, J, Cauchy stress, von Mises stress.
+//! Per-element quantities engineers read: F, J, the stress measures
+//! (Cauchy, second Piola–Kirchhoff), the strains (Green, small), principal
+//! stresses and von Mises stress.
+
+use nalgebra::{Matrix3, SymmetricEigen};
 
 use super::body::DeformableModel;
-use crate::dim::{Dim, Matrix, Spatial, Vector};
-use crate::material::{Material, MaterialPoint};
+use crate::dim::{inverse, Dim, Matrix, Spatial, Vector};
+use crate::material::{Material, MaterialPoint, PlaneMode};
 
 /// Stress and strain measures of one element.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -13,21 +17,28 @@ pub struct ElementOutput<const D: usize> {
     /// Cauchy stress (elastic part): `P F^T / J`, or the small-strain
     /// stress of the linear models ([`Material::cauchy_stress`]).
     pub cauchy_stress: Matrix<D>,
+    /// The Cauchy stress as a 3D tensor: in 2D the in-plane block and
+    /// `sigma_zz` (0 in plane stress; in plane strain the 3D model's, see
+    /// [`Material::plane_strain_stress_zz`], 0 where the model has none).
+    pub cauchy_stress_3d: Matrix3<f64>,
+    /// Second Piola–Kirchhoff stress `S = F^-1 P` (zero for a singular F).
+    pub second_piola_stress: Matrix<D>,
+    /// Green–Lagrange strain `E = (F^T F - I) / 2`.
+    pub green_strain: Matrix<D>,
+    /// Small (Cauchy) strain `eps = (F + F^T) / 2 - I`, the strain of the
+    /// linear models.
+    pub small_strain: Matrix<D>,
+    /// Eigenvalues of `cauchy_stress_3d`, largest first.
+    pub principal_stresses: [f64; 3],
+    /// Von Mises stress of `cauchy_stress_3d`.
     pub von_mises: f64,
 }
 
-/// Von Mises equivalent stress `sqrt(3/2 s:s)` with s the deviator of sigma.
-/// In 2D sigma is treated as the in-plane block of a plane stress state
-/// (sigma_zz = 0), so a uniaxial stress s gives von Mises s in 2D and 3D.
-pub fn von_mises<const D: usize>(sigma: &Matrix<D>) -> f64 {
-    let trace = sigma.trace();
-    let dev = sigma - Matrix::<D>::identity() * (trace / 3.0);
-    let mut ss = dev.norm_squared();
-    if D == 2 {
-        // The out-of-plane deviatoric component is -trace/3.
-        ss += (trace / 3.0).powi(2);
-    }
-    (1.5 * ss).sqrt()
+/// Von Mises equivalent stress `sqrt(3/2 s:s)` with s the deviator of a
+/// 3D stress (give 2D states their out-of-plane component).
+pub fn von_mises(sigma: &Matrix3<f64>) -> f64 {
+    let dev = sigma - Matrix3::identity() * (sigma.trace() / 3.0);
+    (1.5 * dev.norm_squared()).sqrt()
 }
 
 /// Outputs for every element at positions x.
@@ -47,12 +58,36 @@ where
                 activation: activations[e],
             };
             let cauchy = model.material.cauchy_stress(&f, &point);
+            let zz = match (D, model.plane_mode) {
+                (2, PlaneMode::PlaneStrain) => model
+                    .material
+                    .plane_strain_stress_zz(&f, &point)
+                    .unwrap_or(0.0),
+                _ => 0.0,
+            };
+            let cauchy_3d = Matrix3::from_fn(|i, j| match (i < D && j < D, i == 2 && j == 2) {
+                (true, _) => cauchy[(i, j)],
+                (false, true) => zz,
+                (false, false) => 0.0,
+            });
             let j = Dim::<D>::determinant(&f);
+            let second_piola = inverse(&f).map_or(Matrix::<D>::zeros(), |f_inv| {
+                f_inv * model.material.first_piola(&f, &point)
+            });
+            let identity = Matrix::<D>::identity();
+            let values = SymmetricEigen::new(cauchy_3d).eigenvalues;
+            let mut principal = [values[0], values[1], values[2]];
+            principal.sort_by(|a, b| b.total_cmp(a));
             ElementOutput {
                 deformation_gradient: f,
                 volume_ratio: j,
                 cauchy_stress: cauchy,
-                von_mises: von_mises(&cauchy),
+                cauchy_stress_3d: cauchy_3d,
+                second_piola_stress: second_piola,
+                green_strain: 0.5 * (f.transpose() * f - identity),
+                small_strain: 0.5 * (f + f.transpose()) - identity,
+                principal_stresses: principal,
+                von_mises: von_mises(&cauchy_3d),
             }
         })
         .collect()

@@ -5,7 +5,11 @@
 //! and triangles and quadrangles next to tetrahedra, are boundary markup
 //! and are ignored. Any other volume element (hexahedra, prisms, pyramids,
 //! second-order elements) is an error rather than silently dropped.
-//! Sections other than `$MeshFormat`, `$Nodes` and `$Elements` are skipped.
+//! Physical groups become the mesh's named sets (`$PhysicalNames` gives
+//! their names; in 4.1 `$Entities` maps each entity to its groups, in 2.2
+//! an element's first tag is its group): every group's nodes, and the
+//! boundary facets (triangles in 3D, lines in 2D) or the elements of the
+//! groups of those dimensions. Other sections are skipped.
 
 use std::collections::HashMap;
 use std::io::{self, Write};
@@ -47,6 +51,10 @@ pub enum MshVersion {
 struct Reader<'a> {
     text: Text<'a>,
     tags: HashMap<usize, u32>,
+    /// Per (dimension, entity tag), its physical groups (4.1).
+    entities: HashMap<(usize, i64), Vec<i64>>,
+    /// Per (dimension, group number), its name and line.
+    names: HashMap<(usize, i64), (String, usize)>,
     mesh: ParsedMesh,
     /// A 2D element other than a linear triangle: an error only if the
     /// mesh turns out to be 2D.
@@ -62,11 +70,9 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
     let mut r = Reader {
         text: Text::new(source, file, None),
         tags: HashMap::new(),
-        mesh: ParsedMesh {
-            points: Vec::new(),
-            tetrahedra: Vec::new(),
-            triangles: Vec::new(),
-        },
+        entities: HashMap::new(),
+        names: HashMap::new(),
+        mesh: ParsedMesh::default(),
         unsupported_2d: None,
     };
     r.text.keyword("$MeshFormat")?;
@@ -96,6 +102,7 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
     r.text.next("the data size")?;
     r.text.keyword("$EndMeshFormat")?;
     let (mut nodes_seen, mut elements_seen) = (false, false);
+    let (mut names_seen, mut entities_seen) = (false, false);
     while !r.text.at_end() {
         let (section, line) = r.text.next("a section")?;
         let section = section.to_string();
@@ -108,6 +115,16 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                     r.nodes_22()?
                 }
                 r.text.keyword("$EndNodes")?;
+            }
+            "$PhysicalNames" if !names_seen => {
+                names_seen = true;
+                r.physical_names()?;
+                r.text.keyword("$EndPhysicalNames")?;
+            }
+            "$Entities" if !entities_seen && v41 => {
+                entities_seen = true;
+                r.entities()?;
+                r.text.keyword("$EndEntities")?;
             }
             "$Elements" if !elements_seen => {
                 if !nodes_seen {
@@ -123,8 +140,7 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
             }
             s if s.starts_with('$')
                 && !s.starts_with("$End")
-                && s != "$Nodes"
-                && s != "$Elements" =>
+                && !["$Nodes", "$Elements", "$PhysicalNames", "$Entities"].contains(&s) =>
             {
                 let end = format!("$End{}", &s[1..]);
                 while r.text.next(&format!("'{end}'"))?.0 != end {}
@@ -150,6 +166,12 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                 line,
                 format!("{name} elements are not supported: only linear triangles (type 2) and tetrahedra (type 4)"),
             ));
+        }
+    }
+    for (key, group) in &mut r.mesh.groups {
+        if let Some((name, line)) = r.names.remove(key) {
+            group.name = Some(name);
+            group.line = line;
         }
     }
     r.mesh.into_volume_mesh(file, Orientation::Positive)
@@ -220,8 +242,75 @@ impl Reader<'_> {
         Ok(())
     }
 
-    /// Reads `count` node tags of one element of `element_type`.
-    fn element(&mut self, element_type: usize, line: usize) -> Result<()> {
+    /// `$PhysicalNames`: `dimension number "name"` per group.
+    fn physical_names(&mut self) -> Result<()> {
+        let n = self.text.count("number of physical names", 3)?;
+        for _ in 0..n {
+            let dim = self.text.usize("physical group dimension")?;
+            let tag = self.integer("physical group number")?;
+            let (name, line) = self.text.rest_of_line("the group's name")?;
+            let name = name.trim();
+            let name = name
+                .strip_prefix('"')
+                .and_then(|n| n.strip_suffix('"'))
+                .unwrap_or(name)
+                .to_string();
+            if name.is_empty() {
+                return Err(self.text.error(line, "a physical group with an empty name"));
+            }
+            self.names.insert((dim, tag), (name, line));
+        }
+        Ok(())
+    }
+
+    /// `$Entities` (4.1): each entity's physical groups.
+    fn entities(&mut self) -> Result<()> {
+        let counts = [
+            self.text.count("number of points", 5)?,
+            self.text.count("number of curves", 8)?,
+            self.text.count("number of surfaces", 8)?,
+            self.text.count("number of volumes", 8)?,
+        ];
+        for (dim, &n) in counts.iter().enumerate() {
+            for _ in 0..n {
+                let tag = self.integer("entity tag")?;
+                // A point has its coordinates, the others their bounding box.
+                for _ in 0..if dim == 0 { 3 } else { 6 } {
+                    self.text.f64("entity coordinate")?;
+                }
+                let groups = self.text.count("number of physical tags", 1)?;
+                let mut physical = Vec::with_capacity(groups);
+                for _ in 0..groups {
+                    physical.push(self.integer("physical tag")?);
+                }
+                if dim > 0 {
+                    let bounding = self.text.count("number of bounding entities", 1)?;
+                    for _ in 0..bounding {
+                        self.integer("bounding entity tag")?;
+                    }
+                }
+                self.entities.insert((dim, tag), physical);
+            }
+        }
+        Ok(())
+    }
+
+    /// A signed integer token.
+    fn integer(&mut self, what: &str) -> Result<i64> {
+        let file = self.text.file();
+        let (t, line) = self.text.next(what)?;
+        t.parse::<i64>().map_err(|_| {
+            error_at(
+                file,
+                line,
+                format!("expected {what} (an integer), found '{}'", clip(t)),
+            )
+        })
+    }
+
+    /// Reads `count` node tags of one element of `element_type`, a member
+    /// of the physical groups `physical`.
+    fn element(&mut self, element_type: usize, line: usize, physical: &[i64]) -> Result<()> {
         let Some(&(_, count, dim, name)) = ELEMENT_TYPES.iter().find(|t| t.0 == element_type)
         else {
             return Err(self.text.error(
@@ -248,6 +337,22 @@ impl Reader<'_> {
                     )
                 })?;
             nodes.push(index);
+        }
+        let (tets, tris) = (
+            self.mesh.tetrahedra.len() as u32,
+            self.mesh.triangles.len() as u32,
+        );
+        for &group in physical {
+            let entry = self.mesh.groups.entry((dim, group)).or_default();
+            match element_type {
+                4 => entry.tetrahedra.push(tets),
+                2 => {
+                    entry.triangles.push(tris);
+                    entry.cells.push(nodes.clone());
+                }
+                1 | 15 => entry.cells.push(nodes.clone()),
+                _ => {}
+            }
         }
         match (element_type, dim) {
             (4, _) => self
@@ -278,14 +383,19 @@ impl Reader<'_> {
         self.text.usize("minimum element tag")?;
         self.text.usize("maximum element tag")?;
         for _ in 0..blocks {
-            self.text.usize("entity dimension")?;
-            self.text.usize("entity tag")?;
+            let dim = self.text.usize("entity dimension")?;
+            let entity = self.integer("entity tag")?;
             let element_type = self.text.usize("element type")?;
             let n = self.text.count("number of elements in block", 2)?;
+            let physical = self
+                .entities
+                .get(&(dim, entity))
+                .cloned()
+                .unwrap_or_default();
             for _ in 0..n {
                 let line = self.text.line_number();
                 self.text.usize("element tag")?;
-                self.element(element_type, line)?;
+                self.element(element_type, line, &physical)?;
             }
         }
         Ok(())
@@ -298,10 +408,15 @@ impl Reader<'_> {
             self.text.usize("element number")?;
             let element_type = self.text.usize("element type")?;
             let tags = self.text.count("number of tags", 1)?;
-            for _ in 0..tags {
-                self.text.next("element tag")?;
+            let mut physical = Vec::new();
+            for t in 0..tags {
+                let tag = self.integer("element tag")?;
+                // The first tag is the physical group (0: none).
+                if t == 0 && tag != 0 {
+                    physical.push(tag);
+                }
             }
-            self.element(element_type, line)?;
+            self.element(element_type, line, &physical)?;
         }
         Ok(())
     }
@@ -342,8 +457,8 @@ pub fn write_msh(w: &mut impl Write, mesh: &VolumeMesh, version: MshVersion) -> 
             }
             writeln!(w, "$EndNodes\n$Elements\n{e}")?;
             for i in 0..e {
-                // Two tags: physical group 1, elementary entity 1.
-                write!(w, "{} {element_type} 2 1 1", i + 1)?;
+                // Two tags: no physical group (0), elementary entity 1.
+                write!(w, "{} {element_type} 2 0 1", i + 1)?;
                 for v in mesh.simplex(i) {
                     write!(w, " {}", v + 1)?;
                 }

@@ -54,11 +54,7 @@ pub(crate) fn read_medit_from(source: Source<'_>, file: &str) -> Result<VolumeMe
         ));
     }
     let mut dimension = 0;
-    let mut mesh = ParsedMesh {
-        points: Vec::new(),
-        tetrahedra: Vec::new(),
-        triangles: Vec::new(),
-    };
+    let mut mesh = ParsedMesh::default();
     let mut vertices_seen = false;
     let mut quads_line = None;
     loop {

@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 use super::output_file::{write_atomically, AppendFile};
 
 use super::vtk::{pad3, write_cells, write_pvd, Field, TETRAHEDRON, TRIANGLE};
-use crate::deformable::{element_outputs, Reaction};
-use crate::dim::{Dim, Spatial, Vector};
+use crate::deformable::{element_outputs, ElementOutput, Reaction};
+use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::rigid::{tessellate, RigidSpace};
 use crate::world::{Model, State};
@@ -36,6 +36,102 @@ pub const RIGID_HEADER: &str = "time,id,name,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz
 /// 2D, where z of the force and x, y of the moment are 0). Written by the
 /// implicit and static integrators (header only for explicit runs).
 pub const REACTIONS_HEADER: &str = "time,body,constraint,fx,fy,fz,mx,my,mz";
+
+/// A per-element array that frames write besides `J`, `von_mises`,
+/// `activation` and `body` (which they always write); also the scene's
+/// `outputs.cell_fields` entries (docs/scene-format.md, "Outputs").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CellField {
+    /// Cauchy stress, 3 x 3 (2D: with the out-of-plane sigma_zz; see
+    /// [`crate::deformable::ElementOutput`]).
+    CauchyStress,
+    /// The eigenvalues of the Cauchy stress, largest first.
+    PrincipalStresses,
+    /// Second Piola–Kirchhoff stress `S = F^-1 P`.
+    SecondPiolaStress,
+    /// Green–Lagrange strain `(F^T F - I) / 2`.
+    GreenStrain,
+    /// Small strain `(F + F^T) / 2 - I` (the linear models' strain).
+    SmallStrain,
+    /// The deformation gradient F.
+    DeformationGradient,
+}
+
+impl CellField {
+    /// The array's name in the `.vtu` files.
+    pub fn name(self) -> &'static str {
+        match self {
+            CellField::CauchyStress => "cauchy_stress",
+            CellField::PrincipalStresses => "principal_stresses",
+            CellField::SecondPiolaStress => "second_piola_stress",
+            CellField::GreenStrain => "green_strain",
+            CellField::SmallStrain => "small_strain",
+            CellField::DeformationGradient => "deformation_gradient",
+        }
+    }
+
+    /// Components per cell in the `.vtu`: 9 for a tensor, 3 for a vector.
+    pub fn components(self) -> usize {
+        match self {
+            CellField::PrincipalStresses => 3,
+            _ => 9,
+        }
+    }
+
+    /// Every field, in the order of the docs.
+    pub const ALL: [CellField; 6] = [
+        CellField::CauchyStress,
+        CellField::PrincipalStresses,
+        CellField::SecondPiolaStress,
+        CellField::GreenStrain,
+        CellField::SmallStrain,
+        CellField::DeformationGradient,
+    ];
+
+    /// The field whose `.vtu` name is `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// What frames write unless a scene says otherwise.
+    pub const DEFAULT: [CellField; 2] = [CellField::CauchyStress, CellField::PrincipalStresses];
+
+    /// The field of element output `out`, 3 x 3 row by row (2D padded), or
+    /// a vector in the first 3 of the 9.
+    pub fn value<const D: usize>(self, out: &ElementOutput<D>) -> [f64; 9] {
+        let pad = |m: &Matrix<D>| -> [f64; 9] {
+            std::array::from_fn(|k| {
+                let (i, j) = (k / 3, k % 3);
+                if i < D && j < D {
+                    m[(i, j)]
+                } else {
+                    0.0
+                }
+            })
+        };
+        match self {
+            CellField::CauchyStress => {
+                std::array::from_fn(|k| out.cauchy_stress_3d[(k / 3, k % 3)])
+            }
+            CellField::PrincipalStresses => {
+                let p = out.principal_stresses;
+                [p[0], p[1], p[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            }
+            CellField::SecondPiolaStress => pad(&out.second_piola_stress),
+            CellField::GreenStrain => pad(&out.green_strain),
+            CellField::SmallStrain => pad(&out.small_strain),
+            CellField::DeformationGradient => {
+                let mut f = pad(&out.deformation_gradient);
+                if D == 2 {
+                    // Plane deformation: F_zz = 1.
+                    f[8] = 1.0;
+                }
+                f
+            }
+        }
+    }
+}
 
 /// What the stepping measured for a frame, besides the state.
 #[derive(Debug, Clone, Default)]
@@ -260,6 +356,9 @@ where
     von_mises: Vec<f64>,
     activation: Vec<f64>,
     body_index: Vec<f64>,
+    /// The chosen extra cell fields with their values (9 per cell; the
+    /// first 3 of a vector field).
+    extra: Vec<(CellField, Vec<[f64; 9]>)>,
     /// Kinetic, elastic and gravitational energy, momentum (3), angular
     /// momentum (3), the deepest penetration: `stats.csv` in its order.
     totals: [f64; 10],
@@ -344,6 +443,7 @@ where
             von_mises: Vec::new(),
             activation: Vec::new(),
             body_index: Vec::new(),
+            extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
             totals: [0.0; 10],
             intersections: 0,
             rigid: Vec::new(),
@@ -369,6 +469,21 @@ where
             for out in element_outputs(body, &s.positions, &s.activations) {
                 frame.j.push(out.volume_ratio);
                 frame.von_mises.push(out.von_mises);
+                for (field, values) in &mut frame.extra {
+                    values.push(field.value(&out));
+                }
+            }
+            for (field, values) in &frame.extra {
+                if let Some(e) = values[first_cell..]
+                    .iter()
+                    .position(|v| !v.iter().all(|c| c.is_finite()))
+                {
+                    return Err(PiolaError::NonFinite {
+                        quantity: field.name(),
+                        location: format!("body '{}' element {e}", body.name),
+                        time,
+                    });
+                }
             }
             frame.activation.extend_from_slice(&s.activations);
             let node = |n| format!("body '{}' node {n}", body.name);
@@ -436,6 +551,13 @@ where
                 frame.j.push(1.0);
                 frame.von_mises.push(0.0);
                 frame.activation.push(0.0);
+                for (field, values) in &mut frame.extra {
+                    let mut v = [0.0; 9];
+                    if *field == CellField::DeformationGradient {
+                        (v[0], v[4], v[8]) = (1.0, 1.0, 1.0);
+                    }
+                    values.push(v);
+                }
             }
         }
         let p = pad3(&model.linear_momentum(state));
@@ -496,12 +618,23 @@ where
             Field::Vector("displacement", &self.displacement),
             Field::Vector("velocity", &self.velocity),
         ];
-        let cells = [
+        let vectors: Vec<Vec<[f64; 3]>> = self
+            .extra
+            .iter()
+            .map(|(_, values)| values.iter().map(|v| [v[0], v[1], v[2]]).collect())
+            .collect();
+        let mut cells = vec![
             Field::Scalar("J", &self.j),
             Field::Scalar("von_mises", &self.von_mises),
             Field::Scalar("activation", &self.activation),
             Field::Scalar("body", &self.body_index),
         ];
+        for ((field, values), vector) in self.extra.iter().zip(&vectors) {
+            cells.push(match field {
+                CellField::PrincipalStresses => Field::Vector(field.name(), vector),
+                _ => Field::Tensor(field.name(), values),
+            });
+        }
         write_cells(
             w,
             &self.positions,

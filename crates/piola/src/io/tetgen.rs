@@ -85,8 +85,7 @@ pub(crate) fn read_tetgen_from(
     let attributes = e.usize("number of element attributes")?;
     let mut mesh = ParsedMesh {
         points,
-        tetrahedra: Vec::new(),
-        triangles: Vec::new(),
+        ..Default::default()
     };
     for _ in 0..elements {
         let line = e.line_number();

@@ -196,6 +196,18 @@ impl<'a> Text<'a> {
         Ok((&self.line[a..b], self.number))
     }
 
+    /// The rest of the line of the last token read, from its next token on,
+    /// as written (spaces within kept; quoted names); an error if the line
+    /// has no more tokens.
+    pub(crate) fn rest_of_line(&mut self, what: &str) -> Result<(&str, usize), PiolaError> {
+        let Some(&(a, _)) = self.spans.get(self.column) else {
+            return Err(self.error(self.number, format!("expected {what} on this line")));
+        };
+        let end = self.spans.last().map_or(a, |s| s.1);
+        self.column = self.spans.len();
+        Ok((&self.line[a..end], self.number))
+    }
+
     /// Skips the rest of the current line (the whole next line at a line start).
     pub(crate) fn skip_line(&mut self, what: &str) -> Result<(), PiolaError> {
         self.next(what)?;

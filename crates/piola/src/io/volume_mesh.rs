@@ -2,7 +2,9 @@
 //! points and simplices (tetrahedra in 3D, triangles in 2D), with the
 //! dimension inferred from the elements a file holds.
 
-use crate::deformable::SimplexMesh;
+use std::collections::BTreeMap;
+
+use crate::deformable::{MeshSet, SimplexMesh};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 
@@ -13,6 +15,8 @@ pub struct VolumeMesh {
     pub dimension: usize,
     pub points: Vec<[f64; 3]>,
     pub simplices: Vec<u32>,
+    /// Named sets (Gmsh physical groups), by name.
+    pub sets: Vec<MeshSet>,
 }
 
 /// Simplices of measure below this fraction of the bounding-box diagonal
@@ -21,10 +25,26 @@ const ZERO_MEASURE: f64 = 1e-14;
 
 /// What a reader collected before the mesh is checked: elements with the
 /// line each came from (0 where the format has no lines).
+#[derive(Default)]
 pub(crate) struct ParsedMesh {
     pub points: Vec<[f64; 3]>,
     pub tetrahedra: Vec<([u32; 4], usize)>,
     pub triangles: Vec<([u32; 3], usize)>,
+    /// Groups by (dimension, number): their names and entities.
+    pub groups: BTreeMap<(usize, i64), ParsedGroup>,
+}
+
+/// A group of a file's entities (a Gmsh physical group) before the mesh
+/// is known: cells by their nodes, and the file's triangles or tetrahedra
+/// in it by their index among those read.
+#[derive(Default)]
+pub(crate) struct ParsedGroup {
+    pub name: Option<String>,
+    /// The line that named it (0 if none).
+    pub line: usize,
+    pub cells: Vec<Vec<u32>>,
+    pub triangles: Vec<u32>,
+    pub tetrahedra: Vec<u32>,
 }
 
 /// How a format orders the corners of its simplices.
@@ -65,6 +85,7 @@ impl VolumeMesh {
                 .map(|p| [p[0], p[1], if D == 3 { p[D - 1] } else { 0.0 }])
                 .collect(),
             simplices: mesh.elements.clone(),
+            sets: mesh.sets.clone(),
         }
     }
 
@@ -84,7 +105,9 @@ impl VolumeMesh {
             .iter()
             .map(|p| Vector::<D>::from_fn(|k, _| p[k]))
             .collect();
-        SimplexMesh::new(positions, self.simplices.clone())
+        let mut mesh = SimplexMesh::new(positions, self.simplices.clone())?;
+        mesh.sets.clone_from(&self.sets);
+        Ok(mesh)
     }
 }
 
@@ -104,7 +127,7 @@ impl ParsedMesh {
     /// any, lower-dimensional elements are boundary markup and ignored),
     /// and checks every element's orientation and measure.
     pub(crate) fn into_volume_mesh(
-        self,
+        mut self,
         file: &str,
         orientation: Orientation,
     ) -> Result<VolumeMesh> {
@@ -115,6 +138,7 @@ impl ParsedMesh {
                 format!("{file}: {m}")
             }))
         };
+        let groups = std::mem::take(&mut self.groups);
         let (dimension, simplices, lines): (usize, Vec<u32>, Vec<usize>) = if !self
             .tetrahedra
             .is_empty()
@@ -146,7 +170,9 @@ impl ParsedMesh {
             dimension,
             points: self.points,
             simplices,
+            sets: Vec::new(),
         };
+        mesh.sets = mesh_sets(groups, dimension, &mesh.simplices, file)?;
         let k = dimension + 1;
         for (e, &line) in lines.iter().enumerate() {
             let s = mesh.simplex(e);
@@ -193,6 +219,61 @@ impl ParsedMesh {
         }
         Ok(mesh)
     }
+}
+
+/// The named sets of `groups` in a mesh of `dimension`: every group's
+/// nodes; the facets of a group of dimension - 1; the elements of a group of
+/// the mesh's dimension. A name given to two groups is an error.
+fn mesh_sets(
+    groups: BTreeMap<(usize, i64), ParsedGroup>,
+    dimension: usize,
+    simplices: &[u32],
+    file: &str,
+) -> Result<Vec<MeshSet>> {
+    let mut sets: Vec<MeshSet> = Vec::new();
+    let mut first_line: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    for ((dim, number), group) in groups {
+        let name = group.name.unwrap_or_else(|| number.to_string());
+        if let Some((other, line)) = first_line.insert(name.clone(), (dim, group.line)) {
+            let at = if line > 0 {
+                format!(" (line {line})")
+            } else {
+                String::new()
+            };
+            return Err(PiolaError::InvalidInput(format!(
+                "{file}: the name '{name}' is given to a group of dimension {other}{at} and one of dimension {dim}; names must be unique"
+            )));
+        }
+        let elements = match dimension {
+            3 if dim == 3 => group.tetrahedra,
+            2 if dim == 2 => group.triangles,
+            _ => Vec::new(),
+        };
+        let k = dimension + 1;
+        let mut nodes: Vec<u32> = group.cells.iter().flatten().copied().collect();
+        for &e in &elements {
+            let e = e as usize;
+            nodes.extend_from_slice(&simplices[e * k..(e + 1) * k]);
+        }
+        nodes.sort_unstable();
+        nodes.dedup();
+        let mut facets = Vec::new();
+        if dim + 1 == dimension {
+            for cell in &group.cells {
+                let mut facet = cell.clone();
+                facet.sort_unstable();
+                facets.extend(facet);
+            }
+        }
+        sets.push(MeshSet {
+            name,
+            dimension: dim,
+            nodes,
+            facets,
+            elements,
+        });
+    }
+    Ok(sets)
 }
 
 /// Looks up a point index read from a file, 0- or 1-based.

@@ -4,11 +4,13 @@ use std::io::{self, Write};
 
 use crate::dim::Vector;
 
-/// A named per-point or per-cell array with 1 or 3 components.
+/// A named per-point or per-cell array with 1, 3 or 9 components.
 pub enum Field<'a> {
     Scalar(&'a str, &'a [f64]),
     /// Vectors as 3 components (2D vectors padded with a zero, see [`pad3`]).
     Vector(&'a str, &'a [[f64; 3]]),
+    /// 3 x 3 tensors, row by row (2D tensors padded with zeros).
+    Tensor(&'a str, &'a [[f64; 9]]),
 }
 
 /// A D-vector as 3 components, zero-padded in 2D.
@@ -35,6 +37,17 @@ impl Field<'_> {
                 )?;
                 for v in *values {
                     write!(w, "{:e} {:e} {:e} ", v[0], v[1], v[2])?;
+                }
+            }
+            Field::Tensor(name, values) => {
+                writeln!(
+                    w,
+                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="9" format="ascii">"#
+                )?;
+                for t in *values {
+                    for c in t {
+                        write!(w, "{c:e} ")?;
+                    }
                 }
             }
         }

@@ -142,8 +142,7 @@ pub(crate) fn read_vtk_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
     }
     let mut mesh = ParsedMesh {
         points,
-        tetrahedra: Vec::new(),
-        triangles: Vec::new(),
+        ..Default::default()
     };
     let mut unsupported_2d = None;
     for (nodes, line) in &cells {

@@ -356,8 +356,7 @@ pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
     }
     let mut mesh = ParsedMesh {
         points,
-        tetrahedra: Vec::new(),
-        triangles: Vec::new(),
+        ..Default::default()
     };
     let mut unsupported_2d = None;
     let mut start = 0;

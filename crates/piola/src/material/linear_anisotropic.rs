@@ -206,6 +206,16 @@ where
         self.first_piola(f, point)
     }
 
+    fn plane_strain_stress_zz(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Option<f64> {
+        // sigma_zz = C_zz,b e_b over the in-plane engineering strains (xx, yy, 2 xy).
+        (D == 2 && self.plane_mode == PlaneMode::PlaneStrain).then(|| {
+            let eps = small_strain(f);
+            self.voigt[(2, 0)] * eps[(0, 0)]
+                + self.voigt[(2, 1)] * eps[(1, 1)]
+                + self.voigt[(2, 5)] * 2.0 * eps[(0, 1)]
+        })
+    }
+
     fn wave_modulus(&self) -> f64 {
         if D == 3 {
             self.wave_modulus_3d

@@ -128,6 +128,14 @@ where
         }
     }
 
+    /// 2D only: the out-of-plane Cauchy stress `sigma_zz` of a plane-strain
+    /// element, from the 3D model whose restriction to `F_zz = 1` the 2D
+    /// model is; `None` for models whose 2D energy is a two-dimensional one
+    /// of its own (stable Neo-Hookean, muscle) and for 3D.
+    fn plane_strain_stress_zz(&self, _f: &Matrix<D>, _point: &MaterialPoint<D>) -> Option<f64> {
+        None
+    }
+
     /// Whether the model reads `MaterialPoint` (fiber, activation). Hot loops
     /// skip loading the per-element point data for models that do not.
     fn uses_material_point(&self) -> bool {
@@ -286,9 +294,28 @@ where
         self.as_material::<D>().cauchy_stress(f, point)
     }
 
+    fn plane_strain_stress_zz(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Option<f64> {
+        self.as_material::<D>().plane_strain_stress_zz(f, point)
+    }
+
     fn wave_modulus(&self) -> f64 {
         self.as_material::<D>().wave_modulus()
     }
+}
+
+/// [`Material::plane_strain_stress_zz`] of a model whose 2D form is its 3D
+/// form at `F = diag(F_2D, 1)`: `sigma_zz` of the 3D model there.
+pub(crate) fn restricted_stress_zz<const D: usize, M: Material<3>>(
+    model: &M,
+    f: &Matrix<D>,
+) -> Option<f64> {
+    (D == 2).then(|| {
+        let f3 = Matrix::<3>::from_fn(|i, j| match (i < 2 && j < 2, i == j) {
+            (true, _) => f[(i, j)],
+            (false, diagonal) => f64::from(u8::from(diagonal)),
+        });
+        model.cauchy_stress(&f3, &MaterialPoint::default())[(2, 2)]
+    })
 }
 
 macro_rules! impl_from_model {

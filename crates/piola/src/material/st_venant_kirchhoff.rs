@@ -67,6 +67,10 @@ where
         definite_tangent(self, f, filter)
     }
 
+    fn plane_strain_stress_zz(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Option<f64> {
+        super::restricted_stress_zz(self, f)
+    }
+
     fn wave_modulus(&self) -> f64 {
         self.lame.p_wave_modulus()
     }

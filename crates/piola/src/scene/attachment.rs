@@ -53,7 +53,7 @@ impl AttachmentSpec {
         let mesh = &model.deformables[body].mesh;
         let nodes = self
             .region
-            .build::<D>(mesh.node_count(), &region_path)?
+            .build::<D>(mesh, &region_path)?
             .select_nodes(mesh);
         if nodes.is_empty() {
             return Err(at(

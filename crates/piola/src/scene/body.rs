@@ -121,6 +121,7 @@ impl BodySpec {
         self.transform
             .apply(&mut mesh, &format!("{path}.transform"))?;
         let mut desc = DeformableDesc::new(name, mesh, material.model, material.density);
+        desc.plane_mode = material.plane_mode;
         desc.damping = self.damping.build(material, &format!("{path}.damping"))?;
         if let Some(fiber) = &self.fiber {
             let f = fiber.to::<D>(&format!("{path}.fiber"))?;

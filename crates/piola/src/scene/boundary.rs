@@ -7,7 +7,7 @@ use serde::Deserialize;
 
 use super::error::{at, engine_at, LocatedResult};
 use super::vector::{rotation_axis, VectorSpec};
-use crate::deformable::{Constraint, Load, Motion, Region, SimplexMesh};
+use crate::deformable::{Constraint, Load, MeshSet, Motion, Region, SimplexMesh};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 
 /// A region of space evaluated on the placed rest mesh (scene coordinates).
@@ -25,6 +25,9 @@ pub enum RegionSpec {
     },
     /// The nodes with these indices (from 0, in the mesh's own order).
     Nodes(Vec<u32>),
+    /// A named set of the mesh file (a Gmsh physical group): its nodes,
+    /// or for a group of boundary facets (dimension D - 1) those facets.
+    Set(String),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
@@ -94,6 +97,34 @@ pub enum LoadSpec {
     Pressure { region: RegionSpec, pressure: f64 },
     /// Acceleration (m/s^2) of every node, besides gravity.
     BodyAcceleration { acceleration: VectorSpec },
+    /// A force (N; N/m in 2D) of fixed direction on each node of the
+    /// region: a point load on a region or set of one node.
+    NodalForce {
+        region: RegionSpec,
+        force: VectorSpec,
+    },
+}
+
+/// The set `name` of `mesh`, or an error listing the sets there are.
+fn mesh_set<'m, const D: usize>(
+    mesh: &'m SimplexMesh<D>,
+    name: &str,
+    path: &str,
+) -> LocatedResult<&'m MeshSet>
+where
+    Dim<D>: Spatial<D>,
+{
+    mesh.set(name).ok_or_else(|| {
+        let known: Vec<String> = mesh.sets.iter().map(|s| format!("'{}'", s.name)).collect();
+        at(
+            format!("{path}.set"),
+            if known.is_empty() {
+                format!("no set '{name}': the mesh has no named sets (they come from a mesh file's physical groups)")
+            } else {
+                format!("no set '{name}' in the mesh; its sets are {}", known.join(", "))
+            },
+        )
+    })
 }
 
 /// Largest rotation between two keys of an expanded rotation motion.
@@ -102,14 +133,29 @@ const ROTATION_KEY_DEGREES: f64 = 2.0;
 const MAX_ROTATION_DEGREES: f64 = 36_000.0;
 
 impl RegionSpec {
-    /// The region on a mesh of `node_count` nodes.
+    /// The region on `mesh`.
     pub(crate) fn build<const D: usize>(
         &self,
-        node_count: usize,
+        mesh: &SimplexMesh<D>,
         path: &str,
-    ) -> LocatedResult<Region<D>> {
+    ) -> LocatedResult<Region<D>>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let node_count = mesh.node_count();
         Ok(match self {
             RegionSpec::All => Region::All,
+            RegionSpec::Set(name) => {
+                let set = mesh_set(mesh, name, path)?;
+                if set.dimension + 1 == D {
+                    Region::Facets {
+                        nodes: set.nodes.clone(),
+                        facets: set.facets.clone(),
+                    }
+                } else {
+                    Region::Nodes(set.nodes.clone())
+                }
+            }
             RegionSpec::Nodes(list) => {
                 if let Some((i, n)) = list
                     .iter()
@@ -163,9 +209,7 @@ impl ConstraintSpec {
     where
         Dim<D>: Spatial<D>,
     {
-        let region = self
-            .region
-            .build::<D>(mesh.node_count(), &format!("{path}.region"))?;
+        let region = self.region.build::<D>(mesh, &format!("{path}.region"))?;
         let nodes = region.select_nodes(mesh);
         if nodes.is_empty() {
             return Err(at(format!("{path}.region"), "selects no nodes of the body"));
@@ -318,9 +362,31 @@ impl LoadSpec {
     {
         let facets_in = |region: &RegionSpec, sub: &str| -> LocatedResult<_> {
             let region_path = format!("{path}.{sub}.region");
-            let facets = region
-                .build::<D>(mesh.node_count(), &region_path)?
-                .select_facets(mesh);
+            if let RegionSpec::Set(name) = region {
+                let set = mesh_set(mesh, name, &region_path)?;
+                if set.dimension + 1 != D {
+                    return Err(at(
+                        format!("{region_path}.set"),
+                        format!(
+                            "set '{name}' is a group of dimension {}: a {sub} acts on boundary facets, a group of dimension {} ({} in {D}D)",
+                            set.dimension,
+                            D - 1,
+                            if D == 3 { "surfaces" } else { "lines" }
+                        ),
+                    ));
+                }
+            }
+            let built = region.build::<D>(mesh, &region_path)?;
+            let facets = built.select_facets(mesh);
+            if let Region::Facets { facets: listed, .. } = &built {
+                let missing = listed.len() / D - facets.len();
+                if missing > 0 {
+                    return Err(at(
+                        format!("{region_path}.set"),
+                        format!("{missing} of the {} facets of the set are not on the boundary of the body", listed.len() / D),
+                    ));
+                }
+            }
             if facets.is_empty() {
                 return Err(at(region_path, "selects no boundary facets of the body"));
             }
@@ -335,6 +401,17 @@ impl LoadSpec {
                 facets: facets_in(region, "pressure")?,
                 pressure: *pressure,
             },
+            LoadSpec::NodalForce { region, force } => {
+                let region_path = format!("{path}.nodal_force.region");
+                let nodes = region.build::<D>(mesh, &region_path)?.select_nodes(mesh);
+                if nodes.is_empty() {
+                    return Err(at(region_path, "selects no nodes of the body"));
+                }
+                Load::NodalForce {
+                    nodes,
+                    force: force.to::<D>(&format!("{path}.nodal_force.force"))?,
+                }
+            }
             LoadSpec::BodyAcceleration { acceleration } => Load::BodyAcceleration {
                 acceleration: acceleration
                     .to::<D>(&format!("{path}.body_acceleration.acceleration"))?,

@@ -306,6 +306,9 @@ impl SceneFile {
                 }
             }
         };
+        if let Some(outputs) = &scene.outputs {
+            model.cell_fields = outputs.cell_fields();
+        }
         let render = match &scene.render {
             Some(r) => r.build(D)?,
             None => RenderOptions::default(),

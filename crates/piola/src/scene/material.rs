@@ -135,6 +135,7 @@ pub(crate) struct BuiltMaterial {
     /// The isotropic constants (after the plane reduction), for
     /// stiffness-proportional damping; `None` for anisotropic stiffness.
     pub lame: Option<Lame>,
+    pub plane_mode: PlaneMode,
 }
 
 impl MaterialSpec {
@@ -231,6 +232,7 @@ impl MaterialSpec {
             model,
             density: self.density,
             lame,
+            plane_mode: mode,
         })
     }
 }

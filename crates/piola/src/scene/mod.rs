@@ -17,6 +17,7 @@ mod joint;
 mod locate;
 mod material;
 mod mesh;
+mod outputs;
 mod render;
 mod rigid;
 mod run;
@@ -36,13 +37,16 @@ pub use material::{
     PlaneModeSpec,
 };
 pub use mesh::{CylinderSpec, GridMeshSpec, InlineMesh, MeshSpec, SphereSpec, SurfaceSpec};
+pub use outputs::OutputsSpec;
 pub use render::{CameraSpec, RenderOptions, RenderSpec};
 pub use rigid::{
     AngularSpec, BallSpec, BoxShapeSpec, KindSpec, MeshShapeSpec, OrientationSpec, PlaneSpec,
     PolygonShapeSpec, RigidBodySpec, RoundSpec, ShapeSpec,
 };
 pub use run::{equal_steps, FrameSchedule, Run};
-pub use settings::{ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings, SoftContactSpec};
+pub use settings::{
+    ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings, SoftContactSpec, StaticSpec,
+};
 pub use vector::VectorSpec;
 pub use work::{bytes, free_disk, Limits, Work, MAX_FRAMES, MAX_STEPS};
 
@@ -80,6 +84,10 @@ pub struct Scene {
     pub attachments: Vec<AttachmentSpec>,
     #[serde(default)]
     pub render: Option<RenderSpec>,
+    /// Which arrays the frames write (default: the stress tensor and its
+    /// principal values besides J, von Mises, activation and body).
+    #[serde(default)]
+    pub outputs: Option<OutputsSpec>,
 }
 
 /// A parsed scene and the file it came from (relative paths inside it

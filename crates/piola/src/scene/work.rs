@@ -46,6 +46,10 @@ const PROCESS_BYTES: f64 = 8.0 * 1024.0 * 1024.0;
 const BARRIER_BYTES_PER_VERTEX: f64 = 12_288.0;
 /// An ASCII `.vtu` frame: per cell and per point (100 and 83 B measured).
 const VTU_BYTES: (f64, f64) = (110.0, 90.0);
+/// One component of an extra cell array (`Model::cell_fields`): of a
+/// deformable element mostly `1.2345678901234567e3 ` (up to 23 B, some
+/// short zeros), of a rigid surface triangle `0e0 `.
+const CELL_COMPONENT_BYTES: (f64, f64) = (20.0, 4.0);
 /// `stats.csv` and `rigid.csv` rows per frame (about 250 and 200 B).
 const ROW_BYTES: (f64, f64) = (260.0, 210.0);
 /// Elements per BCC lattice cube (each of its 6 faces between two cube
@@ -185,7 +189,10 @@ impl Work {
                 rigid_points += surface.vertices.len() as f64;
             }
         }
-        let frame_bytes = VTU_BYTES.0 * (n + rigid_cells)
+        let components: usize = model.cell_fields.iter().map(|f| f.components()).sum();
+        let components = components as f64;
+        let frame_bytes = (VTU_BYTES.0 + CELL_COMPONENT_BYTES.0 * components) * n
+            + (VTU_BYTES.0 + CELL_COMPONENT_BYTES.1 * components) * rigid_cells
             + VTU_BYTES.1 * (nodes as f64 + rigid_points)
             + 8.0 * (1.0 + D as f64 * nodes as f64 + n + 13.0 * rigid)
             + ROW_BYTES.0
