@@ -273,26 +273,12 @@ where
     let mut recorder = Recorder::create(dir, &run.model, false).unwrap();
     run.advance_frame().unwrap();
     recorder
-        .record(
-            &run.model,
-            &run.state,
-            &FrameMeasures {
-                steps: run.steps,
-                ..Default::default()
-            },
-        )
+        .record(&run.model, &run.state, &run.measures())
         .unwrap();
     let before = written();
     run.advance_frame().unwrap();
     recorder
-        .record(
-            &run.model,
-            &run.state,
-            &FrameMeasures {
-                steps: run.steps,
-                ..Default::default()
-            },
-        )
+        .record(&run.model, &run.state, &run.measures())
         .unwrap();
     (run.work.frame_bytes, (written() - before) as f64)
 }
