@@ -10,12 +10,12 @@ use std::path::{Path, PathBuf};
 use super::gmsh::{read_msh_from, write_msh, MshVersion};
 use super::medit::{read_medit_from, write_medit};
 use super::obj::read_obj_from;
-use super::stl::read_stl;
+use super::stl::read_stl_from;
 use super::tetgen::{read_tetgen_from, write_tetgen};
 use super::text::Source;
 use super::volume_mesh::VolumeMesh;
 use super::vtk_legacy::{read_vtk_from, write_vtk};
-use super::vtu::{read_vtu, write_vtu_mesh};
+use super::vtu::{read_vtu_from, write_vtu_mesh};
 use crate::error::{PiolaError, Result};
 use crate::geometry::SurfaceMesh;
 
@@ -89,15 +89,6 @@ fn open(path: &Path, format: MeshFormat) -> Result<Source<'static>> {
         BufReader::new(Cursor::new(head).chain(file)),
         len,
     ))
-}
-
-/// The whole of `path`, opened as in [`open`] (the formats parsed from memory).
-fn read(path: &Path, format: MeshFormat) -> Result<Vec<u8>> {
-    let mut bytes = Vec::new();
-    open(path, format)?
-        .read_to_end(&mut bytes)
-        .map_err(|e| PiolaError::InvalidInput(format!("{}: cannot read: {e}", path.display())))?;
-    Ok(bytes)
 }
 
 /// The text after leading whitespace and `comment`-prefixed lines.
@@ -178,7 +169,7 @@ pub fn read_volume_mesh(path: &Path) -> Result<VolumeMesh> {
                 &ele.display().to_string(),
             )
         }
-        MeshFormat::Vtu => read_vtu(&read(path, MeshFormat::Vtu)?, &name),
+        MeshFormat::Vtu => read_vtu_from(open(path, MeshFormat::Vtu)?, &name),
         MeshFormat::VtkLegacy => read_vtk_from(open(path, MeshFormat::VtkLegacy)?, &name),
         MeshFormat::Medit => read_medit_from(open(path, MeshFormat::Medit)?, &name),
         MeshFormat::Obj | MeshFormat::Stl => Err(PiolaError::InvalidInput(format!(
@@ -192,7 +183,7 @@ pub fn read_surface_mesh(path: &Path) -> Result<SurfaceMesh<3>> {
     let name = path.display().to_string();
     match MeshFormat::of(path)? {
         MeshFormat::Obj => read_obj_from(open(path, MeshFormat::Obj)?, &name),
-        MeshFormat::Stl => read_stl(&read(path, MeshFormat::Stl)?, &name),
+        MeshFormat::Stl => read_stl_from(open(path, MeshFormat::Stl)?, &name),
         _ => Err(PiolaError::InvalidInput(format!(
             "{name}: not a surface file (expected .obj or .stl)"
         ))),

@@ -13,12 +13,13 @@ pub mod output_file;
 pub mod series;
 mod stl;
 mod tetgen;
-mod text;
+pub(crate) mod text;
 mod time_text;
 mod volume_mesh;
 pub mod vtk;
 mod vtk_legacy;
 mod vtu;
+mod xml;
 
 pub use gmsh::{read_msh, write_msh, MshVersion};
 pub use medit::{read_medit, write_medit};

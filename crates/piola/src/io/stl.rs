@@ -7,7 +7,7 @@
 //! corner order (counter-clockwise seen from outside).
 
 use std::collections::HashMap;
-use std::io::{self, Write};
+use std::io::{self, BufReader, Cursor, Read, Write};
 
 use super::obj::surface;
 use super::text::{clip, error_at, Source, Text};
@@ -34,61 +34,74 @@ impl Welder {
 
 /// Reads an ASCII or binary `.stl` file as a closed surface.
 pub fn read_stl(bytes: &[u8], file: &str) -> Result<SurfaceMesh<3>> {
+    read_stl_from(Source::bytes(bytes), file)
+}
+
+/// Reads STL as it streams: binary in 50-byte records, ASCII a line at a
+/// time, so an error is found when its record or line is read.
+pub(crate) fn read_stl_from(source: Source<'_>, file: &str) -> Result<SurfaceMesh<3>> {
     let mut welder = Welder {
         index: HashMap::new(),
         vertices: Vec::new(),
     };
     let mut faces = Vec::new();
-    if bytes.len() >= 84 {
-        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-        if bytes.len() as u64 == 84 + 50 * n as u64 {
-            for t in 0..n {
-                let record = &bytes[84 + 50 * t..84 + 50 * (t + 1)];
-                let float = |k: usize| {
-                    let b = &record[4 * k..4 * k + 4];
-                    f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64
-                };
-                for c in 0..3 {
-                    // Floats 0..3 are the stored normal; the corners follow.
-                    let p = Vector::<3>::new(float(3 + 3 * c), float(4 + 3 * c), float(5 + 3 * c));
-                    if !p.iter().all(|v| v.is_finite()) {
-                        return Err(PiolaError::InvalidInput(format!(
-                            "{file}: triangle {t} (byte {}): corner coordinates are not finite",
-                            84 + 50 * t
-                        )));
-                    }
-                    faces.push(welder.vertex(p));
+    let (mut reader, len) = source.into_parts();
+    let cannot_read = |e: io::Error| PiolaError::InvalidInput(format!("{file}: cannot read: {e}"));
+    let mut header = Vec::with_capacity(84);
+    (&mut reader)
+        .take(84)
+        .read_to_end(&mut header)
+        .map_err(cannot_read)?;
+    let declared = (header.len() == 84)
+        .then(|| u32::from_le_bytes([header[80], header[81], header[82], header[83]]));
+    if let Some(n) = declared.filter(|&n| len == 84 + 50 * n as u64) {
+        let mut record = [0u8; 50];
+        for t in 0..n as usize {
+            reader.read_exact(&mut record).map_err(cannot_read)?;
+            let float = |k: usize| {
+                let b = &record[4 * k..4 * k + 4];
+                f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64
+            };
+            for c in 0..3 {
+                // Floats 0..3 are the stored normal; the corners follow.
+                let p = Vector::<3>::new(float(3 + 3 * c), float(4 + 3 * c), float(5 + 3 * c));
+                if !p.iter().all(|v| v.is_finite()) {
+                    return Err(PiolaError::InvalidInput(format!(
+                        "{file}: triangle {t} (byte {}): corner coordinates are not finite",
+                        84 + 50 * t
+                    )));
                 }
+                faces.push(welder.vertex(p));
             }
-            return surface(welder.vertices, faces, file, &|f| {
-                format!("triangle {f} (byte {})", 84 + 50 * f)
-            });
         }
+        return surface(welder.vertices, faces, file, &|f| {
+            format!("triangle {f} (byte {})", 84 + 50 * f)
+        });
     }
-    let start = bytes
+    let start = header
         .iter()
         .position(|b| !b.is_ascii_whitespace())
-        .unwrap_or(bytes.len());
-    if !bytes[start..].starts_with(b"solid") {
-        let declared = if bytes.len() >= 84 {
-            format!(
-                "its header declares {} triangles, which take {} bytes",
-                u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]),
-                84 + 50 * u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64
-            )
-        } else {
-            "it is shorter than the 84-byte binary header".to_string()
+        .unwrap_or(header.len());
+    // Text cut by the end of the header is left to the ASCII reader to judge.
+    let head = &header[start..];
+    if !(head.starts_with(b"solid") || b"solid".starts_with(head)) {
+        let declared = match declared {
+            Some(n) => format!(
+                "its header declares {n} triangles, which take {} bytes",
+                84 + 50 * n as u64
+            ),
+            None => "it is shorter than the 84-byte binary header".to_string(),
         };
         return Err(error_at(
             file,
             1,
             format!(
-                "neither ASCII STL (which starts with 'solid') nor binary STL: the file has {} bytes and {declared}",
-                bytes.len()
+                "neither ASCII STL (which starts with 'solid') nor binary STL: the file has {len} bytes and {declared}"
             ),
         ));
     }
-    let mut t = Text::new(Source::bytes(bytes), file, None);
+    let rest = Cursor::new(header).chain(reader);
+    let mut t = Text::new(Source::new(BufReader::new(rest), len), file, None);
     let mut face_lines = Vec::new();
     let line = t.keyword("solid")?;
     skip_name(&mut t, line)?;
@@ -177,4 +190,48 @@ pub fn write_stl_binary(w: &mut impl Write, surface: &SurfaceMesh<3>) -> io::Res
         w.write_all(&[0, 0])?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::read_stl_from;
+    use crate::io::text::stream::{gigabyte_source, NEAR_THE_START};
+
+    #[test]
+    fn an_error_near_the_start_of_a_gigabyte_stl_is_found_after_reading_its_start() {
+        // ASCII: the second line is wrong.
+        let (source, taken) = gigabyte_source(b"solid big\nfacet nromal 0 0 1\n", b' ');
+        let e = read_stl_from(source, "big.stl").unwrap_err().to_string();
+        assert!(
+            e.contains("big.stl:2: expected 'normal', found 'nromal'"),
+            "{e}"
+        );
+        assert!(taken.get() <= NEAR_THE_START, "read {} bytes", taken.get());
+        // Binary: 1 GiB is 84 + 50 n bytes for no whole n, so it is not
+        // binary, and its header does not start with 'solid'.
+        let (source, taken) = gigabyte_source(&[0; 84], 0);
+        let e = read_stl_from(source, "big.stl").unwrap_err().to_string();
+        assert!(e.contains("neither ASCII STL"), "{e}");
+        assert!(taken.get() <= NEAR_THE_START, "read {} bytes", taken.get());
+    }
+
+    #[test]
+    fn a_binary_stl_is_read_in_records_up_to_its_first_bad_triangle() {
+        // 2^24 triangles of which the first has a NaN corner.
+        let n: u32 = 1 << 24;
+        let mut head = vec![0u8; 80];
+        head.extend(n.to_le_bytes());
+        head.extend([0u8; 12]);
+        head.extend(f32::NAN.to_le_bytes());
+        let head: &'static [u8] = head.leak();
+        let (reader, _, taken) = crate::io::text::stream::gigabyte(head, 0);
+        let len = 84 + 50 * n as u64;
+        let source = crate::io::text::Source::new(reader, len);
+        let e = read_stl_from(source, "big.stl").unwrap_err().to_string();
+        assert!(
+            e.contains("big.stl: triangle 0 (byte 84): corner coordinates are not finite"),
+            "{e}"
+        );
+        assert!(taken.get() <= NEAR_THE_START, "read {} bytes", taken.get());
+    }
 }

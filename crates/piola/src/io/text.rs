@@ -24,8 +24,10 @@ impl<'a> Source<'a> {
         Self::new(bytes, bytes.len() as u64)
     }
 
-    pub(crate) fn read_to_end(mut self, bytes: &mut Vec<u8>) -> std::io::Result<usize> {
-        self.reader.read_to_end(bytes)
+    /// The reader and the number of bytes it holds, for formats read in
+    /// binary records or scanned byte by byte.
+    pub(crate) fn into_parts(self) -> (Box<dyn BufRead + 'a>, u64) {
+        (self.reader, self.len)
     }
 }
 
@@ -57,17 +59,6 @@ pub(crate) struct Text<'a> {
 /// A parse failure at `file:line`.
 pub(crate) fn error_at(file: &str, line: usize, message: impl std::fmt::Display) -> PiolaError {
     PiolaError::InvalidInput(format!("{file}:{line}: {message}"))
-}
-
-/// The bytes as UTF-8, or an error naming the line of the first bad byte.
-pub(crate) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, PiolaError> {
-    std::str::from_utf8(bytes).map_err(|e| {
-        let line = 1 + bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
-        error_at(file, line, "not a text file (invalid UTF-8)")
-    })
 }
 
 impl<'a> Text<'a> {
@@ -287,17 +278,18 @@ pub(crate) fn clip(t: &str) -> String {
     s
 }
 
+/// Streams for tests of the readers: a gigabyte that only begins with
+/// text, read through a counter of the bytes taken from it.
 #[cfg(test)]
-mod tests {
+pub(crate) mod stream {
     use std::cell::Cell;
     use std::io::{BufReader, Read};
     use std::rc::Rc;
 
-    use super::{Source, Text};
-    use crate::io::gmsh::read_msh_from;
+    use super::Source;
 
     /// A reader that counts the bytes taken from it.
-    struct Counted<R> {
+    pub(crate) struct Counted<R> {
         inner: R,
         taken: Rc<Cell<u64>>,
     }
@@ -309,6 +301,41 @@ mod tests {
             Ok(n)
         }
     }
+
+    /// `head`, then `fill` up to 1 GiB, and the count of bytes read from it.
+    pub(crate) fn gigabyte(
+        head: &'static [u8],
+        fill: u8,
+    ) -> (BufReader<impl Read>, u64, Rc<Cell<u64>>) {
+        let taken = Rc::new(Cell::new(0));
+        let len = 1u64 << 30;
+        let body = std::io::repeat(fill).take(len - head.len() as u64);
+        let reader = Counted {
+            inner: head.chain(body),
+            taken: taken.clone(),
+        };
+        (BufReader::new(reader), len, taken)
+    }
+
+    /// [`gigabyte`] as a mesh file's source.
+    pub(crate) fn gigabyte_source(
+        head: &'static [u8],
+        fill: u8,
+    ) -> (Source<'static>, Rc<Cell<u64>>) {
+        let (reader, len, taken) = gigabyte(head, fill);
+        (Source::new(reader, len), taken)
+    }
+
+    /// What one error found near the start may cost: one `BufReader` fill
+    /// (8 KiB) holds the first lines; the bound leaves room.
+    pub(crate) const NEAR_THE_START: u64 = 64 * 1024;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stream::{gigabyte_source, NEAR_THE_START};
+    use super::{Source, Text};
+    use crate::io::gmsh::read_msh_from;
 
     #[test]
     fn tokens_keep_their_lines_across_blank_lines_comments_and_crlf() {
@@ -328,23 +355,13 @@ mod tests {
 
     #[test]
     fn an_error_near_the_start_of_a_gigabyte_file_is_found_after_reading_its_start() {
-        let taken = Rc::new(Cell::new(0));
-        let len = 1u64 << 30;
-        let head: &[u8] = b"$MeshFormat\n9.9 0 8\n";
-        let body = std::io::repeat(b'7').take(len - head.len() as u64);
-        let reader = Counted {
-            inner: head.chain(body),
-            taken: taken.clone(),
-        };
-        let e = read_msh_from(Source::new(BufReader::new(reader), len), "big.msh")
-            .unwrap_err()
-            .to_string();
+        let (source, taken) = gigabyte_source(b"$MeshFormat\n9.9 0 8\n", b'7');
+        let e = read_msh_from(source, "big.msh").unwrap_err().to_string();
         assert!(
             e.contains("big.msh:2: expected format version 4.1 or 2.2"),
             "{e}"
         );
-        // One BufReader fill (8 KiB) holds the two lines; the bound leaves room.
-        assert!(taken.get() <= 64 * 1024, "read {} bytes", taken.get());
+        assert!(taken.get() <= NEAR_THE_START, "read {} bytes", taken.get());
     }
 
     #[test]

@@ -5,9 +5,10 @@
 
 use std::io::{self, Write};
 
-use super::text::{clip, error_at, parse_finite, parse_usize, utf8};
+use super::text::{clip, error_at, parse_finite, parse_usize, Source};
 use super::volume_mesh::{Orientation, ParsedMesh, VolumeMesh};
 use super::vtk::write_vtu;
+use super::xml::{Item, Scanner};
 use crate::dim::Vector;
 use crate::error::{PiolaError, Result};
 
@@ -95,157 +96,121 @@ pub(crate) fn check_unsupported_2d(
     }
 }
 
-/// One XML start tag with its attributes and the text that follows it.
-struct Tag<'a> {
-    name: &'a str,
-    attributes: Vec<(&'a str, &'a str)>,
-    line: usize,
-    /// Text up to the next tag, and the line it starts on.
-    body: &'a str,
-    body_line: usize,
-    closing: bool,
-}
-
-impl Tag<'_> {
-    fn attribute(&self, key: &str) -> Option<&str> {
-        self.attributes
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, v)| *v)
-    }
-}
-
-/// Splits an XML document into its tags; comments, processing
-/// instructions and declarations are skipped.
-fn tags<'a>(text: &'a str, file: &str) -> Result<Vec<Tag<'a>>> {
-    let line_at = |pos: usize| 1 + text[..pos].bytes().filter(|&b| b == b'\n').count();
-    let mut out = Vec::new();
-    let mut pos = 0;
-    while let Some(start) = text[pos..].find('<').map(|i| i + pos) {
-        let rest = &text[start..];
-        let skip_to = |end: &str| {
-            rest.find(end)
-                .map(|i| start + i + end.len())
-                .ok_or_else(|| {
-                    error_at(
-                        file,
-                        line_at(start),
-                        format!("unterminated markup, expected '{end}'"),
-                    )
-                })
-        };
-        if rest.starts_with("<!--") {
-            pos = skip_to("-->")?;
-            continue;
-        }
-        if rest.starts_with("<?") {
-            pos = skip_to("?>")?;
-            continue;
-        }
-        if rest.starts_with("<!") {
-            pos = skip_to(">")?;
-            continue;
-        }
-        let end = skip_to(">")?;
-        let inner = text[start + 1..end - 1].trim_end_matches('/');
-        let closing = inner.starts_with('/');
-        let inner = inner.trim_start_matches('/');
-        let name_end = inner
-            .find(|c: char| c.is_whitespace())
-            .unwrap_or(inner.len());
-        let name = &inner[..name_end];
-        if name.is_empty() {
-            return Err(error_at(
-                file,
-                line_at(start),
-                "expected a tag name after '<'",
-            ));
-        }
-        let mut attributes = Vec::new();
-        let mut a = inner[name_end..].trim_start();
-        while !a.is_empty() {
-            let bad = || {
-                error_at(
-                    file,
-                    line_at(start),
-                    format!(
-                        "malformed attribute in <{}>: expected name=\"value\"",
-                        clip(name)
-                    ),
-                )
-            };
-            let eq = a.find('=').ok_or_else(bad)?;
-            let key = a[..eq].trim();
-            let after = a[eq + 1..].trim_start();
-            let quote = after
-                .chars()
-                .next()
-                .filter(|c| *c == '"' || *c == '\'')
-                .ok_or_else(bad)?;
-            let close = after[1..].find(quote).ok_or_else(bad)? + 1;
-            attributes.push((key, &after[1..close]));
-            a = after[close + 1..].trim_start();
-        }
-        let body_end = text[end..].find('<').map_or(text.len(), |i| i + end);
-        out.push(Tag {
-            name,
-            attributes,
-            line: line_at(start),
-            body: &text[end..body_end],
-            body_line: line_at(end),
-            closing,
-        });
-        pos = end;
-    }
-    Ok(out)
-}
-
-/// The whitespace-separated tokens of a data array, with their lines.
-fn tokens(body: &str, first_line: usize) -> impl Iterator<Item = (&str, usize)> {
-    body.lines()
-        .enumerate()
-        .flat_map(move |(i, l)| l.split_whitespace().map(move |t| (t, first_line + i)))
+/// The data array being read.
+#[derive(Clone, Copy, PartialEq)]
+enum Array {
+    None,
+    Points,
+    Connectivity,
+    Offsets,
+    Types,
 }
 
 /// Reads a `.vtu` file with ASCII data arrays.
 pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
-    let text = utf8(bytes, file)?;
-    let tags = tags(text, file)?;
+    read_vtu_from(Source::bytes(bytes), file)
+}
+
+/// Reads a `.vtu` file as it streams, each number parsed and checked when
+/// it is read.
+pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh> {
+    let mut xml = Scanner::new(source.into_parts().0, file);
     let err = |line: usize, m: String| PiolaError::InvalidInput(format!("{file}:{line}: {m}"));
-    let root = tags
-        .iter()
-        .find(|t| !t.closing)
-        .ok_or_else(|| err(1, "expected a <VTKFile> element, found no XML".into()))?;
-    if root.name != "VTKFile" || root.attribute("type") != Some("UnstructuredGrid") {
-        return Err(err(
-            root.line,
-            format!(
-                "expected <VTKFile type=\"UnstructuredGrid\">, found <{}>",
-                clip(root.name)
-            ),
-        ));
-    }
-    // A truncated file loses its closing tag first.
-    let last = tags.last().expect("the root tag was found");
-    if !(last.closing && last.name == "VTKFile") {
-        return Err(err(
-            text.lines().count().max(1),
-            "unexpected end of file, expected </VTKFile>".into(),
-        ));
-    }
-    let mut section = "";
+    let mut root = false;
+    // Whether the last tag read closes the root: a truncated file loses it first.
+    let mut closed = false;
+    let mut section = String::new();
+    let mut array = Array::None;
     let mut pieces = 0;
-    let mut points: Option<(Vec<[f64; 3]>, usize)> = None;
-    let (mut connectivity, mut offsets, mut types) = (None, None, None);
     let (mut n_points, mut n_cells) = (0, 0);
-    for t in &tags {
+    let mut points = Vec::new();
+    let mut points_line = None;
+    let mut coords = Vec::with_capacity(3);
+    let (mut connectivity, mut connectivity_seen): (Vec<u32>, _) = (Vec::new(), false);
+    let (mut offsets, mut offsets_line) = (Vec::new(), None);
+    let (mut types, mut types_line) = (Vec::new(), None);
+    let mut last_line = 1;
+    while let Some(item) = xml.next()? {
+        let t = match item {
+            Item::Token(line) => {
+                last_line = line;
+                let tok = xml.token();
+                match array {
+                    Array::None => {}
+                    Array::Points => {
+                        coords.push(parse_finite(tok).ok_or_else(|| {
+                            err(
+                                line,
+                                format!(
+                                    "expected a finite point coordinate, found '{}'",
+                                    clip(tok)
+                                ),
+                            )
+                        })?);
+                        if coords.len() == 3 {
+                            points.push([coords[0], coords[1], coords[2]]);
+                            coords.clear();
+                        }
+                    }
+                    _ => {
+                        let name = match array {
+                            Array::Connectivity => "connectivity",
+                            Array::Offsets => "offsets",
+                            _ => "types",
+                        };
+                        let v = parse_usize(tok).ok_or_else(|| {
+                            err(
+                                line,
+                                format!(
+                                    "expected a non-negative integer in {name}, found '{}'",
+                                    clip(tok)
+                                ),
+                            )
+                        })?;
+                        match array {
+                            Array::Connectivity if v >= n_points => {
+                                return Err(err(line, format!(
+                                    "cell connectivity: point index {v} out of range (the grid has {n_points} points, numbered from 0)"
+                                )))
+                            }
+                            Array::Connectivity => connectivity.push(v as u32),
+                            Array::Offsets => offsets.push((v, line)),
+                            _ => types.push(v),
+                        }
+                    }
+                }
+                continue;
+            }
+            Item::Tag(t) => t,
+        };
+        last_line = t.line;
+        closed = t.closing && t.name == "VTKFile";
+        if !root {
+            if t.closing {
+                continue;
+            }
+            if t.name != "VTKFile" || t.attribute("type") != Some("UnstructuredGrid") {
+                return Err(err(
+                    t.line,
+                    format!(
+                        "expected <VTKFile type=\"UnstructuredGrid\">, found <{}>",
+                        clip(&t.name)
+                    ),
+                ));
+            }
+            root = true;
+            continue;
+        }
         if t.closing {
+            if t.name == "DataArray" {
+                array = Array::None;
+            }
             if t.name == section {
-                section = "";
+                section.clear();
             }
             continue;
         }
-        match t.name {
+        match t.name.as_str() {
             "Piece" => {
                 pieces += 1;
                 if pieces > 1 {
@@ -262,7 +227,7 @@ pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
                 n_points = count("NumberOfPoints")?;
                 n_cells = count("NumberOfCells")?;
             }
-            "Points" | "Cells" | "PointData" | "CellData" | "FieldData" => section = t.name,
+            "Points" | "Cells" | "PointData" | "CellData" | "FieldData" => section = t.name.clone(),
             "AppendedData" => return Err(err(
                 t.line,
                 "appended (binary) data is not supported: write the file with ASCII data arrays"
@@ -285,52 +250,48 @@ pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
                             "expected points with NumberOfComponents=\"3\"".into(),
                         ));
                     }
-                    let mut p = Vec::new();
-                    let mut coords = Vec::new();
-                    for (tok, line) in tokens(t.body, t.body_line) {
-                        coords.push(parse_finite(tok).ok_or_else(|| {
-                            err(
-                                line,
-                                format!(
-                                    "expected a finite point coordinate, found '{}'",
-                                    clip(tok)
-                                ),
-                            )
-                        })?);
-                        if coords.len() == 3 {
-                            p.push([coords[0], coords[1], coords[2]]);
-                            coords.clear();
-                        }
-                    }
-                    points = Some((p, t.line));
+                    array = Array::Points;
+                    points_line = Some(t.line);
                 } else {
-                    let name = t.attribute("Name").unwrap_or("");
-                    let values: Vec<(usize, usize)> = tokens(t.body, t.body_line)
-                        .map(|(tok, line)| {
-                            parse_usize(tok).map(|v| (v, line)).ok_or_else(|| {
-                                err(
-                                    line,
-                                    format!(
-                                        "expected a non-negative integer in {name}, found '{}'",
-                                        clip(tok)
-                                    ),
-                                )
-                            })
-                        })
-                        .collect::<Result<_>>()?;
-                    match name {
-                        "connectivity" => connectivity = Some(values),
-                        "offsets" => offsets = Some((values, t.line)),
-                        "types" => types = Some((values, t.line)),
-                        _ => {}
-                    }
+                    array = match t.attribute("Name").unwrap_or("") {
+                        "connectivity" => {
+                            connectivity_seen = true;
+                            Array::Connectivity
+                        }
+                        "offsets" => {
+                            offsets_line = Some(t.line);
+                            Array::Offsets
+                        }
+                        "types" => {
+                            types_line = Some(t.line);
+                            Array::Types
+                        }
+                        _ => Array::None,
+                    };
                 }
             }
             _ => {}
         }
     }
-    let end = text.lines().count().max(1);
-    let (points, points_line) = points.ok_or_else(|| err(end, "no <Points> data array".into()))?;
+    if !root {
+        return Err(err(1, "expected a <VTKFile> element, found no XML".into()));
+    }
+    if !closed {
+        return Err(err(
+            xml.line(),
+            "unexpected end of file, expected </VTKFile>".into(),
+        ));
+    }
+    let points_line = points_line.ok_or_else(|| err(last_line, "no <Points> data array".into()))?;
+    if !coords.is_empty() {
+        return Err(err(
+            points_line,
+            format!(
+                "{} point coordinates: not a multiple of 3",
+                3 * points.len() + coords.len()
+            ),
+        ));
+    }
     if points.len() != n_points {
         return Err(err(
             points_line,
@@ -340,10 +301,12 @@ pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
             ),
         ));
     }
-    let missing = |what: &str| err(end, format!("no <Cells> data array named {what}"));
-    let connectivity = connectivity.ok_or_else(|| missing("connectivity"))?;
-    let (offsets, offsets_line) = offsets.ok_or_else(|| missing("offsets"))?;
-    let (types, types_line) = types.ok_or_else(|| missing("types"))?;
+    let missing = |what: &str| err(last_line, format!("no <Cells> data array named {what}"));
+    if !connectivity_seen {
+        return Err(missing("connectivity"));
+    }
+    let offsets_line = offsets_line.ok_or_else(|| missing("offsets"))?;
+    let types_line = types_line.ok_or_else(|| missing("types"))?;
     if offsets.len() != n_cells || types.len() != n_cells {
         return Err(err(
             offsets_line.min(types_line),
@@ -360,7 +323,7 @@ pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
     };
     let mut unsupported_2d = None;
     let mut start = 0;
-    for (c, (&(offset, line), &(cell_type, _))) in offsets.iter().zip(&types).enumerate() {
+    for (c, (&(offset, line), &cell_type)) in offsets.iter().zip(&types).enumerate() {
         if offset < start || offset > connectivity.len() {
             return Err(err(
                 line,
@@ -370,18 +333,11 @@ pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
                 ),
             ));
         }
-        let mut nodes = Vec::with_capacity(offset - start);
-        for &(v, vline) in &connectivity[start..offset] {
-            if v >= n_points {
-                return Err(err(vline, format!("cell {c}: point index {v} out of range (the grid has {n_points} points, numbered from 0)")));
-            }
-            nodes.push(v as u32);
-        }
         add_vtk_cell(
             &mut mesh,
             &mut unsupported_2d,
             cell_type,
-            &nodes,
+            &connectivity[start..offset],
             file,
             line,
         )?;
@@ -403,5 +359,25 @@ pub fn write_vtu_mesh(w: &mut impl Write, mesh: &VolumeMesh) -> io::Result<()> {
             .map(|p| Vector::<2>::new(p[0], p[1]))
             .collect();
         write_vtu(w, &p, &mesh.simplices, &[], &[])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::read_vtu_from;
+    use crate::io::text::stream::{gigabyte_source, NEAR_THE_START};
+
+    #[test]
+    fn an_error_near_the_start_of_a_gigabyte_vtu_is_found_after_reading_its_start() {
+        let head = b"<VTKFile type=\"UnstructuredGrid\">\n<UnstructuredGrid>\n\
+            <Piece NumberOfPoints=\"4\" NumberOfCells=\"1\">\n<Points>\n\
+            <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n0 0 zero ";
+        let (source, taken) = gigabyte_source(head, b' ');
+        let e = read_vtu_from(source, "big.vtu").unwrap_err().to_string();
+        assert!(
+            e.contains("big.vtu:6: expected a finite point coordinate, found 'zero'"),
+            "{e}"
+        );
+        assert!(taken.get() <= NEAR_THE_START, "read {} bytes", taken.get());
     }
 }

@@ -337,9 +337,10 @@ impl InlineMesh {
     where
         Dim<D>: Spatial<D>,
     {
-        let text = std::fs::read_to_string(full)
+        // Parsed as it streams: a syntax error stops the reading where it is.
+        let file = std::fs::File::open(full)
             .map_err(|e| at(path, format!("cannot read '{}': {e}", full.display())))?;
-        let mut de = serde_json::Deserializer::from_str(&text);
+        let mut de = serde_json::Deserializer::from_reader(std::io::BufReader::new(file));
         let mesh: InlineMesh = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             at(
                 path,

@@ -104,18 +104,23 @@ pub struct SceneFile {
 }
 
 impl SceneFile {
-    /// Reads and parses a scene file.
-    /// Its first bytes must open a JSON object, so that another kind of
-    /// file is refused before it is read whole.
+    /// Reads and parses a scene file as it streams: its first bytes must
+    /// open a JSON object, so that another kind of file is refused at once,
+    /// and a syntax error stops the reading where it is.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        use std::io::Read;
         let fail =
             |e: std::io::Error| SceneError::new(path, "", format!("cannot read the scene: {e}"));
-        let mut file = std::fs::File::open(path).map_err(fail)?;
-        let mut head = Vec::new();
-        (&mut file).take(512).read_to_end(&mut head).map_err(fail)?;
-        let first = head.iter().find(|b| !b.is_ascii_whitespace());
-        if first != Some(&b'{') {
+        let file = std::fs::File::open(path).map_err(fail)?;
+        Self::read(std::io::BufReader::new(file), path)
+    }
+
+    /// Reads and parses scene text from `reader` as if read from `path`.
+    pub fn read(mut reader: impl std::io::BufRead, path: &Path) -> Result<Self, SceneError> {
+        let fail =
+            |e: std::io::Error| SceneError::new(path, "", format!("cannot read the scene: {e}"));
+        let head = reader.fill_buf().map_err(fail)?;
+        let head = &head[..head.len().min(512)];
+        if head.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
             let shown = String::from_utf8_lossy(&head[..head.len().min(24)]).into_owned();
             return Err(SceneError::new(
                 path,
@@ -123,16 +128,38 @@ impl SceneFile {
                 format!("not a JSON scene (a scene is one JSON object, '{{ ... }}'): it begins with {shown:?}"),
             ));
         }
-        let mut bytes = head;
-        file.read_to_end(&mut bytes).map_err(fail)?;
-        let text = String::from_utf8(bytes).map_err(|e| {
+        let mut keeping = Keeping {
+            inner: reader,
+            kept: Vec::new(),
+        };
+        let mut de = serde_json::Deserializer::from_reader(&mut keeping);
+        let scene = deserialize(&mut de, path)?;
+        drop(de);
+        // What follows the document may only be whitespace; it is not kept.
+        let kept = &keeping.kept;
+        let mut line = 1 + kept.iter().filter(|&&b| b == b'\n').count();
+        let mut column = kept.len() - kept.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        for byte in keeping.inner.bytes() {
+            match byte.map_err(fail)? {
+                b'\n' => (line, column) = (line + 1, 0),
+                b' ' | b'\t' | b'\r' => column += 1,
+                _ => {
+                    return Err(SceneError::new(
+                        path,
+                        "",
+                        format!("trailing characters at line {line} column {}", column + 1),
+                    ))
+                }
+            }
+        }
+        let text = String::from_utf8(keeping.kept).map_err(|e| {
             SceneError::new(
                 path,
                 "",
                 format!("cannot read the scene: not UTF-8 text ({e})"),
             )
         })?;
-        Self::parse(&text, path)
+        Self::validated(scene, text, path)
     }
 
     /// Parses scene text as if read from `path`. Syntax and type errors name
@@ -140,29 +167,18 @@ impl SceneFile {
     /// because everything else is built for one dimension.
     pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
         let mut de = serde_json::Deserializer::from_str(text);
-        let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let json_path = e.path().to_string();
-            let json_path = if json_path == "." {
-                String::new()
-            } else {
-                json_path
-            };
-            let inner = e.inner();
-            let message = if is_file(path) {
-                inner.to_string()
-            } else {
-                let position = format!(" at line {} column {}", inner.line(), inner.column());
-                inner.to_string().replace(&position, "")
-            };
-            SceneError::new(path, json_path, message)
-        })?;
+        let scene = deserialize(&mut de, path)?;
         // Trailing characters after the document are an error too.
         de.end()
             .map_err(|e| SceneError::new(path, "", e.to_string()))?;
+        Self::validated(scene, text.to_string(), path)
+    }
+
+    fn validated(scene: Scene, text: String, path: &Path) -> Result<Self, SceneError> {
         if !matches!(scene.settings.dimension, 2 | 3) {
             return Err(located_error(
                 path,
-                text,
+                &text,
                 "settings.dimension",
                 format!("dimension {} must be 2 or 3", scene.settings.dimension),
             ));
@@ -170,7 +186,7 @@ impl SceneFile {
         Ok(Self {
             path: path.to_path_buf(),
             scene,
-            text: text.to_string(),
+            text,
             limits: Limits::of_machine(),
         })
     }
@@ -186,6 +202,44 @@ impl SceneFile {
             _ => PathBuf::from("."),
         }
     }
+}
+
+/// A reader that keeps a copy of the bytes read through it.
+struct Keeping<R> {
+    inner: R,
+    kept: Vec<u8>,
+}
+
+impl<R: std::io::Read> std::io::Read for Keeping<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.kept.extend_from_slice(&buf[..n]);
+        Ok(n)
+    }
+}
+
+/// The scene of one JSON document; a syntax or type error names its JSON
+/// path (and, for a file, its line and column).
+fn deserialize<'de, R: serde_json::de::Read<'de>>(
+    de: &mut serde_json::Deserializer<R>,
+    path: &Path,
+) -> Result<Scene, SceneError> {
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let json_path = e.path().to_string();
+        let json_path = if json_path == "." {
+            String::new()
+        } else {
+            json_path
+        };
+        let inner = e.inner();
+        let message = if is_file(path) {
+            inner.to_string()
+        } else {
+            let position = format!(" at line {} column {}", inner.line(), inner.column());
+            inner.to_string().replace(&position, "")
+        };
+        SceneError::new(path, json_path, message)
+    })
 }
 
 /// A validation error at `json_path`, with the line of that path in `text`
@@ -219,4 +273,39 @@ pub fn schema_json() -> String {
     let mut text = serde_json::to_string_pretty(&schema).expect("a JSON Schema serialises to JSON");
     text.push('\n');
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::SceneFile;
+    use crate::io::text::stream::{gigabyte, NEAR_THE_START};
+
+    #[test]
+    fn a_syntax_error_near_the_start_of_a_gigabyte_scene_is_found_after_reading_its_start() {
+        let (reader, _, taken) = gigabyte(b"{\n  \"settings\": {\"dimension\": 3,,\n", b' ');
+        let e = SceneFile::read(reader, Path::new("big.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("key must be a string at line 2 column 31"),
+            "{e}"
+        );
+        assert!(taken.get() <= NEAR_THE_START, "read {} bytes", taken.get());
+    }
+
+    #[test]
+    fn a_streamed_scene_keeps_its_text_and_refuses_what_follows_it() {
+        let text = include_str!("../../../../scenes/patch-test.json").trim_end();
+        let read = |s: &str| SceneFile::read(s.as_bytes(), Path::new("s.json"));
+        let file = read(&format!("{text} \n\t")).unwrap();
+        assert_eq!(file, SceneFile::parse(text, Path::new("s.json")).unwrap());
+        let (lines, last) = (text.lines().count(), text.lines().last().unwrap().len());
+        for (tail, line, column) in [("x", lines, last + 1), ("\n  {}", lines + 1, 3)] {
+            let e = read(&format!("{text}{tail}")).unwrap_err().to_string();
+            let at = format!("trailing characters at line {line} column {column}");
+            assert!(e.contains(&at), "{e}");
+        }
+    }
 }
