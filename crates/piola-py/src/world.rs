@@ -844,6 +844,35 @@ impl World {
         })
     }
 
+    /// Pairs of surface faces of the deformable bodies with contact (and,
+    /// with barrier contact, of the rigid bodies and obstacles in it) that
+    /// intersect now: the independent check of contact, 0 when nothing
+    /// passes through anything.
+    fn surface_intersections(&self) -> usize {
+        dispatch!(&self.engine, e => e.run.model.surface_intersections(&e.run.state))
+    }
+
+    /// The Newton solves of the last implicit or static step, one dict per
+    /// group of bodies solved together: `iterations`, `relative_residual`,
+    /// `converged`, `factorisations`, `contact_pairs` (surface pairs within
+    /// the barrier's reach), `barrier_stiffness` and `friction_updates`.
+    /// Empty before the first step and for explicit integration.
+    fn newton_reports<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        dispatch!(&self.engine, e => {
+            e.run.world().newton_reports().iter().map(|r| {
+                let d = PyDict::new(py);
+                d.set_item("iterations", r.iterations)?;
+                d.set_item("relative_residual", r.relative_residual)?;
+                d.set_item("converged", r.converged)?;
+                d.set_item("factorisations", r.factorisations)?;
+                d.set_item("contact_pairs", r.contact_pairs)?;
+                d.set_item("barrier_stiffness", r.barrier_stiffness)?;
+                d.set_item("friction_updates", r.friction_updates)?;
+                Ok(d)
+            }).collect()
+        })
+    }
+
     /// Largest penetration depth found at the start of the last step (m).
     fn max_penetration(&self) -> f64 {
         dispatch!(&self.engine, e => e.max_penetration())

@@ -366,16 +366,17 @@ where
             .collect()
     }
 
-    /// The surfaces, in object space, of the dynamic rigid bodies that are
-    /// degrees of freedom of the barrier's Newton solve: with barrier
-    /// contact between deformable bodies with a contact material, every
-    /// dynamic body with a bounded collider and no joint or attachment
+    /// The surfaces, in object space, of the rigid bodies that are degrees
+    /// of freedom of the barrier's Newton solve: with barrier contact
+    /// between deformable bodies with a contact material, every dynamic
+    /// body with a bounded collider and no joint or attachment, and every
+    /// kinematic body with a bounded collider, pulled to its scripted pose
     /// (`integrator/affine_body.rs`).
     pub fn barrier_rigid_surfaces(&self) -> Vec<crate::ipc::RigidSurface<D>> {
         if self.soft_contact.is_none() || self.deformable_contact.iter().all(Option::is_none) {
             return Vec::new();
         }
-        self.rigid_surfaces(|b| b.model.is_dynamic())
+        self.rigid_surfaces(|b| !b.model.is_static())
             .into_iter()
             .filter(|s| !self.is_jointed(s.rigid_body))
             .collect()

@@ -536,28 +536,81 @@ where
 }
 
 #[test]
-fn a_kinematic_collider_beside_barrier_rigid_bodies_is_refused_naming_it() {
-    // rigid-box-on-soft-block.json with a kinematic paddle: it would meet
-    // the box (a degree of freedom of the implicit solve) outside the solve.
+fn a_jointed_collider_beside_barrier_rigid_bodies_is_refused_naming_it() {
+    // rigid-box-on-soft-block.json with a paddle hinged to a static post:
+    // it would meet the box (a degree of freedom of the implicit solve)
+    // outside the solve.
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/rigid-box-on-soft-block.json");
     let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    scene["rigid_bodies"].as_array_mut().unwrap().push(json!({
-        "name": "paddle", "kind": "kinematic", "shape": { "box": { "size": [0.1, 0.02, 0.1] } },
-        "position": [0.5, 0.5, 0.0], "velocity": [0.0, 0.0, 0.0]
+    let rigid = scene["rigid_bodies"].as_array_mut().unwrap();
+    rigid.push(json!({
+        "name": "paddle", "kind": "dynamic", "density": 500,
+        "shape": { "box": { "size": [0.1, 0.02, 0.1] } }, "position": [0.5, 0.5, 0.0]
     }));
+    rigid.push(json!({
+        "name": "post", "kind": "static", "shape": { "ball": { "radius": 0.01 } },
+        "position": [0.5, 0.6, 0.0]
+    }));
+    scene["joints"] = json!([{ "kind": { "ball": {} }, "body_a": "post", "body_b": "paddle", "anchor": [0.5, 0.6, 0.0] }]);
     let built = SceneFile::parse(&scene.to_string(), &path)
         .unwrap()
         .build::<3>()
         .unwrap();
     let Err(error) = Run::new(built) else {
-        panic!("a kinematic collider beside barrier rigid bodies is refused");
+        panic!("a jointed collider beside barrier rigid bodies is refused");
     };
     let error = error.to_string();
     assert!(
-        error.contains("rigid body 'paddle'") && error.contains("kinematic"),
+        error.contains("rigid body 'paddle'") && error.contains("held by a joint"),
         "{error}"
     );
+}
+
+#[test]
+fn a_soft_cube_on_a_kinematic_conveyor_slides_at_mu_g_then_rides_with_it() {
+    // scenes/soft-cube-on-conveyor.json: a belt (kinematic box) moving at
+    // 0.5 m/s under a cube at rest, mu = 0.5: Coulomb friction accelerates
+    // the cube at mu g = 4.905 m/s^2 until t = 0.102 s, then it rides at the
+    // belt's speed (static friction: IPC's creep is below eps_v = 1e-3 m/s).
+    let mut run = run("soft-cube-on-conveyor.json");
+    let mass: f64 = run.model.deformables[0].mass.iter().sum();
+    let dt = run.max_step();
+    let mut history = Vec::new();
+    for _ in 0..30 {
+        run.step(dt).unwrap();
+        assert_eq!(intersections(&run), 0, "t = {}", run.state.time);
+        history.push((run.state.time, momentum(&run, 0).x / mass));
+    }
+    // The least-squares slope while sliding, after the first contact steps.
+    let window: Vec<_> = history
+        .iter()
+        .filter(|p| p.0 > 0.025 && p.0 < 0.085)
+        .collect();
+    let n = window.len() as f64;
+    let (mt, mv) = (
+        window.iter().map(|p| p.0).sum::<f64>() / n,
+        window.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let slope = window.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>()
+        / window.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    let riding = history.last().unwrap().1;
+    let belt = &run.state.rigid[0];
+    eprintln!(
+        "conveyor: slope {slope:.4} m/s^2 vs 4.905 ({:+.2}%), speed at 0.3 s {riding:.5} m/s, belt at x = {}",
+        100.0 * (slope / 4.905 - 1.0),
+        belt.position.x
+    );
+    assert!((slope / 4.905 - 1.0).abs() < 0.02, "slope {slope}");
+    // Static friction's creep (below eps_v) at most 0.2% of 0.5 m/s.
+    assert!((riding - 0.5).abs() < 1e-3, "speed {riding}");
+    // The belt follows its script to rounding: 0.5 m/s for 0.3 s.
+    assert!(
+        (belt.position.x - 0.15).abs() < 1e-12,
+        "belt at {}",
+        belt.position.x
+    );
+    assert_eq!(belt.velocity, Vector::<3>::new(0.5, 0.0, 0.0));
 }
 
 #[test]

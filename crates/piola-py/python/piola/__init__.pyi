@@ -157,6 +157,15 @@ class Model:
         """Joins two rigid bodies at anchor: "ball", "weld" or "hinge" (axis in 3D); returns its index."""
     def enable_contact(self, body: int, *, restitution: float = 0.0, friction: float = 0.5) -> None:
         """Lets deformable ``body``'s surface nodes collide with rigid bodies."""
+    def enable_soft_contact(
+        self,
+        *,
+        dhat: float | None = None,
+        stiffness: float | None = None,
+        friction_velocity: float | None = None,
+        friction_iterations: int | None = None,
+    ) -> None:
+        """Barrier contact (IPC) in the implicit solve, with the scene's soft_contact settings."""
     def to_dict(self) -> dict[str, Any]:
         """The model as a scene dict (what World.from_dict and piola run read)."""
     def build(self) -> World:

@@ -145,6 +145,10 @@ class World:
         """Named sets of the body's mesh file: dimension, nodes, facets (f, D), elements."""
     def reactions(self) -> list[dict[str, Any]]:
         """Reactions of the constraints at the end of the last step: body, constraint, force (D,), moment ((1,) or (3,)); empty for explicit runs."""
+    def surface_intersections(self) -> int:
+        """Pairs of contacting surface faces that intersect now (0: nothing passes through anything)."""
+    def newton_reports(self) -> list[dict[str, Any]]:
+        """Newton solves of the last step: iterations, relative_residual, converged, factorisations, contact_pairs, barrier_stiffness, friction_updates."""
     def max_penetration(self) -> float:
         """Deepest penetration at the start of the last step (m)."""
     def save_state(self) -> bytes:

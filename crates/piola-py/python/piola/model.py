@@ -447,6 +447,36 @@ class Model:
             raise ValueError(f"enable_contact: no deformable body {i} (the model has {len(self.bodies)})")
         self.bodies[i]["contact"] = {"restitution": float(restitution), "friction": float(friction)}
 
+    def enable_soft_contact(
+        self,
+        *,
+        dhat: float | None = None,
+        stiffness: float | None = None,
+        friction_velocity: float | None = None,
+        friction_iterations: int | None = None,
+    ) -> None:
+        """Barrier contact (IPC) in the implicit solve: the surfaces of the
+        bodies given a contact material never cross, themselves included.
+        It is on by default once two bodies have contact; this call also
+        turns it on for one body's self-contact and sets the scene's
+        ``soft_contact``: ``dhat`` (the barrier's reach, m), ``stiffness``
+        (fixed instead of adaptive), ``friction_velocity`` (eps_v, m/s) and
+        ``friction_iterations`` (1 to 100)."""
+        spec = self.settings["integrator"]
+        if "implicit" not in spec:
+            raise ValueError("soft contact belongs to the implicit integrator")
+        soft: dict[str, Any] = {}
+        for key, value in (
+            ("dhat", dhat),
+            ("stiffness", stiffness),
+            ("friction_velocity", friction_velocity),
+        ):
+            if value is not None:
+                soft[key] = float(value)
+        if friction_iterations is not None:
+            soft["friction_iterations"] = int(friction_iterations)
+        spec["implicit"]["soft_contact"] = soft
+
     def to_dict(self) -> dict[str, Any]:
         """The model as a scene dict (the JSON scene schema): what
         ``World.from_dict`` and, written to a file, ``piola run`` read."""

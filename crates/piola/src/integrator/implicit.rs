@@ -22,7 +22,7 @@ use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::geometry::Shape;
 use crate::ipc::CollisionMesh;
-use crate::rigid::RigidSpace;
+use crate::rigid::{RigidBodyState, RigidSpace};
 use crate::world::{Model, State};
 
 /// Implicit integrator with one Newton solver per group of bodies
@@ -66,15 +66,37 @@ where
     rigid: Vec<AffineRigid<D>>,
 }
 
-/// A dynamic rigid body of a group: its model index, the constant terms of
-/// its affine potential, and its pose at the step's start.
-struct AffineRigid<const D: usize> {
+/// A rigid body of a group: its model index, the constant terms of its
+/// affine potential, and its pose at the step's start.
+struct AffineRigid<const D: usize>
+where
+    Dim<D>: Spatial<D>,
+{
     body: usize,
+    /// The body's mass and second moment; for a kinematic body the metric
+    /// of its pull: the group's deformable mass spread over its surface
+    /// vertices.
+    mass: f64,
     second_moment: Matrix<D>,
     /// `kappa V`.
     orthogonality: f64,
     start: (Vector<D>, Matrix<D>),
+    /// A kinematic body's scripted state at the step's end.
+    target: Option<RigidBodyState<D>>,
+    /// The largest `|p|` of its surface: a change `dA` moves a vertex by at
+    /// most `|dA| reach`.
+    reach: f64,
 }
+
+/// A kinematic body's pull to its scripted pose, over the inertia `1/dt^2`:
+/// contact forces hold it back by about `f dt^2 / (PULL m)`, which the
+/// passes of [`KINEMATIC_PASSES`] then remove.
+const KINEMATIC_PULL: f64 = 1e4;
+/// Solves per step at most, each with a kinematic body's target moved by
+/// the lag of the last (an augmented Lagrangian), until every lag is below
+/// `KINEMATIC_LAG` of the barrier's reach.
+const KINEMATIC_PASSES: usize = 8;
+const KINEMATIC_LAG: f64 = 1e-3;
 
 struct StepScratch<const D: usize> {
     x_n: Vec<Vector<D>>,
@@ -118,15 +140,45 @@ where
                         &model.obstacle_surfaces(),
                     )
                 });
+                let total_mass = models
+                    .iter()
+                    .map(|b| b.mass.iter().sum::<f64>())
+                    .sum::<f64>();
                 let rigid = rigid_surfaces
                     .iter()
                     .map(|surface| {
                         let body = &model.rigid_bodies[surface.rigid_body].model;
+                        let (mass, second_moment) = if body.is_dynamic() {
+                            (
+                                body.mass,
+                                Dim::<D>::second_moment(&body.inertia_object_space),
+                            )
+                        } else {
+                            let share = total_mass / surface.vertices.len() as f64;
+                            let s = surface
+                                .vertices
+                                .iter()
+                                .map(|p| p * p.transpose())
+                                .sum::<Matrix<D>>();
+                            (total_mass, s * share)
+                        };
                         AffineRigid {
                             body: surface.rigid_body,
-                            second_moment: Dim::<D>::second_moment(&body.inertia_object_space),
-                            orthogonality: ORTHOGONALITY_STIFFNESS * surface.enclosed_measure(),
+                            mass,
+                            second_moment,
+                            // A kinematic body's pull keeps A at its scripted rotation.
+                            orthogonality: if body.is_dynamic() {
+                                ORTHOGONALITY_STIFFNESS * surface.enclosed_measure()
+                            } else {
+                                0.0
+                            },
                             start: (Vector::<D>::zeros(), Matrix::<D>::identity()),
+                            target: None,
+                            reach: surface
+                                .vertices
+                                .iter()
+                                .map(|p| p.norm())
+                                .fold(0.0, f64::max),
                         }
                     })
                     .collect();
@@ -303,22 +355,18 @@ where
         .collect()
 }
 
-/// With dynamic rigid bodies in the barrier, every other moving rigid
-/// body with a collider (held by a joint or an attachment, or kinematic)
-/// would meet them outside the solve: refused.
+/// With rigid bodies in the barrier, every other moving rigid body with a
+/// collider (held by a joint or an attachment) would meet them outside the
+/// solve: refused.
 fn check_movable_colliders<const D: usize>(model: &Model<D>) -> Result<()>
 where
     Dim<D>: Spatial<D>,
 {
     for (i, b) in model.rigid_bodies.iter().enumerate() {
-        let held = b.model.is_dynamic() && model.is_jointed(i);
-        let kinematic = !b.model.is_dynamic() && !b.model.is_static();
-        if b.collider.is_some() && (held || kinematic) {
+        if b.collider.is_some() && !b.model.is_static() && model.is_jointed(i) {
             return Err(PiolaError::InvalidInput(format!(
-                "rigid body '{}' (rigid_bodies[{i}]) has a collider and is {}: with barrier contact, the free dynamic rigid bodies are part of the implicit solve and a {} collider cannot meet them yet; remove its collider or turn barrier contact off",
+                "rigid body '{}' (rigid_bodies[{i}]) has a collider and is held by a joint or an attachment: with barrier contact, the free rigid bodies are part of the implicit solve and a jointed collider cannot meet them yet; remove its collider or turn barrier contact off",
                 b.name,
-                if held { "held by a joint or an attachment" } else { "kinematic" },
-                if held { "jointed" } else { "kinematic" },
             )));
         }
     }
@@ -326,34 +374,66 @@ where
 }
 
 /// The affine body of `rigid` for the step: its pose at the start and
-/// `(t_hat, A_hat) = (x + dt v + dt^2 g, R + dt w* R)`.
+/// `(t_hat, A_hat) = (x + dt v + dt^2 g, R + dt w* R)`; for a kinematic
+/// body its scripted pose at the step's end, pulled to by `PULL / dt^2`.
 fn affine_potential<const D: usize>(
     model: &Model<D>,
     state: &State<D>,
     rigid: &mut AffineRigid<D>,
     offset: usize,
     dt: f64,
-) -> AffinePotential<D>
+) -> Result<AffinePotential<D>>
 where
     Dim<D>: Spatial<D>,
 {
     let body = &model.rigid_bodies[rigid.body].model;
     let s = &state.rigid[rigid.body];
     let r = s.rotation_matrix();
-    let omega = s.angular_velocity(body);
-    let rate = skew_times(&omega, &r);
     rigid.start = (s.position, r);
-    AffinePotential {
+    let (predicted, inertia) = if body.is_dynamic() {
+        let omega = s.angular_velocity(body);
+        let rate = skew_times(&omega, &r);
+        let t_hat = s.position + s.velocity * dt + model.gravity * (dt * dt);
+        ((t_hat, r + rate * dt), 1.0 / (dt * dt))
+    } else {
+        let mut target = *s;
+        target.drift(body, dt)?;
+        rigid.target = Some(target);
+        (
+            (target.position, target.rotation_matrix()),
+            KINEMATIC_PULL / (dt * dt),
+        )
+    };
+    Ok(AffinePotential {
         offset,
-        mass: body.mass,
+        mass: rigid.mass,
         second_moment: rigid.second_moment,
         orthogonality: rigid.orthogonality,
-        predicted: (
-            s.position + s.velocity * dt + model.gravity * (dt * dt),
-            r + rate * dt,
-        ),
-        inertia: 1.0 / (dt * dt),
-    }
+        predicted,
+        inertia,
+    })
+}
+
+/// How far a kinematic body's solution `pose` lies from its scripted one:
+/// a bound on the distance of any of its surface vertices.
+fn kinematic_lag<const D: usize>(rigid: &AffineRigid<D>, pose: (Vector<D>, Matrix<D>)) -> f64
+where
+    Dim<D>: Spatial<D>,
+{
+    rigid.target.map_or(0.0, |target| {
+        (pose.0 - target.position).norm() + (pose.1 - target.rotation_matrix()).norm() * rigid.reach
+    })
+}
+
+/// `report` after `total`: its outcome, with the work of both.
+fn sum_reports(total: Option<NewtonReport>, report: NewtonReport) -> NewtonReport {
+    total.map_or(report, |t| NewtonReport {
+        iterations: t.iterations + report.iterations,
+        factorisations: t.factorisations + report.factorisations,
+        friction_updates: t.friction_updates + report.friction_updates,
+        times: t.times.plus(&report.times),
+        ..report
+    })
 }
 
 /// Writes the affine nodes `q = (t, A)` into `x` from `offset` on.
@@ -376,6 +456,10 @@ fn finish_rigid<const D: usize>(
 ) where
     Dim<D>: Spatial<D>,
 {
+    if let Some(target) = rigid.target {
+        state.rigid[rigid.body] = target;
+        return;
+    }
     let (t, a) = pose;
     let (t_n, r_n) = rigid.start;
     let s = &mut state.rigid[rigid.body];
@@ -459,16 +543,16 @@ where
         apply_constraints(&model.deformables[i], s, t0, dt);
         group.x[range].copy_from_slice(&s.positions);
     }
-    let affine: Vec<AffinePotential<D>> = group
+    let mut affine: Vec<AffinePotential<D>> = group
         .rigid
         .iter_mut()
         .enumerate()
         .map(|(k, r)| {
-            let potential = affine_potential(model, state, r, group.solver.affine_offset(k), dt);
+            let potential = affine_potential(model, state, r, group.solver.affine_offset(k), dt)?;
             put_pose(&mut group.start, potential.offset, &r.start.0, &r.start.1);
-            potential
+            Ok(potential)
         })
-        .collect();
+        .collect::<Result<_>>()?;
     if let (Some(mesh), Some(settings)) = (&group.mesh, &model.soft_contact) {
         let term = ContactTerm {
             mesh,
@@ -532,57 +616,88 @@ where
         .collect();
     let report = match (&group.mesh, &model.soft_contact) {
         (Some(mesh), Some(contact)) => {
-            // Friction frozen at the step's start, then at each solution
-            // while that moves the solution (IPC's lagged iterations).
-            group.lag_at.clone_from(&group.start);
             let mut total: Option<NewtonReport> = None;
+            let mut passes = 0;
             loop {
-                let term = ContactTerm {
-                    mesh,
-                    dhat: contact.dhat,
-                    stiffness: contact.stiffness,
-                    obstacles: &group.obstacles,
-                    friction: &group.friction,
-                    step_start: &group.start,
-                    lag_at: &group.lag_at,
-                    friction_eps: contact.friction_velocity * dt,
+                // Friction frozen at the step's start, then at each solution
+                // while that moves the solution (IPC's lagged iterations).
+                group.lag_at.clone_from(&group.start);
+                let mut pass: Option<NewtonReport> = None;
+                let report = loop {
+                    let term = ContactTerm {
+                        mesh,
+                        dhat: contact.dhat,
+                        stiffness: contact.stiffness,
+                        obstacles: &group.obstacles,
+                        friction: &group.friction,
+                        step_start: &group.start,
+                        lag_at: &group.lag_at,
+                        friction_eps: contact.friction_velocity * dt,
+                    };
+                    let report = group.solver.minimise(
+                        &potentials,
+                        &affine,
+                        Some(&term),
+                        &mut group.x,
+                        settings,
+                    );
+                    let Ok(report) = report else { break report };
+                    let sum = sum_reports(pass, report);
+                    pass = Some(sum);
+                    // Settled: the last solve moved the nodes by at most the
+                    // Newton tolerance times the step's own displacement.
+                    let largest = |from: &[Vector<D>]| {
+                        group
+                            .x
+                            .iter()
+                            .zip(from)
+                            .map(|(a, b)| (a - b).amax())
+                            .fold(0.0, f64::max)
+                    };
+                    let settled = sum.friction_updates > 1
+                        && largest(&group.lag_at) <= settings.tolerance * largest(&group.start);
+                    if !report.converged
+                        || report.friction_updates == 0
+                        || settled
+                        || sum.friction_updates >= contact.friction_iterations
+                    {
+                        break Ok(sum);
+                    }
+                    group.lag_at.clone_from(&group.x);
                 };
-                let report = group.solver.minimise(
-                    &potentials,
-                    &affine,
-                    Some(&term),
-                    &mut group.x,
-                    settings,
-                );
-                let Ok(report) = report else { break report };
-                let sum = total.map_or(report, |t| NewtonReport {
-                    iterations: t.iterations + report.iterations,
-                    factorisations: t.factorisations + report.factorisations,
-                    friction_updates: t.friction_updates + report.friction_updates,
-                    times: t.times.plus(&report.times),
-                    ..report
-                });
+                let Ok(sum) = report else { break report };
+                let sum = sum_reports(total, sum);
                 total = Some(sum);
-                // Settled: the last solve moved the nodes by at most the
-                // Newton tolerance times the step's own displacement.
-                let largest = |from: &[Vector<D>]| {
-                    group
-                        .x
-                        .iter()
-                        .zip(from)
-                        .map(|(a, b)| (a - b).amax())
-                        .fold(0.0, f64::max)
-                };
-                let settled = sum.friction_updates > 1
-                    && largest(&group.lag_at) <= settings.tolerance * largest(&group.start);
-                if !report.converged
-                    || report.friction_updates == 0
-                    || settled
-                    || sum.friction_updates >= contact.friction_iterations
-                {
+                // Kinematic bodies lag their script by the contact forces
+                // over the pull: move each target by its lag and solve again
+                // (an augmented Lagrangian) until the lags vanish.
+                passes += 1;
+                let (lag, worst) = group
+                    .rigid
+                    .iter()
+                    .zip(&affine)
+                    .map(|(r, a)| (kinematic_lag(r, a.pose(&group.x)), r.body))
+                    .fold((0.0, 0), |m, l| if l.0 > m.0 { l } else { m });
+                if !sum.converged || lag <= KINEMATIC_LAG * contact.dhat {
                     break Ok(sum);
                 }
-                group.lag_at.clone_from(&group.x);
+                if passes == KINEMATIC_PASSES {
+                    break Err(PiolaError::NotConverged {
+                        solver: "backward Euler Newton",
+                        detail: format!(
+                            "kinematic rigid body '{}' at t = {t0}: the bodies it pushes hold it {lag:.3e} m from its scripted pose after {passes} solves (at most {:.1e} m); something holds them in its way, or it moves too fast for dt = {dt}",
+                            model.rigid_bodies[worst].name,
+                            KINEMATIC_LAG * contact.dhat
+                        ),
+                    });
+                }
+                for (a, r) in affine.iter_mut().zip(&group.rigid) {
+                    if let Some(target) = r.target {
+                        let (t, m) = a.pose(&group.x);
+                        a.predicted.0 += target.position - t;
+                        a.predicted.1 += target.rotation_matrix() - m;
+                    }
+                }
             }
         }
         _ => group
