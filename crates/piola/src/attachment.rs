@@ -244,7 +244,6 @@ where
                         .is_viscous()
                         .then_some((b.start_gradients.as_slice(), 1.0 / dt)),
                     external: &b.zeros,
-                    planes: &[],
                 }
                 .gradient(
                     &s.positions,

@@ -12,9 +12,9 @@
 //! 4. velocity update: the rigid kick (gravity, applied forces and
 //!    torques), the joint velocity solve, the held nodes' velocities onto
 //!    their rigid bodies' predicted poses, the deformable integrator
-//!    (explicit with CFL sub-steps, or one backward Euler solve holding the
-//!    node contacts with immovable bodies as penalty planes), which also
-//!    moves the nodes, and the attachment reactions on the rigid bodies
+//!    (explicit with CFL sub-steps, or one backward Euler solve, with the
+//!    barrier contact of the bodies that have a contact material), which
+//!    also moves the nodes, and the attachment reactions on the rigid bodies
 //!    (`attachment.rs`);
 //! 5. contact pass with the restitution ramp, then shock propagation, on
 //!    every contact (rigid-rigid and node-rigid); nodes whose velocity the
@@ -310,9 +310,8 @@ where
                     integrator.advance_applied(model, state, dt, &self.node_loads)?;
                 }
                 DeformableIntegrator::Implicit(integrator) => {
-                    let planes = self.contact.node_planes(dt);
                     self.newton_reports =
-                        integrator.step_in_contact(model, state, dt, planes, &self.node_loads)?;
+                        integrator.step_applied(model, state, dt, &self.node_loads)?;
                 }
                 DeformableIntegrator::Static(integrator) => {
                     self.newton_reports = integrator.step(model, state, dt, &self.node_loads)?;

@@ -352,6 +352,27 @@ where
         }
     }
 
+    /// Barrier contact with its default settings for the deformable bodies
+    /// that have a contact material (`None` if none has): `dhat`
+    /// [`crate::ipc::SoftContact::DHAT_FRACTION`] of the diagonal of their
+    /// bounding box, the stiffness adaptive.
+    pub fn default_soft_contact(&self) -> Option<crate::ipc::SoftContact> {
+        use crate::ipc::SoftContact;
+        let bounds = self
+            .deformables
+            .iter()
+            .zip(&self.deformable_contact)
+            .filter(|(_, c)| c.is_some())
+            .map(|(b, _)| crate::geometry::Aabb::around(b.mesh.positions.iter()))
+            .reduce(|a, b| a.union(&b))?;
+        Some(SoftContact {
+            dhat: SoftContact::DHAT_FRACTION * bounds.diagonal(),
+            stiffness: None,
+            friction_velocity: SoftContact::FRICTION_VELOCITY,
+            friction_iterations: SoftContact::FRICTION_ITERATIONS,
+        })
+    }
+
     /// The surfaces, in world space, of the static rigid bodies other than
     /// half-spaces: the barrier obstacles of barrier contact (half-spaces
     /// are exact ones, `integrator::implicit::barrier_obstacles`).

@@ -165,7 +165,7 @@ class Model:
         friction_velocity: float | None = None,
         friction_iterations: int | None = None,
     ) -> None:
-        """Barrier contact (IPC) in the implicit solve, with the scene's soft_contact settings."""
+        """Settings of the implicit solve's barrier contact (IPC), the scene's soft_contact."""
     def to_dict(self) -> dict[str, Any]:
         """The model as a scene dict (what World.from_dict and piola run read)."""
     def build(self) -> World:

@@ -455,13 +455,13 @@ class Model:
         friction_velocity: float | None = None,
         friction_iterations: int | None = None,
     ) -> None:
-        """Barrier contact (IPC) in the implicit solve: the surfaces of the
-        bodies given a contact material never cross, themselves included.
-        It is on by default once two bodies have contact; this call also
-        turns it on for one body's self-contact and sets the scene's
-        ``soft_contact``: ``dhat`` (the barrier's reach, m), ``stiffness``
-        (fixed instead of adaptive), ``friction_velocity`` (eps_v, m/s) and
-        ``friction_iterations`` (1 to 100)."""
+        """Settings of barrier contact (IPC), the implicit solve's contact
+        for the bodies given a contact material (``enable_contact``): their
+        surfaces never cross, themselves included. It is on whenever a body
+        has contact; this call sets the scene's ``soft_contact``: ``dhat``
+        (the barrier's reach, m), ``stiffness`` (fixed instead of adaptive),
+        ``friction_velocity`` (eps_v, m/s) and ``friction_iterations`` (1
+        to 100)."""
         spec = self.settings["integrator"]
         if "implicit" not in spec:
             raise ValueError("soft contact belongs to the implicit integrator")

@@ -62,19 +62,16 @@ where
 }
 
 /// Where a contact's normal impulse meets the velocity update (see
-/// `ContactSolver::node_warm_start` and `ContactSolver::node_planes`).
+/// `ContactSolver::node_warm_start`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Coupling {
     /// After it, in the contact pass (rigid-rigid contacts; node contacts
-    /// with immovable bodies under the explicit integrator).
+    /// with immovable bodies).
     Staggered,
     /// A node against a dynamic rigid body, or a dynamic rigid body's sample
     /// against a soft face: the warm start is applied before the velocity
     /// update, so the elastic solve carries it.
     Carried,
-    /// A node against an immovable body under the implicit integrator: a
-    /// penalty plane of the solve provides the normal impulse.
-    Penalty,
 }
 
 /// Identity of a contact across steps: (a, b, sample of a).
@@ -239,14 +236,6 @@ where
         } else {
             self.b as usize
         }
-    }
-
-    /// Velocity along basis direction `k` of the point of `b`'s surface
-    /// at the contact.
-    #[inline]
-    pub fn surface_velocity(&self, bodies: &[SolverBody<D>], k: usize) -> f64 {
-        let b = &bodies[self.b as usize];
-        self.basis[k].dot(&(b.velocity + Dim::<D>::angular_cross(&b.omega, &self.arm_b)))
     }
 
     /// [`Self::relative_velocity`] along the normal for the

@@ -33,7 +33,6 @@ use super::row::{Contact, ContactKey, Coupling};
 use super::settings::SolverSettings;
 use super::soft_surface::{soft_faces, SoftFace};
 use crate::geometry::{Aabb, SignedDistance};
-use crate::integrator::newton::ContactPlane;
 
 /// What the first side of a contact is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,12 +56,6 @@ pub struct ContactPoint<const D: usize> {
     /// `b` received its opposite.
     pub impulse: Vector<D>,
 }
-
-/// Stiffness of a node's contact penalty in the implicit solve, in units
-/// of its mass over dt^2: a node pressed by a force f sinks f / k =
-/// dt^2 f / (PENALTY m) into the plane, 1e-4 of the staggered error it
-/// replaces, while the Cholesky factorisation stays well conditioned.
-const PENALTY: f64 = 1e4;
 
 /// Velocity change, as a fraction of `recovery_slop / dt`, below which an
 /// iteration of shock propagation ends its level (see
@@ -125,10 +118,6 @@ where
     /// contacts (scratch of [`Self::node_warm_start`]).
     support: Vec<f64>,
     /// Per deformable body, its node contacts with immovable bodies as
-    /// penalty planes of the implicit solve, and their contact indices
-    /// (empty unless [`Self::node_planes`] was called this step).
-    planes: Vec<Vec<ContactPlane<D>>>,
-    plane_contacts: Vec<Vec<u32>>,
     max_penetration: f64,
     /// The rigid bodies (static half-spaces and obstacle surfaces) that
     /// meet the deformable nodes through the barrier of the implicit solve
@@ -213,8 +202,6 @@ where
             displacement: Vec::new(),
             node_velocity_before: Vec::new(),
             support: Vec::new(),
-            planes: vec![Vec::new(); model.deformables.len()],
-            plane_contacts: vec![Vec::new(); model.deformables.len()],
             max_penetration: 0.0,
             in_barrier: Vec::new(),
         }
@@ -390,10 +377,6 @@ where
                 c.coupling = Coupling::Carried;
             }
         }
-        for (planes, contacts) in self.planes.iter_mut().zip(self.plane_contacts.iter_mut()) {
-            planes.clear();
-            contacts.clear();
-        }
         self.max_penetration = self.contacts.iter().map(|c| -c.gap).fold(0.0, f64::max);
         let groups = 1 + self.rigid_count + model.deformables.len();
         self.graph.assign(&mut self.contacts, &self.bodies, groups);
@@ -513,7 +496,7 @@ where
     /// corrected velocity.
     pub fn contact_pass(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
         self.reload_velocities(model, state);
-        self.warm_start(state, dt);
+        self.warm_start();
         let settings = model.solver;
         let n = settings.contact_iterations.max(1);
         for sweep in 0..n {
@@ -558,8 +541,8 @@ where
     /// support when it rests on level ground; nothing without gravity).
     /// (Carrying the contacts with the ground too, bounded by the weight of
     /// the soft body, let a soft cube rock on the ground for good: a corner
-    /// unloading keeps getting more than it needs. Those contacts are
-    /// penalties in the implicit solve instead, [`Self::node_planes`].)
+    /// unloading keeps getting more than it needs. Under the implicit
+    /// integrator those contacts are barrier contacts, `crate::ipc`.)
     pub fn node_warm_start(&mut self, model: &Model<D>, state: &mut State<D>, dt: f64) {
         if self.node_refs.is_empty() {
             return;
@@ -604,76 +587,16 @@ where
         }
     }
 
-    /// The contacts of deformable nodes with immovable bodies as penalty
-    /// planes for the implicit solve, per deformable body: the plane
-    /// through the surface point with the contact normal (moving with a
-    /// kinematic body over the step), stiffness `PENALTY m / dt^2`. The
-    /// ground's support is then part of the elastic equilibrium; applied
-    /// after the solve instead (staggered), the whole soft body settles
-    /// lower by about `dt^2 f / m` of its bottom nodes (for a 0.2 m block
-    /// under a 41 kg rigid block: 20% of its compression at dt = 1/1000 s).
-    /// The contact pass takes the planes' force at the solution, times dt,
-    /// as the normal impulse the node already has, and adds friction and
-    /// any correction on top.
-    pub(crate) fn node_planes(&mut self, dt: f64) -> &[Vec<ContactPlane<D>>] {
-        let rigid = self.rigid_count;
-        for k in 0..self.contacts.len() {
-            let c = &self.contacts[k];
-            let a = c.a as usize;
-            if a < rigid
-                || self.bodies[c.b as usize].inv_mass > 0.0
-                || self.bodies[a].inv_mass == 0.0
-            {
-                continue;
-            }
-            let (body, node) = self.node_refs[a - rigid];
-            let n = c.normal();
-            let surface = c.surface_velocity(&self.bodies, 0);
-            self.planes[body as usize].push(ContactPlane {
-                node,
-                normal: n,
-                offset: n.dot(&self.bodies[a].position) - c.gap + dt * surface,
-                stiffness: PENALTY / (self.bodies[a].inv_mass * dt * dt),
-            });
-            self.contacts[k].coupling = Coupling::Penalty;
-            self.plane_contacts[body as usize].push(k as u32);
-        }
-        &self.planes
-    }
-
     /// Applies the impulse each contact carried at the end of the last step
     /// as the starting point of the sweeps: resting contacts then converge
     /// over steps instead of restarting from zero every step (which lets a
     /// box creep down an incline it should stick to). Carried contacts
-    /// already have theirs ([`Self::node_warm_start`]); a penalty contact
-    /// takes its normal impulse from its plane's force at the solution and
-    /// only its friction from last step.
-    fn warm_start(&mut self, state: &State<D>, dt: f64) {
-        for (body, planes) in self.planes.iter().enumerate() {
-            for (plane, &k) in planes.iter().zip(&self.plane_contacts[body]) {
-                let x = state.deformables[body].positions[plane.node as usize];
-                self.contacts[k as usize].impulse[0] = plane.stiffness * plane.depth(&x) * dt;
-            }
-        }
+    /// already have theirs ([`Self::node_warm_start`]).
+    fn warm_start(&mut self) {
         for k in 0..self.contacts.len() {
-            let c = &self.contacts[k];
-            match c.coupling {
-                Coupling::Staggered => {
-                    let impulse = self.warm_start_guess(c);
-                    self.apply_warm_start(k, impulse);
-                }
-                Coupling::Carried => {}
-                Coupling::Penalty => {
-                    // The normal impulse is in the node's velocity already;
-                    // friction starts from last step's, within the new cone.
-                    let normal = c.impulse[0];
-                    let mut impulse = self.warm_start_guess(c);
-                    impulse[0] = normal;
-                    clamp_to_cone(&mut impulse, c.material.friction);
-                    impulse[0] = 0.0;
-                    self.apply_warm_start(k, impulse);
-                    self.contacts[k].impulse[0] = normal;
-                }
+            if self.contacts[k].coupling == Coupling::Staggered {
+                let impulse = self.warm_start_guess(&self.contacts[k]);
+                self.apply_warm_start(k, impulse);
             }
         }
     }

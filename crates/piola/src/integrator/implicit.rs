@@ -15,7 +15,7 @@
 use super::affine_body::{skew_times, AffinePotential, ORTHOGONALITY_STIFFNESS};
 use super::contact_term::ContactTerm;
 use super::explicit::apply_constraints;
-use super::newton::{ContactPlane, NewtonReport, NewtonSettings, NewtonSolver, Potential};
+use super::newton::{NewtonReport, NewtonSettings, NewtonSolver, Potential};
 use crate::contact::ColliderGeometry;
 use crate::deformable::{reactions, DeformableModel, Reaction};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
@@ -110,6 +110,14 @@ where
     Dim<D>: Spatial<D>,
 {
     pub fn new(model: &Model<D>, settings: NewtonSettings) -> Result<Self> {
+        if model.soft_contact.is_none() {
+            if let Some(i) = model.deformable_contact.iter().position(Option::is_some) {
+                return Err(PiolaError::InvalidInput(format!(
+                    "deformable body '{}' has a contact material: its contact under the implicit integrator is barrier contact, which needs `Model::soft_contact` (`Model::default_soft_contact()`; scenes turn it on themselves)",
+                    model.deformables[i].name
+                )));
+            }
+        }
         let in_contact =
             |i: usize| model.soft_contact.is_some() && model.deformable_contact[i].is_some();
         let contact_group: Vec<usize> = (0..model.deformables.len())
@@ -242,7 +250,7 @@ where
         state: &mut State<D>,
         dt: f64,
     ) -> Result<Vec<NewtonReport>> {
-        self.step_in_contact(model, state, dt, &[], &[])
+        self.step_applied(model, state, dt, &[])
     }
 
     /// The reaction of each constraint of each body at the end of the last
@@ -252,20 +260,18 @@ where
         (!self.reactions.is_empty()).then(|| self.reactions.iter().map(Vec::as_slice).collect())
     }
 
-    /// [`Self::step`] with contact penalties: `planes[i]` on the nodes of
-    /// deformable body `i`, and `applied[i]` the forces applied to its
-    /// nodes (missing or empty entries: none).
-    pub(crate) fn step_in_contact(
+    /// [`Self::step`] with `applied[i]` the forces applied to the nodes of
+    /// deformable body `i` (missing or empty entries: none).
+    pub(crate) fn step_applied(
         &mut self,
         model: &Model<D>,
         state: &mut State<D>,
         dt: f64,
-        planes: &[Vec<ContactPlane<D>>],
         applied: &[Vec<Vector<D>>],
     ) -> Result<Vec<NewtonReport>> {
         super::check_time_step(dt)?;
         self.backup.clone_from(state);
-        let result = self.try_step(model, state, dt, planes, applied);
+        let result = self.try_step(model, state, dt, applied);
         if result.is_err() {
             state.clone_from(&self.backup);
         }
@@ -277,7 +283,6 @@ where
         model: &Model<D>,
         state: &mut State<D>,
         dt: f64,
-        planes: &[Vec<ContactPlane<D>>],
         applied: &[Vec<Vector<D>>],
     ) -> Result<Vec<NewtonReport>> {
         let t0 = state.time;
@@ -291,7 +296,7 @@ where
                 group,
                 &mut self.scratch,
                 &self.settings,
-                (planes, applied),
+                applied,
             )?;
             self.reactions
                 .resize_with(model.deformables.len(), Vec::new);
@@ -524,7 +529,7 @@ fn step_group<const D: usize>(
     group: &mut Group<D>,
     scratch: &mut [StepScratch<D>],
     settings: &NewtonSettings,
-    (planes, applied): (&[Vec<ContactPlane<D>>], &[Vec<Vector<D>>]),
+    applied: &[Vec<Vector<D>>],
 ) -> Result<NewtonReport>
 where
     Dim<D>: Spatial<D>,
@@ -610,7 +615,6 @@ where
                     .is_viscous()
                     .then_some((sc.f_n.as_slice(), 1.0 / dt)),
                 external: &sc.external,
-                planes: planes.get(i).map_or(&[], Vec::as_slice),
             }
         })
         .collect();

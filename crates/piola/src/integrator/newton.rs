@@ -121,27 +121,6 @@ impl NewtonTimes {
 /// barrier's exact Hessian before the projected one.
 const EXACT_RESIDUAL: f64 = 1e-3;
 
-/// A one-sided penalty on a node against the plane `n . x = offset` (the
-/// linearised surface of an immovable body it touches):
-/// `k/2 max(0, offset - n . x)^2`, so the support of the ground is part of
-/// the implicit solve. Its force at the solution, times dt, is the contact's
-/// normal impulse (see `ContactSolver::node_planes`).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct ContactPlane<const D: usize> {
-    pub node: u32,
-    pub normal: Vector<D>,
-    pub offset: f64,
-    pub stiffness: f64,
-}
-
-impl<const D: usize> ContactPlane<D> {
-    /// How far `x` is behind the plane (zero in front of it).
-    #[inline]
-    pub fn depth(&self, x: &Vector<D>) -> f64 {
-        (self.offset - self.normal.dot(x)).max(0.0)
-    }
-}
-
 /// The terms of the potential besides elasticity.
 pub(crate) struct Potential<'a, const D: usize> {
     pub body: &'a DeformableModel<D>,
@@ -156,8 +135,6 @@ pub(crate) struct Potential<'a, const D: usize> {
     pub viscous: Option<(&'a [Matrix<D>], f64)>,
     /// Dead external node forces (gravity, traction, ...).
     pub external: &'a [Vector<D>],
-    /// Contact penalties on nodes (no prescribed axes among their nodes).
-    pub planes: &'a [ContactPlane<D>],
 }
 
 impl<const D: usize> Potential<'_, D>
@@ -216,12 +193,7 @@ where
         let body = self.body;
         let elements = chunked_sum(body.element_count(), |e| self.element_energy(e, x));
         let nodes = chunked_sum(body.node_count(), |n| self.node_energy(n, &x[n]));
-        let planes: f64 = self
-            .planes
-            .iter()
-            .map(|p| 0.5 * p.stiffness * p.depth(&x[p.node as usize]).powi(2))
-            .sum();
-        elements + nodes + planes
+        elements + nodes
     }
 
     /// grad E(x) into `grad` (per node); `forces` receives the internal forces.
@@ -254,10 +226,6 @@ where
             }
             *g = v;
         });
-        for p in self.planes {
-            let n = p.node as usize;
-            grad[n] -= p.normal * (p.stiffness * p.depth(&x[n]));
-        }
     }
 
     /// Element Hessian (row (a, i), column (b, k)), `(D+1) D` square, row-major.
@@ -762,7 +730,7 @@ impl LinearSystem {
 
     /// Makes the matrix's reference factor that of the Hessian of the
     /// potentials at the bodies' rest shapes: passive material (activation
-    /// 0), the viscous term with `F_n = I`, no contact planes, the same
+    /// 0), the viscous term with `F_n = I`, the same
     /// inertia and damping coefficients. It depends on the model and those
     /// coefficients alone, not on the state, so a run resumed from a
     /// checkpoint computes the same one; it is recomputed only when the
@@ -802,7 +770,6 @@ impl LinearSystem {
                     mass_damping: p.mass_damping.map(|(_, c)| (rest, c)),
                     viscous: p.viscous.map(|(_, c)| (rest_deformation[b].as_slice(), c)),
                     external: p.external,
-                    planes: &[],
                 }
             })
             .collect();
@@ -871,14 +838,6 @@ impl LinearSystem {
                         }
                     }
                 }
-            }
-            for p in potential.planes {
-                let n = p.node as usize;
-                if p.depth(&x[offset + n]) == 0.0 {
-                    continue;
-                }
-                let stiffness = p.normal * p.normal.transpose() * p.stiffness;
-                self.add_block(offset + n, offset + n, &stiffness);
             }
             offset += body.node_count();
         }
@@ -1334,7 +1293,6 @@ mod tests {
             mass_damping: Some((&x_hat, 5.0)),
             viscous: Some((&f_n, 10.0)),
             external: &ext,
-            planes: &[],
         };
         let mut h = vec![0.0; 144];
         pot.element_hessian(0, &x, &mut h, EigenFilter::Clamp);

@@ -152,7 +152,6 @@ where
                 mass_damping: None,
                 viscous: None,
                 external: &b.external,
-                planes: &[],
             };
             let report = b.solver.minimise(
                 std::slice::from_ref(&potential),

@@ -263,7 +263,7 @@ impl SceneFile {
                 let newton = newton_settings("implicit", i.tolerance, i.max_iterations)?;
                 let spec = match &i.soft_contact {
                     Some(spec) => Some(spec.clone()),
-                    None => (contact_bodies.len() > 1).then(SoftContactSpec::default),
+                    None => (!contact_bodies.is_empty()).then(SoftContactSpec::default),
                 };
                 if let Some(spec) = spec {
                     model.soft_contact = Some(soft_contact(&model, &contact_bodies, &spec)?);
@@ -366,18 +366,11 @@ where
             "no deformable body has a contact material: give the bodies that should touch a `contact`",
         ));
     }
-    let dhat = match spec.dhat {
-        Some(d) => d,
-        None => {
-            let boxes = bodies.iter().map(|&i| {
-                crate::geometry::Aabb::around(model.deformables[i].mesh.positions.iter())
-            });
-            let bounds = boxes.reduce(|a, b| a.union(&b)).expect("at least one body");
-            SoftContact::DHAT_FRACTION * bounds.diagonal()
-        }
-    };
+    let defaults = model
+        .default_soft_contact()
+        .expect("the bodies have contact materials");
     let settings = SoftContact {
-        dhat,
+        dhat: spec.dhat.unwrap_or(defaults.dhat),
         stiffness: spec.stiffness,
         friction_velocity: spec
             .friction_velocity

@@ -85,9 +85,9 @@ pub struct ImplicitSpec {
     #[schemars(range(min = 1, max = 10000))]
     pub max_iterations: usize,
     /// Barrier contact (IPC) between and within the deformable bodies that
-    /// have a `contact` material. On by default when two or more bodies
-    /// have one; give it (`{}` for the defaults) for the self-contact of a
-    /// single body.
+    /// have a `contact` material, and with the rigid bodies they touch: on
+    /// whenever a body has one (the implicit integrator's only soft
+    /// contact); give it to change its settings.
     #[serde(default)]
     pub soft_contact: Option<SoftContactSpec>,
 }
