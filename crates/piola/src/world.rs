@@ -472,6 +472,68 @@ where
         flags
     }
 
+    /// Why `state` cannot start a barrier-contact step, if it cannot: two
+    /// contacting surfaces intersect, or a surface vertex is on or behind a
+    /// static half-space. Gives the scene path of the offending body and a
+    /// message naming both sides (bodies, and an element or node of each).
+    pub fn separation_error(&self, state: &State<D>) -> Option<(String, String)> {
+        use crate::ipc::SurfaceOwner;
+        let (mesh, x) = self.contact_surface(state);
+        if let Some(&(a, b)) = crate::ipc::intersection::face_intersections(&mesh, &x, 1).first() {
+            let name = |f: usize| match mesh.face_owner(f) {
+                SurfaceOwner::Rigid(r) | SurfaceOwner::Obstacle(r) => format!(
+                    "rigid body '{}' (rigid_bodies[{r}], surface face {})",
+                    self.rigid_bodies[r].name, mesh.face_element[f]
+                ),
+                SurfaceOwner::Body(body) => format!(
+                    "body '{}' (bodies[{body}], element {})",
+                    self.deformables[body].name, mesh.face_element[f]
+                ),
+            };
+            return Some((
+                "bodies".to_string(),
+                format!(
+                    "the surfaces of {} and {} intersect at the start; barrier contact needs separated bodies",
+                    name(a),
+                    name(b)
+                ),
+            ));
+        }
+        for (n, offset, _) in crate::integrator::implicit::barrier_obstacles(self) {
+            let Some(v) = x[..mesh.fixed_start]
+                .iter()
+                .position(|p| n.dot(p) <= offset)
+            else {
+                continue;
+            };
+            let (body, node) = mesh.vertices[v];
+            let (place, what) = match mesh.vertex_owner(v as u32) {
+                SurfaceOwner::Rigid(r) => (
+                    format!("rigid_bodies[{r}]"),
+                    format!(
+                        "surface vertex {node} of rigid body '{}'",
+                        self.rigid_bodies[r].name
+                    ),
+                ),
+                _ => (
+                    format!("bodies[{body}]"),
+                    format!(
+                        "node {node} of body '{}'",
+                        self.deformables[body as usize].name
+                    ),
+                ),
+            };
+            return Some((
+                place,
+                format!(
+                    "{what} starts inside a static half-space (normal {:?}); barrier contact needs bodies strictly outside it",
+                    n.as_slice()
+                ),
+            ));
+        }
+        None
+    }
+
     /// Pairs of surface faces of the deformable bodies with a contact
     /// material that intersect in `state` (away from shared corners): the
     /// independent check of contact (`crate::ipc::intersection`).

@@ -208,3 +208,38 @@ fn small_rigid_box_rests_on_a_soft_face_3d() {
 fn small_rigid_box_rests_on_a_soft_face_2d() {
     check_corner_on_soft_face::<2>(std::f64::consts::FRAC_PI_4);
 }
+
+#[test]
+fn a_library_model_whose_block_starts_on_the_ground_is_refused_at_its_first_step() {
+    // The barrier needs surfaces apart: a block whose bottom lies on the
+    // ground (distance 0, an infinite barrier) is refused by name, not
+    // solved into NaN.
+    let mut model = Model::<3>::new(up::<3>() * -G);
+    ground(&mut model, ContactMaterial::new(0.0, 0.8).unwrap());
+    soft_block(&mut model, 0.2, 2, 0.0, 2e5, 0.3);
+    model.soft_contact = model.default_soft_contact();
+    let mut state = model.initial_state();
+    let mut sim = Simulation::implicit(&model, NewtonSettings::default()).unwrap();
+    let error = sim.step(&model, &mut state, 0.01).unwrap_err().to_string();
+    assert!(
+        error.contains("at t = 0: node")
+            && error.contains("of body 'soft' starts inside a static half-space"),
+        "{error}"
+    );
+    assert_eq!(state.time, 0.0);
+}
+
+#[test]
+fn an_implicit_library_model_with_contact_and_no_barrier_settings_is_refused() {
+    let mut model = Model::<2>::new(up::<2>() * -G);
+    ground(&mut model, ContactMaterial::new(0.0, 0.8).unwrap());
+    soft_block(&mut model, 0.2, 2, 0.1, 2e5, 0.3);
+    let Err(error) = Simulation::implicit(&model, NewtonSettings::default()) else {
+        panic!("contact without barrier settings is refused");
+    };
+    let error = error.to_string();
+    assert!(
+        error.contains("'soft' has a contact material") && error.contains("default_soft_contact"),
+        "{error}"
+    );
+}

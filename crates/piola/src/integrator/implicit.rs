@@ -39,6 +39,9 @@ where
     /// Per body, the reaction of each constraint at the end of the last
     /// step (empty before the first).
     reactions: Vec<Vec<Reaction>>,
+    /// Whether the first step's start was checked free of intersections
+    /// (CCD keeps every later one so).
+    separated: bool,
 }
 
 /// Bodies minimised together: one body, or the bodies in barrier contact.
@@ -219,6 +222,7 @@ where
         Ok(Self {
             backup: model.initial_state(),
             reactions: Vec::new(),
+            separated: model.soft_contact.is_none(),
             settings,
             groups,
             scratch: model
@@ -270,6 +274,15 @@ where
         applied: &[Vec<Vector<D>>],
     ) -> Result<Vec<NewtonReport>> {
         super::check_time_step(dt)?;
+        if !self.separated {
+            if let Some((_, message)) = model.separation_error(state) {
+                return Err(PiolaError::InvalidInput(format!(
+                    "at t = {}: {message}",
+                    state.time
+                )));
+            }
+            self.separated = true;
+        }
         self.backup.clone_from(state);
         let result = self.try_step(model, state, dt, applied);
         if result.is_err() {

@@ -14,8 +14,7 @@ use crate::contact::ContactMaterial;
 use crate::contact::MAX_ITERATIONS;
 use crate::dim::{Dim, Spatial, Vector};
 use crate::integrator::{explicit::prescribe_positions, stable_time_step, NewtonSettings};
-use crate::ipc::intersection::face_intersections;
-use crate::ipc::{SoftContact, SurfaceOwner};
+use crate::ipc::SoftContact;
 use crate::world::{Model, State};
 
 /// The integrator a scene asks for, validated.
@@ -333,7 +332,9 @@ impl SceneFile {
             prescribe_positions(body, s, 0.0);
         }
         if model.soft_contact.is_some() {
-            check_separated(&model, &state)?;
+            if let Some((place, message)) = model.separation_error(&state) {
+                return Err(at(place, message));
+            }
         }
         let work = Work::of(&model, &integrator, &schedule);
         work.check(&self.limits)?;
@@ -419,67 +420,6 @@ where
                 format!(
                     "restitution {restitution} on rigid body '{}': it joins the barrier contact of the soft bodies, whose contacts (with other rigid bodies too) have no coefficient of restitution; set restitution 0 (docs/contact.md)",
                     body.name
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Refuses a start where two surfaces in barrier contact intersect, naming
-/// the two bodies and an element of each.
-fn check_separated<const D: usize>(model: &Model<D>, state: &State<D>) -> LocatedResult<()>
-where
-    Dim<D>: Spatial<D>,
-{
-    let (mesh, x) = model.contact_surface(state);
-    if let Some(&(a, b)) = face_intersections(&mesh, &x, 1).first() {
-        let name = |f: usize| match mesh.face_owner(f) {
-            SurfaceOwner::Rigid(r) | SurfaceOwner::Obstacle(r) => format!(
-                "rigid body '{}' (rigid_bodies[{r}], surface face {})",
-                model.rigid_bodies[r].name, mesh.face_element[f]
-            ),
-            SurfaceOwner::Body(body) => format!(
-                "body '{}' (bodies[{body}], element {})",
-                model.deformables[body].name, mesh.face_element[f]
-            ),
-        };
-        return Err(at(
-            "bodies",
-            format!(
-                "the surfaces of {} and {} intersect at the start; barrier contact needs separated bodies",
-                name(a),
-                name(b)
-            ),
-        ));
-    }
-    for (n, offset, _) in crate::integrator::implicit::barrier_obstacles(model) {
-        if let Some(v) = x[..mesh.fixed_start]
-            .iter()
-            .position(|p| n.dot(p) <= offset)
-        {
-            let (body, node) = mesh.vertices[v];
-            let (place, what) = match mesh.vertex_owner(v as u32) {
-                SurfaceOwner::Rigid(r) => (
-                    format!("rigid_bodies[{r}]"),
-                    format!(
-                        "surface vertex {node} of rigid body '{}'",
-                        model.rigid_bodies[r].name
-                    ),
-                ),
-                _ => (
-                    format!("bodies[{body}]"),
-                    format!(
-                        "node {node} of body '{}'",
-                        model.deformables[body as usize].name
-                    ),
-                ),
-            };
-            return Err(at(
-                place,
-                format!(
-                    "{what} starts inside a static half-space (normal {:?}); barrier contact needs bodies strictly outside it",
-                    n.as_slice()
                 ),
             ));
         }
