@@ -102,6 +102,9 @@ pub enum EigenFilter {
     /// direction, for steps after a poor quadratic model (Chen et al.
     /// 2024, "Trust-region eigenvalue filtering for projected Newton").
     Abs,
+    /// Unchanged: the exact tangent, for a solve that checks the
+    /// definiteness of the whole matrix itself.
+    Keep,
 }
 
 impl EigenFilter {
@@ -111,6 +114,7 @@ impl EigenFilter {
         match self {
             Self::Clamp => eigenvalue.max(0.0),
             Self::Abs => eigenvalue.abs(),
+            Self::Keep => eigenvalue,
         }
     }
 }
@@ -189,7 +193,11 @@ impl Spatial<2> for Dim<2> {
     const VOIGT: &'static [(usize, usize)] = &[(0, 0), (1, 1), (0, 1)];
 
     fn project_psd(m: &Matrix<2>, filter: EigenFilter) -> Matrix<2> {
-        filtered_recompose(SymmetricEigen::new(0.5 * (m + m.transpose())), filter)
+        let sym = 0.5 * (m + m.transpose());
+        if filter == EigenFilter::Keep {
+            return sym;
+        }
+        filtered_recompose(SymmetricEigen::new(sym), filter)
     }
 
     fn project_tangent_psd(t: &Tangent<2>) -> Tangent<2> {
@@ -279,7 +287,11 @@ impl Spatial<3> for Dim<3> {
     const VOIGT: &'static [(usize, usize)] = &[(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)];
 
     fn project_psd(m: &Matrix<3>, filter: EigenFilter) -> Matrix<3> {
-        filtered_recompose(SymmetricEigen::new(0.5 * (m + m.transpose())), filter)
+        let sym = 0.5 * (m + m.transpose());
+        if filter == EigenFilter::Keep {
+            return sym;
+        }
+        filtered_recompose(SymmetricEigen::new(sym), filter)
     }
 
     fn project_tangent_psd(t: &Tangent<3>) -> Tangent<3> {

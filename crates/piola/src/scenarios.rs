@@ -16,8 +16,11 @@ pub const BEAM_LENGTH: f64 = 0.4;
 /// rho V / 4 per tet node, density 1000 kg/m^3, gravity -9.81 m/s^2 along y,
 /// the nodes on x = 0 pinned, no damping.
 pub fn standard_beam(material: MaterialModel) -> Result<Model<3>> {
-    beam(material, [40, 10, 10])
+    beam(material, STANDARD_BEAM_CELLS)
 }
+
+/// The standard beam's box cells along x, y and z (24,000 tetrahedra).
+pub const STANDARD_BEAM_CELLS: [usize; 3] = [40, 10, 10];
 
 /// The standard beam geometry and boundary conditions at another resolution.
 pub fn beam(material: MaterialModel, cells: [usize; 3]) -> Result<Model<3>> {

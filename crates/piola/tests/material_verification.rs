@@ -544,6 +544,19 @@ fn stress_derivative_definite_is_psd_3d() {
     check_definite_is_psd::<3>(11);
 }
 
+/// `got` equals the `exact` tangent: the same tangent by two routes (the
+/// diagonal space or an eigendecomposition round trip against D^2
+/// differentials), rounding only: ~1e-14 relative, amplified near collapse
+/// by 1/s_min = 1e3, so 1e-9.
+fn assert_same_tangent<const D: usize>(label: &str, got: &Tangent<D>, exact: &Tangent<D>) {
+    let norm = flatten(exact).norm();
+    let diff = (flatten(got) - flatten(exact)).norm();
+    assert!(
+        diff < 1e-9 * norm,
+        "{label}: tangent differs from the exact one by {diff:.3e} (norm {norm:.3e})"
+    );
+}
+
 fn check_definite_equals_exact<const D: usize>(seed: u64)
 where
     Dim<D>: Spatial<D>,
@@ -570,14 +583,7 @@ where
             );
             for filter in [EigenFilter::Clamp, EigenFilter::Abs] {
                 let definite = model.stress_derivative_definite(f, &passive, filter);
-                let diff = flatten(&definite) - flatten(&exact);
-                // Same tangent by two routes (diagonal space vs closed form, or an
-                // eigendecomposition round trip): rounding only, ~1e-14 relative.
-                assert!(
-                    diff.norm() < 1e-9 * norm,
-                    "{D}D {name} {filter:?}: definite tangent differs from the exact PSD one by {:.3e} (norm {norm:.3e})",
-                    diff.norm()
-                );
+                assert_same_tangent(&format!("{D}D {name} {filter:?}"), &definite, &exact);
             }
         }
     }
@@ -591,6 +597,31 @@ fn stress_derivative_definite_equals_exact_where_psd_2d() {
 #[test]
 fn stress_derivative_definite_equals_exact_where_psd_3d() {
     check_definite_equals_exact::<3>(13);
+}
+
+fn check_kept_equals_exact<const D: usize>(seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut rng = Rng::new(seed);
+    for (name, model) in models::<D>(PlaneMode::PlaneStrain) {
+        let p = point::<D>(&mut rng);
+        for (kind, f) in samples::<D>(&mut rng) {
+            let exact = tangent_from_differential(&model, &f, &p);
+            let kept = model.stress_derivative_definite(&f, &p, EigenFilter::Keep);
+            assert_same_tangent(&format!("{D}D {name}, {kind} F, Keep"), &kept, &exact);
+        }
+    }
+}
+
+#[test]
+fn stress_derivative_kept_is_the_exact_tangent_2d() {
+    check_kept_equals_exact::<2>(14);
+}
+
+#[test]
+fn stress_derivative_kept_is_the_exact_tangent_3d() {
+    check_kept_equals_exact::<3>(15);
 }
 
 fn check_isotropic_anisotropic<const D: usize>(mode: PlaneMode, seed: u64)

@@ -1,11 +1,12 @@
-//! The standard beam of issue 2 (see `piola::scenarios::standard_beam`).
+//! The standard beam of issue 2 (see `piola::scenarios::standard_beam`),
+//! at another resolution with `--cells NX NY NZ`.
 
 use std::time::Instant;
 
 use piola::integrator::{stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
-use piola::scenarios::{beam_tip_nodes, mean_y_displacement, standard_beam};
+use piola::scenarios::{beam, beam_tip_nodes, mean_y_displacement, STANDARD_BEAM_CELLS};
 
-use super::{checked_steps, BenchArgs, JsonLine};
+use super::{checked_steps, peak_rss_bytes, BenchArgs, JsonLine};
 use crate::materials::material_by_name;
 
 /// Fraction of the CFL estimate used by `--dt auto` for explicit runs.
@@ -13,7 +14,16 @@ const EXPLICIT_CFL: f64 = 0.5;
 
 pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     let material = material_by_name(&args.material, args.youngs, 0.3).map_err(|e| e.to_string())?;
-    let model = standard_beam(material).map_err(|e| e.to_string())?;
+    let cells = match args.cells.as_deref() {
+        None => STANDARD_BEAM_CELLS,
+        Some(&[nx, ny, nz]) if nx > 0 && ny > 0 && nz > 0 => [nx, ny, nz],
+        Some(c) => {
+            return Err(format!(
+                "--cells {c:?}: expected three positive cell counts NX NY NZ"
+            ))
+        }
+    };
+    let model = beam(material, cells).map_err(|e| e.to_string())?;
     let body = &model.deformables[0];
     let (tets, nodes) = (body.element_count(), body.node_count());
     let implicit = match args.integrator.as_str() {
@@ -86,6 +96,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         .text("material", &args.material)
         .text("integrator", &args.integrator)
         .number("youngs", args.youngs)
+        .text("cells", &format!("{}x{}x{}", cells[0], cells[1], cells[2]))
         .integer("tets", tets as i64)
         .integer("nodes", nodes as i64)
         .integer("steps", steps as i64)
@@ -101,5 +112,5 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
             .integer("newton_iterations_max", newton_max as i64)
             .integer("factorisations", factorisations as i64);
     }
-    Ok(line)
+    Ok(line.integer("peak_rss_bytes", peak_rss_bytes().map_or(-1, |b| b as i64)))
 }

@@ -30,6 +30,12 @@ impl JsonLine {
         self
     }
 
+    /// These fields followed by `other`'s.
+    pub fn join(mut self, other: JsonLine) -> Self {
+        self.fields.extend(other.fields);
+        self
+    }
+
     pub fn to_json(&self) -> String {
         let mut out = String::from("{");
         for (i, (k, v)) in self.fields.iter().enumerate() {

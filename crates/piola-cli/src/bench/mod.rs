@@ -5,7 +5,9 @@ mod contact_scenes;
 mod dzhanibekov;
 mod fem_beam;
 mod json;
-mod soft_pile;
+mod scene;
+
+use std::path::PathBuf;
 
 use clap::Args;
 use piola::scene::MAX_STEPS;
@@ -15,7 +17,11 @@ pub use json::JsonLine;
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
     /// Benchmark: fem-beam | dzhanibekov | rigid-pile | pyramid | ball-bounce | cradle | soft-pile
-    pub name: String,
+    /// (or none with --scene).
+    pub name: Option<String>,
+    /// Time `piola run`'s stepping of this scene file instead (outputs off).
+    #[arg(long, value_name = "FILE", conflicts_with = "name")]
+    pub scene: Option<PathBuf>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -38,10 +44,17 @@ pub struct BenchArgs {
     /// Simulated duration in seconds (sets the number of steps).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// fem-beam: the beam's box cells along x, y and z (default 40 10 10).
+    #[arg(long, num_args = 3, value_names = ["NX", "NY", "NZ"])]
+    pub cells: Option<Vec<usize>>,
     /// Print one JSON line.
     #[arg(long)]
     pub json: bool,
 }
+
+/// The named benchmarks.
+const BENCHMARKS: &str =
+    "fem-beam, dzhanibekov, rigid-pile, pyramid, ball-bounce, cradle, soft-pile";
 
 /// Most threads `--threads` may ask for, per core of the machine.
 const THREADS_PER_CORE: usize = 8;
@@ -82,21 +95,50 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         .num_threads(threads)
         .build()
         .map_err(|e| e.to_string())?;
-    let line = pool.install(|| match args.name.as_str() {
+    let name = match (&args.name, &args.scene) {
+        (Some(name), None) => name.as_str(),
+        (None, Some(scene)) => {
+            return finish(pool.install(|| scene::scene(scene, args, threads))?, args)
+        }
+        _ => {
+            return Err(format!(
+                "name a benchmark ({BENCHMARKS}) or give --scene FILE"
+            ))
+        }
+    };
+    let line = pool.install(|| match name {
         "fem-beam" => fem_beam::run(args, threads),
         "dzhanibekov" => dzhanibekov::run(),
         "rigid-pile" => contact_scenes::rigid_pile(args),
         "pyramid" => contact_scenes::pyramid(args),
         "ball-bounce" => contact_scenes::ball_bounce(args),
         "cradle" => contact_scenes::cradle(args),
-        "soft-pile" => soft_pile::run(args, threads),
+        "soft-pile" => scene::soft_pile(args, threads),
         other => Err(format!(
-            "unknown benchmark '{other}' (available: fem-beam, dzhanibekov, rigid-pile, pyramid, ball-bounce, cradle, soft-pile)"
+            "unknown benchmark '{other}' (available: {BENCHMARKS}; or --scene FILE)"
         )),
     })?;
+    finish(line, args)
+}
+
+fn finish(line: JsonLine, args: &BenchArgs) -> Result<String, String> {
     Ok(if args.json {
         line.to_json()
     } else {
         line.to_text()
     })
+}
+
+/// The resident memory high-water mark of this process (Linux's `VmHWM`).
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line
+        .trim_start_matches("VmHWM:")
+        .trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kib * 1024)
 }

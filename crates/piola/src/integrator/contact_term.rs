@@ -314,16 +314,7 @@ where
         x: &[Vector<D>],
         dx: &[Vector<D>],
     ) -> f64 {
-        let began = Instant::now();
-        self.set_obstacles(term);
-        let (mut x0, mut x1) = (std::mem::take(&mut self.x0), std::mem::take(&mut self.x1));
-        self.gather(x, &mut x0);
-        for ((o, p), e) in x1.iter_mut().zip(&x0).zip(&self.embedding) {
-            *o = p + e.displacement(dx);
-        }
-        self.candidates = self.find_candidates(term.mesh, &x0, Some(&x1), term.dhat);
-        let ccd_began = Instant::now();
-        self.contact_seconds += (ccd_began - began).as_secs_f64();
+        let (x0, x1, ccd_began) = self.sweep(term, x, dx);
         let mut bound = 1.0f64;
         for c in &self.candidates {
             let t = additive_ccd(c.kind, &c.points(&x0), &c.points(&x1), 0.0, bound);
@@ -343,6 +334,68 @@ where
         self.x1 = x1;
         self.ccd_seconds += ccd_began.elapsed().as_secs_f64();
         bound
+    }
+
+    /// The broad phase of the motion `dx` from `x`: the candidates of the
+    /// swept boxes, and the mesh vertices at both ends.
+    fn sweep(
+        &mut self,
+        term: &ContactTerm<'_, D>,
+        x: &[Vector<D>],
+        dx: &[Vector<D>],
+    ) -> (Vec<Vector<D>>, Vec<Vector<D>>, Instant) {
+        let began = Instant::now();
+        self.set_obstacles(term);
+        let (mut x0, mut x1) = (std::mem::take(&mut self.x0), std::mem::take(&mut self.x1));
+        self.gather(x, &mut x0);
+        for ((o, p), e) in x1.iter_mut().zip(&x0).zip(&self.embedding) {
+            *o = p + e.displacement(dx);
+        }
+        self.candidates = self.find_candidates(term.mesh, &x0, Some(&x1), term.dhat);
+        let ccd_began = Instant::now();
+        self.contact_seconds += (ccd_began - began).as_secs_f64();
+        (x0, x1, ccd_began)
+    }
+
+    /// Marks in `touched` (per node) the nodes of every vertex of a pair
+    /// that the whole motion `dx` from `x` would bring into contact, and
+    /// of every vertex it would take into a half-space; returns whether it
+    /// marked any.
+    pub fn mark_colliding(
+        &mut self,
+        term: &ContactTerm<'_, D>,
+        x: &[Vector<D>],
+        dx: &[Vector<D>],
+        touched: &mut [bool],
+    ) -> bool {
+        let (x0, x1, ccd_began) = self.sweep(term, x, dx);
+        let mut any = false;
+        let embedding = &self.embedding;
+        let mut mark = |v: u32| {
+            embedding[v as usize].for_each_node(|n, _| touched[n] = true);
+            any = true;
+        };
+        for c in &self.candidates {
+            if additive_ccd(c.kind, &c.points(&x0), &c.points(&x1), 0.0, 1.0) < 1.0 {
+                c.vertices.iter().for_each(|&v| mark(v));
+            }
+        }
+        for o in &self.obstacles {
+            for (v, (p0, p1)) in x0[..self.fixed_start]
+                .iter()
+                .zip(&x1[..self.fixed_start])
+                .enumerate()
+            {
+                let (s0, s1) = (o.gap(p0), o.gap(p1));
+                if s1 < (1.0 - CONSERVATIVE_RESCALING) * s0 {
+                    mark(v as u32);
+                }
+            }
+        }
+        self.x0 = x0;
+        self.x1 = x1;
+        self.ccd_seconds += ccd_began.elapsed().as_secs_f64();
+        any
     }
 
     /// The barrier energy at `x` over the current candidates and obstacles.

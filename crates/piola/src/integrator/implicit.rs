@@ -598,7 +598,8 @@ where
                 "at t = {t0}: the prescribed motion of the bodies in barrier contact would make their surfaces cross within one step of {dt} s (only {kept:.3} of it is free of contact); use a smaller dt or slower scripted motion"
             )));
         }
-        // The initial guess, from the state, pulled back towards the start.
+        // The initial guess, from the state; bodies whose guess collides
+        // start where they are.
         for (b, &i) in group.bodies.iter().enumerate() {
             path[group.solver.nodes_of(b)].copy_from_slice(&state.deformables[i].positions);
         }
@@ -609,7 +610,7 @@ where
                 Dim::<D>::rotation_matrix(&Dim::<D>::orientation_from_matrix(&a.predicted.1));
             put_pose(path, a.offset, &a.predicted.0, &rotation);
         }
-        group.solver.limit_to_collision_free(&term, start, path);
+        group.solver.hold_back_colliding(&term, start, path);
     }
     let potentials: Vec<Potential<'_, D>> = group
         .bodies

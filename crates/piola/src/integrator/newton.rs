@@ -117,10 +117,6 @@ impl NewtonTimes {
     }
 }
 
-/// Below this relative residual, after a full step, Newton tries the
-/// barrier's exact Hessian before the projected one.
-const EXACT_RESIDUAL: f64 = 1e-3;
-
 /// The terms of the potential besides elasticity.
 pub(crate) struct Potential<'a, const D: usize> {
     pub body: &'a DeformableModel<D>,
@@ -565,6 +561,53 @@ where
             }
         }
         alpha
+    }
+
+    /// Holds at `from` every body (deformable or affine) whose way from
+    /// `from` to `to` would bring a surface pair into contact, until no
+    /// pair comes into contact: bodies in free flight keep their guess
+    /// `to`. Ends, as at most every body is held and `from` is free of
+    /// contact.
+    pub fn hold_back_colliding(
+        &mut self,
+        contact: &ContactTerm<'_, D>,
+        from: &[Vector<D>],
+        to: &mut [Vector<D>],
+    ) {
+        let Some(scratch) = self.contact.as_mut() else {
+            return;
+        };
+        let step = &mut self.buffers.step;
+        let mut touched = vec![false; to.len()];
+        let affine_ends = self.affine_offsets.iter().map(|&o| o + D + 1);
+        let ends: Vec<usize> = self.node_offsets[1..]
+            .iter()
+            .copied()
+            .chain(affine_ends)
+            .collect();
+        loop {
+            for (s, (a, b)) in step.iter_mut().zip(from.iter().zip(to.iter())) {
+                *s = b - a;
+            }
+            touched.fill(false);
+            if !scratch.mark_colliding(contact, from, step, &mut touched) {
+                return;
+            }
+            let (mut begin, mut held) = (0, false);
+            for &end in &ends {
+                if touched[begin..end].iter().any(|&t| t) && to[begin..end] != from[begin..end] {
+                    to[begin..end].copy_from_slice(&from[begin..end]);
+                    held = true;
+                }
+                begin = end;
+            }
+            if !held {
+                // Only pairs of bodies already held report contact (CCD's
+                // rounding): scale the whole motion back instead.
+                self.limit_to_collision_free(contact, from, to);
+                return;
+            }
+        }
     }
 
     /// The gradient of the last minimisation's potential at its final point,
@@ -1119,27 +1162,34 @@ impl LinearSystem {
                     }
                 }
             }
-            // With contact, near the solution (the last full step taken and
-            // the residual below EXACT_RESIDUAL) the barrier's exact Hessian
-            // first: near a stable equilibrium the whole matrix is definite
-            // without projecting each pair (which drops their tangential
-            // curvature and makes Newton converge only linearly); where it
-            // is not, and farther away, the pairs' projected Hessians.
-            self.assemble(terms, x, filter);
+            // With contact, after a full step (the quadratic model was
+            // good) the exact Hessian first: the elastic tangents as they
+            // are, then made definite, each with the barrier's exact
+            // Hessian; near a stable equilibrium the whole matrix is
+            // definite without projecting each term (which drops curvature
+            // and makes Newton converge only linearly); where neither is
+            // definite, and after a backtracked step, the projected terms.
             let mut exact = false;
-            let near = full_step && report.relative_residual < EXACT_RESIDUAL;
-            if let Some(c) = contact.as_deref_mut() {
-                if near {
+            let near = full_step;
+            if let Some(c) = contact.as_deref_mut().filter(|_| near) {
+                for elastic in [EigenFilter::Keep, EigenFilter::Clamp] {
+                    self.assemble(terms, x, elastic);
                     self.elastic_values.clone_from(&self.matrix.values);
                     self.add_contact(c, x, false);
                     let solve_start = Instant::now();
                     exact = self.matrix.solve_if_definite(&mut self.rhs);
                     report.times.solve += solve_start.elapsed().as_secs_f64();
-                    if !exact {
-                        self.matrix.values.clone_from(&self.elastic_values);
+                    if exact {
+                        break;
                     }
+                    self.matrix.values.clone_from(&self.elastic_values);
                 }
                 if !exact {
+                    self.add_contact(c, x, true);
+                }
+            } else {
+                self.assemble(terms, x, filter);
+                if let Some(c) = contact.as_deref_mut() {
                     self.add_contact(c, x, true);
                 }
             }
@@ -1181,6 +1231,8 @@ impl LinearSystem {
             // cancellation), the energy cannot rank the points: then the full
             // step is judged by the gradient norm instead.
             let gradient_norm = self.free_norm(grad);
+            let step_size = step.iter().map(|s| s.amax()).fold(0.0, f64::max);
+            let reach = x.iter().map(|p| p.amax()).fold(0.0, f64::max);
             let unresolved = -slope <= ENERGY_RESOLUTION * energy.abs() + self.energy_floor;
             let mut accepted = false;
             let mut gradient_updated = false;
@@ -1188,6 +1240,10 @@ impl LinearSystem {
             for attempt in 0..40 {
                 alpha =
                     Self::trial_point(terms, (term, &mut contact), x, step, alpha, trial, chord);
+                if alpha * step_size <= f64::EPSILON * reach {
+                    // The step has shrunk below the rounding of the positions.
+                    break;
+                }
                 let e = Self::energy(terms, &mut contact, trial);
                 if e.is_finite() && e <= energy + 1e-4 * alpha * slope {
                     energy = e;

@@ -262,11 +262,18 @@ where
     /// Integrates the next frame in equal steps; returns the steps taken.
     /// Fails on a non-finite state or a failed implicit step.
     pub fn advance_frame(&mut self) -> Result<usize> {
+        self.advance_frame_observed(|_| {})
+    }
+
+    /// [`Self::advance_frame`], calling `after_step` after each step (what
+    /// `piola bench --scene` times and reads the Newton reports with).
+    pub fn advance_frame_observed(&mut self, mut after_step: impl FnMut(&Self)) -> Result<usize> {
         let (steps, dt) = equal_steps(self.schedule.frame_length(self.frame + 1), self.max_step());
         self.max_penetration = 0.0;
         for _ in 0..steps {
             self.step(dt)?;
             self.max_penetration = self.max_penetration.max(self.world.max_penetration());
+            after_step(self);
         }
         self.frame += 1;
         self.steps += steps;
