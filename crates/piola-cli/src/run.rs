@@ -28,7 +28,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Simulate this many seconds instead of the scene's duration.
-    #[arg(long)]
+    #[arg(long, value_parser = positive_seconds)]
     pub duration: Option<f64>,
     /// Stop after this many frames (at most the scene's count).
     #[arg(long)]
@@ -57,17 +57,20 @@ pub struct RunOutcome {
     pub interrupted: bool,
 }
 
+/// Parses a `--duration`: a finite, positive number of seconds.
+pub fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!("{text} is not a positive number of seconds")),
+    }
+}
+
 pub fn run(args: &RunArgs) -> Result<RunOutcome, String> {
     let mut file = SceneFile::load(&args.scene).map_err(|e| e.to_string())?;
     if args.no_limits {
         file.limits = Limits::none();
     }
     if let Some(t) = args.duration {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(format!(
-                "--duration {t} must be a positive number of seconds"
-            ));
-        }
         file.scene.settings.duration = t;
     }
     if args.frames == Some(0) {

@@ -2,7 +2,7 @@
 //! exit code 2 and exactly one stderr line, `error: FILE: JSON-PATH: ...`
 //! with the line of the value, never a panic.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

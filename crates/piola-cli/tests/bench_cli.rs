@@ -1,6 +1,6 @@
 //! `piola bench` refuses settings whose numbers would mean nothing.
 
-mod common;
+use crate::common;
 
 use common::{piola_ok, piola_refused, scene};
 
@@ -20,6 +20,21 @@ fn a_beam_with_zero_cells_is_refused() {
         stderr.contains("--cells [4, 0, 1]: expected three positive cell counts"),
         "{stderr}"
     );
+}
+
+#[test]
+fn a_duration_that_is_not_positive_is_refused_by_bench_and_run() {
+    for duration in ["0", "-1", "nan", "inf"] {
+        let option = format!("--duration={duration}");
+        for args in [
+            vec!["bench", "fem-beam", &option],
+            vec!["run", "scene.json", &option],
+        ] {
+            let stderr = piola_refused(&args);
+            let expected = format!("{duration} is not a positive number of seconds");
+            assert!(stderr.contains(&expected), "{args:?}: {stderr}");
+        }
+    }
 }
 
 #[test]

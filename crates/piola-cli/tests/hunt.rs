@@ -6,7 +6,7 @@
 //! panic, a signal (an allocation abort) or a hang. Seeds are fixed and the
 //! case counts bounded (docs/verification.md, "Tests that hunt").
 
-mod common;
+use crate::common;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! What `piola` writes to standard output: times a reader can read, and a
 //! quiet end when the reader goes away.
 
-mod common;
+use crate::common;
 
 use std::process::{Command, Stdio};
 

@@ -1,7 +1,7 @@
 //! `piola run --render` and `piola render DIR` draw the same pictures from
 //! the frame record: a PNG of the last frame and a GIF of the frames.
 
-mod common;
+use crate::common;
 
 use common::{fresh_dir, piola_ok, scene};
 

@@ -1,7 +1,7 @@
 //! Checkpoints: a run stopped and resumed writes exactly the outputs of an
 //! uninterrupted run (bit for bit), and Ctrl-C leaves complete outputs.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Child, Command, Stdio};

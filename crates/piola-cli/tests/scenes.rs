@@ -2,7 +2,7 @@
 //! with finite results and sane energies, and a row per frame and rigid
 //! body in `rigid.csv`.
 
-mod common;
+use crate::common;
 
 use common::{fresh_dir, piola_ok, stats};
 

@@ -2,7 +2,7 @@
 //! the bar's lower face settles at the static extension, in 3D and 2D, and
 //! a free bar and bone exchange momentum without creating any.
 
-mod common;
+use crate::common;
 use common::up;
 
 use piola::contact::ContactMaterial;

@@ -7,7 +7,7 @@ use piola::rigid::{RigidBodyState, RigidSpace};
 use piola::world::Model;
 use piola::{Dim, Simulation, Spatial, Vector};
 
-mod common;
+use crate::common;
 use common::{ground, up};
 
 const G: f64 = 9.81;

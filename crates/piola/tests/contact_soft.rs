@@ -4,7 +4,7 @@
 //! mesh's spacing rests on a face of it. (The rigid box resting on a soft
 //! block at the static sink: `contact_ipc.rs`.)
 
-mod common;
+use crate::common;
 use common::{ground, up};
 
 use piola::contact::ContactMaterial;

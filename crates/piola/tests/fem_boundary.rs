@@ -1,7 +1,7 @@
 //! Boundary conditions, loads and damping: pressure, scripted motions,
 //! viscous damping, bad input, and the state after a failed step.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::deformable::{Constraint, Damping, DeformableDesc, Load, Motion, Region};

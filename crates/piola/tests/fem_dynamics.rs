@@ -1,7 +1,7 @@
 //! Dynamics: conservation in free flight (explicit), inversion recovery
 //! (explicit and implicit), and the implicit integrator on a stiff beam.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::deformable::{Damping, DeformableDesc, DeformableModel, SimplexMesh};

@@ -1,6 +1,6 @@
 //! Element-level checks of the finite-volume force of Teran et al. 2003.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::deformable::{

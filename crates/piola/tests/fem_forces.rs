@@ -3,7 +3,7 @@
 //! derivative of the forces, and every element exerts zero net force and
 //! (for rotation-invariant models) zero net torque. 2D and 3D.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::deformable::forces::{

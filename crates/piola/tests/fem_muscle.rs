@@ -1,7 +1,7 @@
 //! Muscle: raising the activation shortens a fiber-aligned bar
 //! monotonically; with activation 0 the response is passive only.
 
-mod common;
+use crate::common;
 
 use piola::deformable::{DeformableDesc, Load, Region};
 use piola::integrator::{solve_static, ImplicitIntegrator, NewtonSettings};

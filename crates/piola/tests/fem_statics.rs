@@ -1,7 +1,7 @@
 //! Static verification against analytic elasticity: the patch test,
 //! uniaxial tension and the cantilever under a tip load.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::deformable::{

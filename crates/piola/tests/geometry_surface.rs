@@ -2,7 +2,7 @@
 //! sign on a non-convex torus and ring, the cylinder's enclosed volume, the
 //! sampled grid and its gradient, and rejection of invalid surfaces.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::geometry::{Aabb, SdfGrid, Shape, SurfaceMesh};

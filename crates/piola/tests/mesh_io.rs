@@ -3,7 +3,7 @@
 //! truncation of a valid file fed to every parser give an error, never a
 //! panic.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use piola::io::{

@@ -1,7 +1,7 @@
 //! The software renderer: coverage, camera framing, ground grid, lighting,
 //! colouring by stress, 2D layout and PNG output.
 
-mod common;
+use crate::common;
 
 use common::{grid2, grid3};
 use piola::deformable::{element_outputs, DeformableDesc, SimplexMesh};

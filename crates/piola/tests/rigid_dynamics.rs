@@ -7,7 +7,7 @@ use piola::rigid::{
 };
 use piola::{Dim, Vector};
 
-mod common;
+use crate::common;
 use common::rig;
 
 /// A lopsided cloud of particles (deterministic pseudo-random numbers).

@@ -8,7 +8,7 @@ use piola::rigid::{Joint, MassProperties, RigidBodyModel, RigidBodyState, RigidS
 use piola::world::{Model, State};
 use piola::{Dim, Simulation};
 
-mod common;
+use crate::common;
 use common::rig;
 
 const G: f64 = 9.81;

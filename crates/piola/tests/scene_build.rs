@@ -2,7 +2,7 @@
 //! from every source, boundary conditions, initial state, frame schedule,
 //! and errors at JSON paths.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

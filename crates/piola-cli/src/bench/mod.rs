@@ -42,7 +42,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub dt: Option<String>,
     /// Simulated duration in seconds (sets the number of steps).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::run::positive_seconds)]
     pub duration: Option<f64>,
     /// fem-beam: the beam's box cells along x, y and z (default 40 10 10).
     #[arg(long, num_args = 3, value_names = ["NX", "NY", "NZ"])]
@@ -59,13 +59,8 @@ const BENCHMARKS: &str =
 /// Most threads `--threads` may ask for, per core of the machine.
 const THREADS_PER_CORE: usize = 8;
 
-/// Time steps of `duration` seconds at `dt`, at most [`MAX_STEPS`].
+/// Time steps of `duration` (positive) seconds at `dt`, at most [`MAX_STEPS`].
 pub fn checked_steps(duration: f64, dt: f64) -> Result<usize, String> {
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(format!(
-            "--duration {duration} must be a positive number of seconds"
-        ));
-    }
     let steps = (duration / dt).round().max(1.0);
     if !(0.0..=MAX_STEPS).contains(&steps) {
         return Err(format!(

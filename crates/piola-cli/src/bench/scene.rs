@@ -44,11 +44,6 @@ fn run(
 ) -> Result<JsonLine, String> {
     let mut file = SceneFile::load(path).map_err(|e| e.to_string())?;
     if let Some(t) = args.duration {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(format!(
-                "--duration {t} must be a positive number of seconds"
-            ));
-        }
         file.scene.settings.duration = t;
     }
     let line = match file.dimension() {

@@ -328,6 +328,9 @@ pub(crate) struct NewtonSolver<const D: usize> {
     /// The first node of each affine body (its D + 1 nodes follow the
     /// bodies' nodes).
     affine_offsets: Vec<usize>,
+    /// The end of each body's node range, deformable bodies then affine
+    /// ones (the units `hold_back_colliding` holds at their start).
+    body_ends: Vec<usize>,
     contact: Option<ContactScratch<D>>,
 }
 
@@ -387,6 +390,8 @@ struct Buffers<const D: usize> {
     step: Vec<Vector<D>>,
     /// From `x` to a line-search trial point (its CCD path).
     chord: Vec<Vector<D>>,
+    /// Per node: whether a colliding pair of the initial guess touches it.
+    touched: Vec<bool>,
     /// Per body: activation 0 on every element, and `F = I` on every
     /// element of a viscous body (empty otherwise): the state of the
     /// reference Hessian.
@@ -507,6 +512,7 @@ where
                 trial_grad: vec![Vector::<D>::zeros(); nodes],
                 step: vec![Vector::<D>::zeros(); nodes],
                 chord: vec![Vector::<D>::zeros(); nodes],
+                touched: vec![false; nodes],
                 rest_activations: bodies
                     .iter()
                     .map(|b| vec![0.0; b.element_count()])
@@ -523,6 +529,11 @@ where
                     .collect(),
             },
             contact: contact.map(|mesh| ContactScratch::new(mesh, &node_offsets, &affine_offsets)),
+            body_ends: node_offsets[1..]
+                .iter()
+                .copied()
+                .chain(affine_offsets.iter().map(|&o| o + D + 1))
+                .collect(),
             node_offsets,
             affine_offsets,
         })
@@ -577,24 +588,17 @@ where
         let Some(scratch) = self.contact.as_mut() else {
             return;
         };
-        let step = &mut self.buffers.step;
-        let mut touched = vec![false; to.len()];
-        let affine_ends = self.affine_offsets.iter().map(|&o| o + D + 1);
-        let ends: Vec<usize> = self.node_offsets[1..]
-            .iter()
-            .copied()
-            .chain(affine_ends)
-            .collect();
+        let Buffers { step, touched, .. } = &mut self.buffers;
         loop {
             for (s, (a, b)) in step.iter_mut().zip(from.iter().zip(to.iter())) {
                 *s = b - a;
             }
             touched.fill(false);
-            if !scratch.mark_colliding(contact, from, step, &mut touched) {
+            if !scratch.mark_colliding(contact, from, step, touched) {
                 return;
             }
             let (mut begin, mut held) = (0, false);
-            for &end in &ends {
+            for &end in &self.body_ends {
                 if touched[begin..end].iter().any(|&t| t) && to[begin..end] != from[begin..end] {
                     to[begin..end].copy_from_slice(&from[begin..end]);
                     held = true;
@@ -1102,6 +1106,7 @@ impl LinearSystem {
             chord,
             rest_activations,
             rest_deformation,
+            ..
         } = buffers;
         let externals: f64 = potentials
             .iter()
@@ -1170,8 +1175,7 @@ impl LinearSystem {
             // and makes Newton converge only linearly); where neither is
             // definite, and after a backtracked step, the projected terms.
             let mut exact = false;
-            let near = full_step;
-            if let Some(c) = contact.as_deref_mut().filter(|_| near) {
+            if let Some(c) = contact.as_deref_mut().filter(|_| full_step) {
                 for elastic in [EigenFilter::Keep, EigenFilter::Clamp] {
                     self.assemble(terms, x, elastic);
                     self.elastic_values.clone_from(&self.matrix.values);
