@@ -66,3 +66,17 @@ def test_reports_are_empty_before_the_first_step():
     world = head_on().build()
     assert world.newton_reports() == []
     assert world.surface_intersections() == 0
+
+
+def test_positions_set_into_another_body_are_refused_at_the_next_step():
+    # The squares start 2 cm apart; moved onto the other one from Python,
+    # the next step names both bodies and leaves the state as it was.
+    world = head_on().build()
+    world.step()
+    world.set_positions("left", world.positions("left") + [0.07, 0.0])
+    before = world.positions("left").copy()
+    with pytest.raises(ValueError, match="intersect") as refused:
+        world.step()
+    assert "body 'left'" in str(refused.value) and "body 'right'" in str(refused.value)
+    assert np.array_equal(world.positions("left"), before)
+    assert world.surface_intersections() > 0

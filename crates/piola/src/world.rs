@@ -493,7 +493,7 @@ where
             return Some((
                 "bodies".to_string(),
                 format!(
-                    "the surfaces of {} and {} intersect at the start; barrier contact needs separated bodies",
+                    "the surfaces of {} and {} intersect; barrier contact needs separated bodies",
                     name(a),
                     name(b)
                 ),

@@ -230,6 +230,40 @@ fn a_library_model_whose_block_starts_on_the_ground_is_refused_at_its_first_step
 }
 
 #[test]
+fn positions_set_between_steps_are_checked_before_the_next_step() {
+    // A start the integrator did not produce (here: set by the caller) is
+    // checked again: lifted, it steps; pushed through the ground, the step
+    // is refused by name and leaves the state as it was.
+    let mut model = Model::<3>::new(up::<3>() * -G);
+    ground(&mut model, ContactMaterial::new(0.0, 0.8).unwrap());
+    soft_block(&mut model, 0.2, 2, 0.1, 2e5, 0.3);
+    model.soft_contact = model.default_soft_contact();
+    let mut state = model.initial_state();
+    let mut sim = Simulation::implicit(&model, NewtonSettings::default()).unwrap();
+    sim.step(&model, &mut state, 0.01).unwrap();
+    let shift = |state: &mut piola::world::State<3>, dz: f64| {
+        for p in &mut state.deformables[0].positions {
+            p.z += dz;
+        }
+    };
+    shift(&mut state, 0.05);
+    sim.step(&model, &mut state, 0.01).unwrap();
+    shift(&mut state, -0.3);
+    let before = state.clone();
+    let error = sim.step(&model, &mut state, 0.01).unwrap_err().to_string();
+    assert!(
+        error.contains("at t = 0.02: node")
+            && error.contains("of body 'soft' starts inside a static half-space"),
+        "{error}"
+    );
+    assert_eq!(state.time, before.time);
+    assert_eq!(
+        state.deformables[0].positions,
+        before.deformables[0].positions
+    );
+}
+
+#[test]
 fn an_implicit_library_model_with_contact_and_no_barrier_settings_is_refused() {
     let mut model = Model::<2>::new(up::<2>() * -G);
     ground(&mut model, ContactMaterial::new(0.0, 0.8).unwrap());

@@ -24,6 +24,8 @@ use crate::geometry::Shape;
 use crate::ipc::CollisionMesh;
 use crate::rigid::{RigidBodyState, RigidSpace};
 use crate::world::{Model, State};
+use rustc_hash::FxHasher;
+use std::hash::Hasher;
 
 /// Implicit integrator with one Newton solver per group of bodies
 /// minimised together (pattern and symbolic factorisation computed once).
@@ -39,9 +41,11 @@ where
     /// Per body, the reaction of each constraint at the end of the last
     /// step (empty before the first).
     reactions: Vec<Vec<Reaction>>,
-    /// Whether the first step's start was checked free of intersections
-    /// (CCD keeps every later one so).
-    separated: bool,
+    /// With barrier contact, the [`fingerprint`] of the last state known to
+    /// be free of intersections (a step's end, which CCD keeps so): a step
+    /// that starts anywhere else (the first, or positions set from outside)
+    /// checks its start first.
+    separated: Option<u64>,
 }
 
 /// Bodies minimised together: one body, or the bodies in barrier contact.
@@ -222,7 +226,7 @@ where
         Ok(Self {
             backup: model.initial_state(),
             reactions: Vec::new(),
-            separated: model.soft_contact.is_none(),
+            separated: None,
             settings,
             groups,
             scratch: model
@@ -274,20 +278,24 @@ where
         applied: &[Vec<Vector<D>>],
     ) -> Result<Vec<NewtonReport>> {
         super::check_time_step(dt)?;
-        if !self.separated {
+        let contact = model.soft_contact.is_some();
+        if contact && self.separated != Some(fingerprint(state)) {
             if let Some((_, message)) = model.separation_error(state) {
                 return Err(PiolaError::InvalidInput(format!(
                     "at t = {}: {message}",
                     state.time
                 )));
             }
-            self.separated = true;
         }
         self.backup.clone_from(state);
         let result = self.try_step(model, state, dt, applied);
         if result.is_err() {
             state.clone_from(&self.backup);
         }
+        self.separated = match (&result, contact) {
+            (Ok(_), true) => Some(fingerprint(state)),
+            _ => None,
+        };
         result
     }
 
@@ -430,6 +438,92 @@ where
         predicted,
         inertia,
     })
+}
+
+/// Checks by CCD that the kinematic bodies' last move, from the solved
+/// poses (within `KINEMATIC_LAG` dhat) to their scripted ones, where
+/// [`finish_rigid`] puts them, brings no surface pair into contact.
+fn kinematic_move_is_free<const D: usize>(
+    model: &Model<D>,
+    group: &mut Group<D>,
+    affine: &[AffinePotential<D>],
+    t0: f64,
+    dt: f64,
+) -> Result<()>
+where
+    Dim<D>: Spatial<D>,
+{
+    let (Some(mesh), Some(contact)) = (&group.mesh, &model.soft_contact) else {
+        return Ok(());
+    };
+    if group.rigid.iter().all(|r| r.target.is_none()) {
+        return Ok(());
+    }
+    let scripted = &mut group.lag_at;
+    scripted.clone_from(&group.x);
+    for (a, r) in affine.iter().zip(&group.rigid) {
+        if let Some(target) = r.target {
+            put_pose(
+                scripted,
+                a.offset,
+                &target.position,
+                &target.rotation_matrix(),
+            );
+        }
+    }
+    let term = ContactTerm {
+        mesh,
+        dhat: contact.dhat,
+        stiffness: contact.stiffness,
+        obstacles: &group.obstacles,
+        friction: &group.friction,
+        step_start: &[],
+        lag_at: &[],
+        friction_eps: 0.0,
+    };
+    let kept = group
+        .solver
+        .limit_to_collision_free(&term, &group.x, scripted);
+    if kept < 1.0 {
+        let names: Vec<String> = group
+            .rigid
+            .iter()
+            .filter(|r| r.target.is_some())
+            .map(|r| format!("'{}'", model.rigid_bodies[r.body].name))
+            .collect();
+        return Err(PiolaError::NotConverged {
+            solver: "backward Euler Newton",
+            detail: format!(
+                "kinematic rigid body {} at t = {t0}: the last move from the solved pose to the scripted one would bring surfaces into contact (only {kept:.3} of it is free); use a smaller dt than {dt} or slower scripted motion",
+                names.join(", ")
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// A hash of every node position and rigid pose of `state` (each step of
+/// FxHash is a bijection of the hash for a fixed word, so changing any one
+/// coordinate changes it).
+fn fingerprint<const D: usize>(state: &State<D>) -> u64
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut hash = FxHasher::default();
+    for body in &state.deformables {
+        for p in &body.positions {
+            p.iter().for_each(|c| hash.write_u64(c.to_bits()));
+        }
+    }
+    for body in &state.rigid {
+        body.position
+            .iter()
+            .for_each(|c| hash.write_u64(c.to_bits()));
+        body.rotation_matrix()
+            .iter()
+            .for_each(|c| hash.write_u64(c.to_bits()));
+    }
+    hash.finish()
 }
 
 /// How far a kinematic body's solution `pose` lies from its scripted one:
@@ -722,6 +816,10 @@ where
             .solver
             .minimise(&potentials, &affine, None, &mut group.x, settings),
     };
+    let report = report.and_then(|report| {
+        kinematic_move_is_free(model, group, &affine, t0, dt)?;
+        Ok(report)
+    });
     drop(potentials);
     for (b, &i) in group.bodies.iter().enumerate() {
         state.deformables[i]
