@@ -147,9 +147,41 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             1 + expected,
             "{name}: {reactions}"
         );
-        // Every frame numbers its cells by body (rigid surfaces included).
+        // Every frame numbers its cells by body (rigid surfaces included),
+        // as integers; static bodies are in static.vtu instead, once.
         let first = std::fs::read_to_string(out.join("frames/00000.vtu")).unwrap();
-        assert!(first.contains(r#"Name="body""#), "{name}");
+        assert!(first.contains(r#"type="Int32" Name="body""#), "{name}");
+        // Static rigid bodies' indices: after the deformables.
+        let deformables = bodies(&json).len();
+        let statics: Vec<usize> = json["rigid_bodies"].as_array().map_or(Vec::new(), |r| {
+            (0..r.len())
+                .filter(|&k| r[k]["kind"] == "static")
+                .map(|k| deformables + k)
+                .collect()
+        });
+        let body_indices = |text: &str| -> Vec<usize> {
+            let at = text.find(r#"Name="body""#).unwrap();
+            let values = &text[at..];
+            let values =
+                &values[values.find('>').unwrap() + 1..values.find("</DataArray>").unwrap()];
+            values
+                .split_whitespace()
+                .map(|v| v.parse().unwrap())
+                .collect()
+        };
+        assert!(
+            body_indices(&first).iter().all(|b| !statics.contains(b)),
+            "{name}"
+        );
+        let static_file = std::fs::read_to_string(out.join("static.vtu"));
+        assert_eq!(static_file.is_ok(), !statics.is_empty(), "{name}");
+        if let Ok(text) = static_file {
+            let indices = body_indices(&text);
+            assert!(
+                !indices.is_empty() && indices.iter().all(|b| statics.contains(b)),
+                "{name}"
+            );
+        }
         let vtus = std::fs::read_dir(out.join("frames")).unwrap().count();
         assert_eq!(vtus, FRAMES + 1, "{name}");
         let _ = std::fs::remove_dir_all(&out);

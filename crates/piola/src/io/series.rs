@@ -17,8 +17,12 @@ use super::vtk::{pad3, write_cells, write_pvd, Field, TETRAHEDRON, TRIANGLE};
 use crate::deformable::{element_outputs, ElementOutput, Reaction};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
-use crate::rigid::{tessellate, RigidSpace};
+use crate::rigid::{tessellate, RigidBodyState, RigidSpace};
 use crate::world::{Model, State};
+
+/// The static rigid bodies' surfaces, written once beside `scene.pvd`
+/// (not listed in it, so that ParaView frames the moving bodies).
+pub const STATICS: &str = "static.vtu";
 
 /// Columns of `stats.csv`. Times are written in Rust's shortest
 /// round-trip form, so they read back exactly.
@@ -332,6 +336,21 @@ impl FrameSeries {
         Ok(())
     }
 
+    /// Writes `static.vtu` ([`Frame::statics`]) if the model has static
+    /// rigid surfaces.
+    pub fn write_statics<const D: usize>(&self, model: &Model<D>) -> std::result::Result<(), String>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let path = self.dir.join(STATICS);
+        let fail = |e: String| format!("{}: {e}", path.display());
+        if let Some(frame) = Frame::statics(model).map_err(|e| fail(e.to_string()))? {
+            write_atomically(&path, false, |w| frame.write_vtu(w))
+                .map_err(|e| fail(e.to_string()))?;
+        }
+        Ok(())
+    }
+
     fn write_collection(&mut self) -> io::Result<()> {
         write_atomically(&self.dir.join("scene.pvd"), false, |w| {
             write_pvd(w, &self.frames)
@@ -355,7 +374,7 @@ where
     j: Vec<f64>,
     von_mises: Vec<f64>,
     activation: Vec<f64>,
-    body_index: Vec<f64>,
+    body_index: Vec<u32>,
     /// The chosen extra cell fields with their values (9 per cell; the
     /// first 3 of a vector field).
     extra: Vec<(CellField, Vec<[f64; 9]>)>,
@@ -432,23 +451,7 @@ where
         let max_penetration = measures.max_penetration;
         let time = state.time;
         model.check_finite(state)?;
-        let mut frame = Self {
-            positions: Vec::new(),
-            elements: Vec::new(),
-            offsets: Vec::new(),
-            types: Vec::new(),
-            displacement: Vec::new(),
-            velocity: Vec::new(),
-            j: Vec::new(),
-            von_mises: Vec::new(),
-            activation: Vec::new(),
-            body_index: Vec::new(),
-            extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
-            totals: [0.0; 10],
-            intersections: 0,
-            rigid: Vec::new(),
-            reactions: Vec::new(),
-        };
+        let mut frame = Self::empty(model);
         for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
             let offset = frame.positions.len() as u32;
             let (first_point, first_cell) = (frame.displacement.len(), frame.j.len());
@@ -520,44 +523,9 @@ where
                 *slot = *value;
             }
             frame.rigid.push((&body.name, values));
-            let Some(collider) = &body.collider else {
-                continue;
-            };
-            let surface = tessellate(collider)?;
-            let offset = frame.positions.len() as u32;
-            let first_point = frame.displacement.len();
-            for v in &surface.vertices {
-                let x = s.world_point(v);
-                frame.positions.push(x);
-                frame
-                    .displacement
-                    .push(pad3(&(x - body.initial.world_point(v))));
-                frame
-                    .velocity
-                    .push(pad3(&s.point_velocity(&body.model, &x)));
-            }
-            let vertex = |v| format!("rigid body '{}' surface vertex {v}", body.name);
-            check(
-                &frame.displacement[first_point..],
-                "displacement",
-                vertex,
-                time,
-            )?;
-            check(&frame.velocity[first_point..], "velocity", vertex, time)?;
-            for t in &surface.triangles {
-                frame.elements.extend(t.iter().map(|n| n + offset));
-                frame.push_cell(3, TRIANGLE, model.deformables.len() + r);
-                // A rigid body does not deform: volume ratio 1, no stress.
-                frame.j.push(1.0);
-                frame.von_mises.push(0.0);
-                frame.activation.push(0.0);
-                for (field, values) in &mut frame.extra {
-                    let mut v = [0.0; 9];
-                    if *field == CellField::DeformationGradient {
-                        (v[0], v[4], v[8]) = (1.0, 1.0, 1.0);
-                    }
-                    values.push(v);
-                }
+            // Static bodies never move: `static.vtu` holds them, once.
+            if !body.model.is_static() {
+                frame.push_rigid_surface(model, r, s, time)?;
             }
         }
         let p = pad3(&model.linear_momentum(state));
@@ -606,11 +574,93 @@ where
         Ok(frame)
     }
 
+    /// A frame with no body in it yet.
+    fn empty(model: &Model<D>) -> Self {
+        Self {
+            positions: Vec::new(),
+            elements: Vec::new(),
+            offsets: Vec::new(),
+            types: Vec::new(),
+            displacement: Vec::new(),
+            velocity: Vec::new(),
+            j: Vec::new(),
+            von_mises: Vec::new(),
+            activation: Vec::new(),
+            body_index: Vec::new(),
+            extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
+            totals: [0.0; 10],
+            intersections: 0,
+            rigid: Vec::new(),
+            reactions: Vec::new(),
+        }
+    }
+
+    /// Adds rigid body r's collider surface (if it has one) at state `s`.
+    fn push_rigid_surface(
+        &mut self,
+        model: &Model<D>,
+        r: usize,
+        s: &RigidBodyState<D>,
+        time: f64,
+    ) -> Result<()> {
+        let body = &model.rigid_bodies[r];
+        let Some(collider) = &body.collider else {
+            return Ok(());
+        };
+        let surface = tessellate(collider)?;
+        let offset = self.positions.len() as u32;
+        let first_point = self.displacement.len();
+        for v in &surface.vertices {
+            let x = s.world_point(v);
+            self.positions.push(x);
+            self.displacement
+                .push(pad3(&(x - body.initial.world_point(v))));
+            self.velocity.push(pad3(&s.point_velocity(&body.model, &x)));
+        }
+        let vertex = |v| format!("rigid body '{}' surface vertex {v}", body.name);
+        check(
+            &self.displacement[first_point..],
+            "displacement",
+            vertex,
+            time,
+        )?;
+        check(&self.velocity[first_point..], "velocity", vertex, time)?;
+        for t in &surface.triangles {
+            self.elements.extend(t.iter().map(|n| n + offset));
+            self.push_cell(3, TRIANGLE, model.deformables.len() + r);
+            // A rigid body does not deform: volume ratio 1, no stress.
+            self.j.push(1.0);
+            self.von_mises.push(0.0);
+            self.activation.push(0.0);
+            for (field, values) in &mut self.extra {
+                let mut v = [0.0; 9];
+                if *field == CellField::DeformationGradient {
+                    (v[0], v[4], v[8]) = (1.0, 1.0, 1.0);
+                }
+                values.push(v);
+            }
+        }
+        Ok(())
+    }
+
+    /// `static.vtu`: the surfaces of the static rigid bodies (the ground,
+    /// fixed obstacles), which frames leave out, at their only pose; cells
+    /// numbered by body as in the frames. `None` if there is none.
+    pub fn statics(model: &'a Model<D>) -> Result<Option<Self>> {
+        let mut frame = Self::empty(model);
+        for (r, body) in model.rigid_bodies.iter().enumerate() {
+            if body.model.is_static() {
+                frame.push_rigid_surface(model, r, &body.initial, 0.0)?;
+            }
+        }
+        Ok((!frame.types.is_empty()).then_some(frame))
+    }
+
     fn push_cell(&mut self, corners: usize, kind: u8, body: usize) {
         self.offsets
             .push(self.offsets.last().copied().unwrap_or(0) + corners);
         self.types.push(kind);
-        self.body_index.push(body as f64);
+        self.body_index.push(body as u32);
     }
 
     fn write_vtu(&self, w: &mut impl Write) -> io::Result<()> {
@@ -627,7 +677,7 @@ where
             Field::Scalar("J", &self.j),
             Field::Scalar("von_mises", &self.von_mises),
             Field::Scalar("activation", &self.activation),
-            Field::Scalar("body", &self.body_index),
+            Field::Index("body", &self.body_index),
         ];
         for ((field, values), vector) in self.extra.iter().zip(&vectors) {
             cells.push(match field {

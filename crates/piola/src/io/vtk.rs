@@ -7,6 +7,8 @@ use crate::dim::Vector;
 /// A named per-point or per-cell array with 1, 3 or 9 components.
 pub enum Field<'a> {
     Scalar(&'a str, &'a [f64]),
+    /// An index per point or cell (written as Int32).
+    Index(&'a str, &'a [u32]),
     /// Vectors as 3 components (2D vectors padded with a zero, see [`pad3`]).
     Vector(&'a str, &'a [[f64; 3]]),
     /// 3 x 3 tensors, row by row (2D tensors padded with zeros).
@@ -28,6 +30,15 @@ impl Field<'_> {
                 )?;
                 for v in *values {
                     write!(w, "{v:e} ")?;
+                }
+            }
+            Field::Index(name, values) => {
+                writeln!(
+                    w,
+                    r#"<DataArray type="Int32" Name="{name}" format="ascii">"#
+                )?;
+                for v in *values {
+                    write!(w, "{v} ")?;
                 }
             }
             Field::Vector(name, values) => {

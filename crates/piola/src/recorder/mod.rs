@@ -16,7 +16,7 @@ mod preview;
 use std::path::Path;
 
 use crate::dim::{Dim, Spatial};
-use crate::io::series::{Frame, FrameMeasures, FrameSeries};
+use crate::io::series::{Frame, FrameMeasures, FrameSeries, STATICS};
 use crate::world::{Model, State};
 use frame_record::FrameRecord;
 
@@ -30,7 +30,7 @@ pub const MANIFEST: &str = "run.json";
 const PREVIEW_PNG: &str = "preview.png";
 const PREVIEW_GIF: &str = "preview.gif";
 /// What a run writes besides its frames.
-const OUTPUTS: [&str; 9] = [
+const OUTPUTS: [&str; 10] = [
     MANIFEST,
     "scene.pvd",
     "stats.csv",
@@ -40,6 +40,7 @@ const OUTPUTS: [&str; 9] = [
     "energy.svg",
     PREVIEW_PNG,
     PREVIEW_GIF,
+    STATICS,
 ];
 
 /// Records the frames of one run into its directory.
@@ -79,6 +80,7 @@ impl Recorder {
             std::fs::remove_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         }
         let series = FrameSeries::create(dir).map_err(fail)?;
+        series.write_statics(model)?;
         let record = FrameRecord::create(dir, model).map_err(fail)?;
         Ok(Self {
             series,
