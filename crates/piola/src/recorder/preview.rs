@@ -47,11 +47,14 @@ where
         .last()
         .ok_or_else(|| format!("{}: no frames recorded", dir.display()))?;
     let sample: Vec<&State<D>> = sample.iter().collect();
-    let stress_range = options
-        .stress_range
-        .unwrap_or_else(|| StressRange::spanning(model, &sample));
+    let data = StressRange::spanning(model, &sample);
     let (low, high) = bounds(model, &sample);
-    let mut settings = RenderSettings::new(options.width, options.height, stress_range);
+    let mut settings = RenderSettings::new(
+        options.width,
+        options.height,
+        options.stress_range.unwrap_or(data),
+    );
+    settings.data_range = Some(data);
     if D == 3 {
         let corners: Vec<Vector<3>> = (0..8)
             .map(|c| Vector::<3>::from_fn(|k, _| if c >> k & 1 == 0 { low[k] } else { high[k] }))
@@ -87,14 +90,20 @@ where
         frame.delay = delay;
         encoder.write_frame(&frame).map_err(|e| fail(&e))?;
     }
+    let range = settings.stress_range;
+    let clipped = if data.min < range.min || data.max > range.max {
+        format!("; the frames span {:.3e} to {:.3e} Pa", data.min, data.max)
+    } else {
+        String::new()
+    };
     Ok(format!(
-        "pictures: {} (t = {} s), {} ({} frames, von Mises {:.3e} to {:.3e} Pa)",
+        "pictures: {} (t = {} s), {} ({} frames, von Mises {:.3e} to {:.3e} Pa{clipped})",
         png.display(),
         crate::io::time_text(last.time, 1.0 / frame_rate),
         gif_path.display(),
         sample.len(),
-        stress_range.min,
-        stress_range.max
+        range.min,
+        range.max
     ))
 }
 

@@ -94,6 +94,9 @@ pub struct RenderSettings {
     /// Each output pixel averages `supersampling x supersampling` samples.
     pub supersampling: u32,
     pub stress_range: StressRange,
+    /// The span of the stresses the pictures show, where known: an end of
+    /// `stress_range` that it passes is marked clipped on the colour bar.
+    pub data_range: Option<StressRange>,
     /// 3D only: `None` frames the scene automatically ([`Camera::framing`]).
     pub camera: Option<Camera>,
     /// Draw the colour bar with the range's labels at the right edge (never
@@ -113,6 +116,7 @@ impl RenderSettings {
             height,
             supersampling: 2,
             stress_range,
+            data_range: None,
             camera: None,
             colour_bar: true,
             view_bounds: None,
@@ -251,8 +255,14 @@ where
             model.deformables.len()
         )));
     }
-    let colour_bar = (settings.colour_bar && !model.deformables.is_empty())
-        .then(|| ColourBar::layout(&settings.stress_range, settings.width, settings.height));
+    let colour_bar = (settings.colour_bar && !model.deformables.is_empty()).then(|| {
+        ColourBar::layout(
+            &settings.stress_range,
+            settings.data_range.as_ref(),
+            settings.width,
+            settings.height,
+        )
+    });
     let reserved = colour_bar.as_ref().map_or(0, ColourBar::reserved_width);
     let factor = settings.supersampling as usize;
     let (width, height) = (
