@@ -767,9 +767,14 @@ impl World {
         dispatch!(&self.engine, e => e.run.model.kinetic_energy(&e.run.state))
     }
 
-    /// Elastic (strain) energy of all deformable bodies.
+    /// Elastic (passive strain) energy of all deformable bodies.
     fn elastic_energy(&self) -> f64 {
         dispatch!(&self.engine, e => e.run.model.elastic_energy(&e.run.state))
+    }
+
+    /// The muscle fibers' active energy (negative as active fibers shorten).
+    fn active_energy(&self) -> f64 {
+        dispatch!(&self.engine, e => e.run.model.active_energy(&e.run.state))
     }
 
     /// Gravitational potential energy `-sum m g . x`.

@@ -1,6 +1,7 @@
 """Momentum and energy of free-flying bodies, read from Python."""
 
 import numpy as np
+from conftest import REPO
 
 import piola
 
@@ -73,3 +74,18 @@ def test_rigid_box_in_free_flight():
     q = world.rigid_orientation("brick")
     assert abs(np.linalg.norm(q) - 1.0) <= 1e-14
     assert abs(q[0]) < 1.0  # it turned
+
+
+def test_a_contracting_muscle_has_negative_active_energy_and_stats_record_it(tmp_path):
+    # scenes/muscle-contraction.json ramps the activation from 0 at t = 0 to
+    # 1 at 0.4 s: the active energy starts at 0 and falls below 0 as the
+    # fibers shorten; the elastic (passive) energy stays >= 0; stats.csv
+    # records both as the World reports them, exactly (shortest round-trip).
+    world = piola.World.from_scene(str(REPO / "scenes" / "muscle-contraction.json"))
+    assert world.active_energy() == 0.0
+    world.run(0.5, out=str(tmp_path / "run"), frames=5)
+    assert world.active_energy() < 0.0 <= world.elastic_energy()
+    header, *rows = (tmp_path / "run" / "stats.csv").read_text().splitlines()
+    last = dict(zip(header.split(","), rows[-1].split(",")))
+    assert float(last["active_energy"]) == world.active_energy()
+    assert float(last["elastic_energy"]) == world.elastic_energy()

@@ -593,12 +593,23 @@ where
                 .sum::<f64>()
     }
 
-    /// Elastic (strain) energy of all bodies.
+    /// Elastic (passive strain) energy of all bodies, at activation 0.
     pub fn elastic_energy(&self, state: &State<D>) -> f64 {
         self.deformables
             .iter()
             .zip(&state.deformables)
-            .map(|(b, s)| b.elastic_energy(&s.positions, &s.activations))
+            .map(|(b, s)| b.elastic_energy(&s.positions))
+            .sum()
+    }
+
+    /// The active muscle energy of all bodies
+    /// ([`DeformableModel::active_energy`]): with the elastic energy, the
+    /// stored energy whose gradient the forces are.
+    pub fn active_energy(&self, state: &State<D>) -> f64 {
+        self.deformables
+            .iter()
+            .zip(&state.deformables)
+            .map(|(b, s)| b.active_energy(&s.positions, &s.activations))
             .sum()
     }
 

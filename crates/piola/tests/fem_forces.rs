@@ -110,7 +110,7 @@ where
                 let mut xm = x.clone();
                 xp[n][k] += h;
                 xm[n][k] -= h;
-                let fd = -(body.elastic_energy(&xp, &acts) - body.elastic_energy(&xm, &acts))
+                let fd = -(body.potential_energy(&xp, &acts) - body.potential_energy(&xm, &acts))
                     / (2.0 * h);
                 assert!(
                     (fd - f[n][k]).abs() < 1e-6 * scale,

@@ -105,3 +105,47 @@ fn scripted_activation_ramp_contracts_the_bar_over_time() {
     }
     assert!((state.deformables[0].activations[0] - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn the_active_energy_is_the_fibers_active_work_and_the_elastic_energy_is_passive() {
+    // A homogeneous isochoric stretch lambda along the fibers: the active
+    // term is V a sigma_max * int_1^lambda f_active (Blemker's curve,
+    // exact antiderivative), the elastic one does not depend on a, and
+    // their sum is the energy the forces derive from.
+    let (model, _) = bar(0.0, Vec::new());
+    let body = &model.deformables[0];
+    let volume = LENGTH * SIDE * SIDE;
+    for (stretch, activation) in [(0.8, 1.0), (0.95, 0.5), (1.1, 0.3), (1.0, 1.0)] {
+        let lateral = 1.0 / f64::sqrt(stretch);
+        let x: Vec<Vector<3>> = body
+            .mesh
+            .positions
+            .iter()
+            .map(|p| Vector::<3>::new(stretch * p.x, lateral * p.y, lateral * p.z))
+            .collect();
+        let activations = vec![activation; body.element_count()];
+        let (_, _, integral) = Muscle::active_force_length(stretch);
+        let expected = volume * activation * 3e4 * integral;
+        let active = body.active_energy(&x, &activations);
+        // Summing ~240 element terms of relative rounding 1e-16 each.
+        assert!(
+            (active - expected).abs() <= 1e-12 * volume * 3e4,
+            "stretch {stretch}: active {active} expected {expected}"
+        );
+        let elastic = body.elastic_energy(&x);
+        let potential = body.potential_energy(&x, &activations);
+        assert!((elastic + active - potential).abs() <= 1e-12 * volume * 3e4);
+        assert_eq!(
+            elastic,
+            body.potential_energy(&x, &vec![0.0; body.element_count()])
+        );
+    }
+    // Shortening active fibers does work: the active energy falls below 0.
+    let x: Vec<Vector<3>> = body
+        .mesh
+        .positions
+        .iter()
+        .map(|p| Vector::<3>::new(0.9 * p.x, p.y, p.z))
+        .collect();
+    assert!(body.active_energy(&x, &vec![1.0; body.element_count()]) < 0.0);
+}

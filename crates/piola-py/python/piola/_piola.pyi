@@ -130,7 +130,9 @@ class World:
     def kinetic_energy(self) -> float:
         """Kinetic energy of nodes and dynamic rigid bodies."""
     def elastic_energy(self) -> float:
-        """Strain energy of the deformable bodies."""
+        """Passive strain energy of the deformable bodies (at activation 0)."""
+    def active_energy(self) -> float:
+        """The muscle fibers' active energy: the work of the activation, below 0 as active fibers shorten."""
     def gravitational_energy(self) -> float:
         """-sum m g . x over nodes and dynamic rigid bodies."""
     def linear_momentum(self) -> F64Array:

@@ -358,13 +358,34 @@ where
         edge_matrix::<D>(self.mesh.element(e), x) * self.dm_inv[e]
     }
 
-    /// The elastic energy `sum_e V_e psi(F_e)`.
-    pub fn elastic_energy(&self, x: &[Vector<D>], activations: &[f64]) -> f64 {
+    /// The stored energy `sum_e V_e psi(F_e, a_e)` at the activations `a`:
+    /// the node forces are minus its gradient.
+    pub fn potential_energy(&self, x: &[Vector<D>], activations: &[f64]) -> f64 {
+        self.energy_at(x, |e| activations[e])
+    }
+
+    /// The elastic (passive strain) energy `sum_e V_e psi(F_e, 0)`.
+    pub fn elastic_energy(&self, x: &[Vector<D>]) -> f64 {
+        self.energy_at(x, |_| 0.0)
+    }
+
+    /// The active term `potential_energy - elastic_energy`: the potential of
+    /// the muscle fibers' active tension, which falls below 0 as active
+    /// fibers shorten (it is the work the activation does); 0 at activation 0.
+    pub fn active_energy(&self, x: &[Vector<D>], activations: &[f64]) -> f64 {
+        if activations.iter().all(|&a| a == 0.0) {
+            return 0.0;
+        }
+        self.potential_energy(x, activations) - self.elastic_energy(x)
+    }
+
+    /// `sum_e V_e psi(F_e, a_e)` with `a_e = activation(e)`.
+    fn energy_at(&self, x: &[Vector<D>], activation: impl Fn(usize) -> f64) -> f64 {
         (0..self.element_count())
             .map(|e| {
                 let point = MaterialPoint {
                     fiber: self.fibers[e],
-                    activation: activations[e],
+                    activation: activation(e),
                 };
                 self.rest_measure[e]
                     * self

@@ -26,7 +26,7 @@ pub const STATICS: &str = "static.vtu";
 
 /// Columns of `stats.csv`. Times are written in Rust's shortest
 /// round-trip form, so they read back exactly.
-pub const STATS_HEADER: &str = "time,kinetic_energy,elastic_energy,gravitational_energy,momentum_x,momentum_y,momentum_z,angular_momentum_x,angular_momentum_y,angular_momentum_z,max_penetration,intersections,steps";
+pub const STATS_HEADER: &str = "time,kinetic_energy,elastic_energy,active_energy,gravitational_energy,momentum_x,momentum_y,momentum_z,angular_momentum_x,angular_momentum_y,angular_momentum_z,max_penetration,intersections,steps";
 
 /// Columns of `rigid.csv`, one row per frame and rigid body: the centre of
 /// mass, the orientation as a unit quaternion (2D: the rotation about z),
@@ -378,9 +378,9 @@ where
     /// The chosen extra cell fields with their values (9 per cell; the
     /// first 3 of a vector field).
     extra: Vec<(CellField, Vec<[f64; 9]>)>,
-    /// Kinetic, elastic and gravitational energy, momentum (3), angular
+    /// Kinetic, elastic, active and gravitational energy, momentum (3), angular
     /// momentum (3), the deepest penetration: `stats.csv` in its order.
-    totals: [f64; 10],
+    totals: [f64; 11],
     intersections: usize,
     /// Per rigid body its name and position (3), orientation (4),
     /// velocity (3), angular velocity (3).
@@ -390,9 +390,10 @@ where
     reactions: Vec<(&'a str, usize, Reaction)>,
 }
 
-const TOTALS: [&str; 10] = [
+const TOTALS: [&str; 11] = [
     "kinetic energy",
     "elastic energy",
+    "active energy",
     "gravitational energy",
     "momentum",
     "momentum",
@@ -538,6 +539,7 @@ where
         frame.totals = [
             model.kinetic_energy(state),
             model.elastic_energy(state),
+            model.active_energy(state),
             model.gravitational_energy(state),
             p[0],
             p[1],
@@ -588,7 +590,7 @@ where
             activation: Vec::new(),
             body_index: Vec::new(),
             extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
-            totals: [0.0; 10],
+            totals: [0.0; 11],
             intersections: 0,
             rigid: Vec::new(),
             reactions: Vec::new(),

@@ -1,5 +1,6 @@
-//! `energy.svg`: kinetic, elastic and gravitational energy and their sum
-//! over time, read back from `stats.csv`, as a small hand-written SVG.
+//! `energy.svg`: kinetic, elastic, active (muscle, drawn only where it is
+//! not 0) and gravitational energy and their sum over time, read back from
+//! `stats.csv`, as a small hand-written SVG.
 //! Gravitational energy and the total are drawn relative to frame 0 (their
 //! absolute level depends only on where the origin is).
 
@@ -36,12 +37,13 @@ pub fn write(dir: &Path) -> Result<(), String> {
         column("time")?,
         column("kinetic_energy")?,
         column("elastic_energy")?,
+        column("active_energy")?,
         column("gravitational_energy")?,
     ];
-    let mut rows: Vec<[f64; 4]> = Vec::new();
+    let mut rows: Vec<[f64; 5]> = Vec::new();
     for (i, line) in lines.enumerate() {
         let cells: Vec<&str> = line.split(',').collect();
-        let mut row = [0.0; 4];
+        let mut row = [0.0; 5];
         for (slot, &c) in row.iter_mut().zip(&columns) {
             *slot = cells
                 .get(c)
@@ -55,12 +57,12 @@ pub fn write(dir: &Path) -> Result<(), String> {
     std::fs::write(&out, svg).map_err(|e| format!("{}: {e}", out.display()))
 }
 
-fn plot(rows: &[[f64; 4]]) -> String {
+/// Rows of time, kinetic, elastic, active and gravitational energy.
+fn plot(rows: &[[f64; 5]]) -> String {
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-    let (g0, e0) = rows
-        .first()
-        .map_or((0.0, 0.0), |r| (r[3], r[1] + r[2] + r[3]));
-    let series = [
+    let total = |r: &[f64; 5]| r[1] + r[2] + r[3] + r[4];
+    let (g0, e0) = rows.first().map_or((0.0, 0.0), |r| (r[4], total(r)));
+    let mut series = vec![
         Series {
             label: "kinetic",
             colour: "#d62728",
@@ -74,14 +76,24 @@ fn plot(rows: &[[f64; 4]]) -> String {
         Series {
             label: "gravitational − E(0)",
             colour: "#2ca02c",
-            values: rows.iter().map(|r| r[3] - g0).collect(),
+            values: rows.iter().map(|r| r[4] - g0).collect(),
         },
         Series {
             label: "total − E(0)",
             colour: "#000000",
-            values: rows.iter().map(|r| r[1] + r[2] + r[3] - e0).collect(),
+            values: rows.iter().map(|r| total(r) - e0).collect(),
         },
     ];
+    if rows.iter().any(|r| r[3] != 0.0) {
+        series.insert(
+            2,
+            Series {
+                label: "active (muscle)",
+                colour: "#9467bd",
+                values: rows.iter().map(|r| r[3]).collect(),
+            },
+        );
+    }
     let finite = |v: &&f64| v.is_finite();
     let all = || series.iter().flat_map(|s| s.values.iter()).filter(finite);
     let (mut lo, mut hi) = (
@@ -264,13 +276,19 @@ mod tests {
 
     #[test]
     fn plot_has_one_polyline_per_series_through_every_frame() {
-        let rows = [
-            [0.0, 0.0, 0.0, 5.0],
-            [0.5, 1.0, 2.0, 1.0],
-            [1.0, 0.5, 1.0, 2.0],
+        let mut rows = [
+            [0.0, 0.0, 0.0, 0.0, 5.0],
+            [0.5, 1.0, 2.0, 0.0, 1.0],
+            [1.0, 0.5, 1.0, 0.0, 2.0],
         ];
         let svg = plot(&rows);
         assert_eq!(svg.matches("<polyline").count(), 4);
+        assert!(!svg.contains("active"));
+        // A muscle's active energy gets a curve of its own.
+        rows[2][3] = -1.0;
+        let svg = plot(&rows);
+        assert_eq!(svg.matches("<polyline").count(), 5);
+        assert!(svg.contains("active (muscle)"));
         // Every polyline lists the three frames.
         for line in svg.lines().filter(|l| l.starts_with("<polyline")) {
             let points = line.split("points=\"").nth(1).unwrap();
