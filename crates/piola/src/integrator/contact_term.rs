@@ -15,7 +15,7 @@ use crate::ipc::friction::tangential;
 use crate::ipc::potential::project_psd;
 use crate::ipc::{
     count_nearest_in_patches, find_candidates, BarrierPotential, Candidate, CollisionMesh, Local,
-    ObstacleTrees,
+    ObstacleTrees, SoftContact,
 };
 
 /// Barrier contact among the bodies of one minimisation.
@@ -42,6 +42,28 @@ pub(crate) struct ContactTerm<'a, const D: usize> {
     /// The tangential displacement over which friction rises to its full
     /// value: `eps_v dt` (IPC's smoothing).
     pub friction_eps: f64,
+}
+
+impl<'a, const D: usize> ContactTerm<'a, D> {
+    /// The barrier of `contact` with no friction frozen: what CCD checks a
+    /// motion against (friction is read only inside a minimisation).
+    pub fn frictionless(
+        mesh: &'a CollisionMesh<D>,
+        contact: &SoftContact,
+        obstacles: &'a [(Vector<D>, f64, f64)],
+        friction: &'a [f64],
+    ) -> Self {
+        Self {
+            mesh,
+            dhat: contact.dhat,
+            stiffness: contact.stiffness,
+            obstacles,
+            friction,
+            step_start: &[],
+            lag_at: &[],
+            friction_eps: 0.0,
+        }
+    }
 }
 
 /// Lagged friction of a contact (a surface pair, or a vertex on a static

@@ -471,16 +471,7 @@ where
             );
         }
     }
-    let term = ContactTerm {
-        mesh,
-        dhat: contact.dhat,
-        stiffness: contact.stiffness,
-        obstacles: &group.obstacles,
-        friction: &group.friction,
-        step_start: &[],
-        lag_at: &[],
-        friction_eps: 0.0,
-    };
+    let term = ContactTerm::frictionless(mesh, contact, &group.obstacles, &group.friction);
     let kept = group
         .solver
         .limit_to_collision_free(&term, &group.x, scripted);
@@ -502,9 +493,9 @@ where
     Ok(())
 }
 
-/// A hash of every node position and rigid pose of `state` (each step of
-/// FxHash is a bijection of the hash for a fixed word, so changing any one
-/// coordinate changes it).
+/// A hash of every node position and rigid pose of `state`: each FxHash
+/// step is a bijection of the word for a fixed hash and of the hash for a
+/// fixed word, so changing any one coordinate changes it.
 fn fingerprint<const D: usize>(state: &State<D>) -> u64
 where
     Dim<D>: Spatial<D>,
@@ -666,16 +657,7 @@ where
         })
         .collect::<Result<_>>()?;
     if let (Some(mesh), Some(settings)) = (&group.mesh, &model.soft_contact) {
-        let term = ContactTerm {
-            mesh,
-            dhat: settings.dhat,
-            stiffness: settings.stiffness,
-            obstacles: &group.obstacles,
-            friction: &group.friction,
-            step_start: &[],
-            lag_at: &[],
-            friction_eps: 0.0,
-        };
+        let term = ContactTerm::frictionless(mesh, settings, &group.obstacles, &group.friction);
         // The prescribed motion alone must not make surfaces cross; the
         // initial guess is pulled back along the way from the start until
         // no pair crosses.
