@@ -34,16 +34,14 @@ pub fn run(args: &MeshArgs) -> Result<String, String> {
             .resolution
             .unwrap_or_else(|| (b.max - b.min).max() / 16.0);
         let tets = bcc_mesh(&surface, &BccOptions::new(h)).map_err(|e| format!("{input}: {e}"))?;
+        let quality = mesh_quality(&tets);
+        let enclosed = surface.enclosed_measure();
         let how = format!(
-            "tetrahedralised {input} ({} surface triangles, enclosed volume {:.6e}) at resolution {h:.4e}",
+            "tetrahedralised {input} ({} surface triangles, enclosed volume {enclosed:.6e}) at resolution {h:.4e}: the mesh's volume is {:+.3}% of it",
             surface.face_count(),
-            surface.enclosed_measure()
+            100.0 * (quality.total_measure - enclosed) / enclosed
         );
-        (
-            VolumeMesh::from_simplex_mesh(&tets),
-            mesh_quality(&tets),
-            how,
-        )
+        (VolumeMesh::from_simplex_mesh(&tets), quality, how)
     } else {
         if args.resolution.is_some() {
             return Err(format!(

@@ -7,7 +7,7 @@ use std::process::Command;
 
 use piola::io::mesh_file::read_volume_mesh;
 use piola::io::write_obj;
-use piola::mesh_gen::icosphere;
+use piola::mesh_gen::{icosphere, mesh_quality};
 
 fn piola(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_piola"))
@@ -72,6 +72,18 @@ fn sphere_obj_is_meshed_and_converted() {
             && stdout.contains("inverted or degenerate elements: 0")
     );
     let meshed = read_volume_mesh(&msh).unwrap();
+    // The report's volume line is the written mesh's volume against the
+    // surface's, to the three decimals it prints.
+    let sphere = icosphere(1.0, 3).unwrap();
+    let percent: f64 = stdout
+        .split("the mesh's volume is ")
+        .nth(1)
+        .and_then(|rest| rest.split('%').next())
+        .and_then(|p| p.parse().ok())
+        .unwrap_or_else(|| panic!("no volume line in {stdout}"));
+    let volume = mesh_quality(&meshed.to_simplex_mesh::<3>().unwrap()).total_measure;
+    let enclosed = sphere.enclosed_measure();
+    assert!((percent - 100.0 * (volume - enclosed) / enclosed).abs() < 1e-3);
     for ext in ["vtu", "vtk", "mesh", "node"] {
         let target = dir.join(format!("sphere.{ext}"));
         let out = piola(&[

@@ -267,6 +267,25 @@ where
     }
 }
 
+impl SurfaceMesh<3> {
+    /// Edges whose two faces' normals differ by more than `angle` radians,
+    /// each once, as (lower, higher) vertex index.
+    pub fn creases(&self, angle: f64) -> Vec<[u32; 2]> {
+        // |n1 + n2| = 2 cos(theta / 2) for unit normals theta apart.
+        let limit = 2.0 * (angle / 2.0).cos();
+        let mut creases = Vec::new();
+        for f in 0..self.face_count() {
+            for k in 0..3 {
+                let (a, b) = (self.faces[f * 3 + k], self.faces[f * 3 + (k + 1) % 3]);
+                if a < b && self.edge_normals[f * 3 + k].norm() < limit {
+                    creases.push([a, b]);
+                }
+            }
+        }
+        creases
+    }
+}
+
 /// A face's share of the enclosed measure: the signed measure of the
 /// simplex it spans with the origin.
 fn enclosed_part<const D: usize>(c: &[Vector<D>]) -> f64 {

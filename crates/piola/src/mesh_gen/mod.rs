@@ -3,6 +3,7 @@
 //! surfaces with its quality report.
 
 mod bcc;
+mod features;
 mod grid;
 mod quality;
 mod surfaces;
