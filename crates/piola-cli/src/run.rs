@@ -10,9 +10,11 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use clap::Args;
+use piola::deformable::element_outputs;
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{self, Recorder, MANIFEST};
 use piola::scene::{Limits, Run, SceneFile};
+use piola::world::{Model, State};
 use piola::{Dim, Spatial};
 
 use crate::progress::Progress;
@@ -213,7 +215,7 @@ where
         ));
     }
     let mut text = format!(
-        "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, reactions.csv, energy.svg, {}",
+        "piola run: {} frames ({} steps, t = {} s) in {:.2} s wall time\noutputs: {}/scene.pvd ({} frames), stats.csv, rigid.csv, reactions.csv, probes.csv, energy.svg, {}",
         sim.frame,
         sim.steps - first_steps,
         piola::io::time_text(sim.state.time, 1.0 / frame_rate),
@@ -222,6 +224,8 @@ where
         recorder.frame_count(),
         recorder::FRAME_RECORD,
     );
+    let time = piola::io::time_text(sim.state.time, 1.0 / frame_rate);
+    text.push_str(&probe_lines(&sim.model, &sim.state, &time));
     if args.render {
         text.push('\n');
         text.push_str(&recorder::write_pictures(
@@ -239,6 +243,35 @@ where
         ));
     }
     Ok(RunOutcome { text, interrupted })
+}
+
+/// One line per probe with its value at the last frame (as in `probes.csv`).
+fn probe_lines<const D: usize>(model: &Model<D>, state: &State<D>, time: &str) -> String
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut text = String::new();
+    for probe in &model.probes {
+        let (body, s) = (
+            &model.deformables[probe.body],
+            &state.deformables[probe.body],
+        );
+        let outputs = element_outputs(body, &s.positions, &s.activations);
+        let values: Vec<String> = probe
+            .field
+            .components()
+            .iter()
+            .zip(probe.read(body, s, &outputs))
+            .map(|(c, v)| format!("{c} = {v:.6e}"))
+            .collect();
+        text.push_str(&format!(
+            "\nprobe '{}' ({}) at t = {time} s: {}",
+            probe.name,
+            probe.field.name(),
+            values.join(", ")
+        ));
+    }
+    text
 }
 
 /// The command that continues this run where it stopped: the same scene,

@@ -56,3 +56,38 @@ fn info_lists_the_named_sets_of_a_mesh_file_and_the_static_integrator() {
         assert!(out.contains(line), "{line}\n{out}");
     }
 }
+
+#[test]
+fn the_run_summary_prints_each_probe_at_the_last_frame_as_probes_csv_holds_it() {
+    // scenes/cook-membrane.json probes u at C = (48, 52): 23.412 on the
+    // N = 16 mesh (docs/verification.md, to the table's 5 digits).
+    let out = fresh_dir("summary-probe");
+    let output = piola_ok(&[
+        "run",
+        &scene("cook-membrane.json").to_string_lossy(),
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("probe 'C' (displacement) at t = 1 s: x = "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let y: f64 = line
+        .split("y = ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((y - 23.412).abs() < 5e-4, "{line}");
+    // probes.csv holds the full value the summary rounds to 7 digits.
+    let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    let last_y = csv.lines().rfind(|l| l.starts_with("1,C,y,")).unwrap();
+    let full: f64 = last_y["1,C,y,".len()..].parse().unwrap();
+    assert!(
+        line.contains(&format!("y = {full:.6e},")),
+        "{line} {last_y}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

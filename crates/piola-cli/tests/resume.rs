@@ -279,7 +279,7 @@ fn an_earlier_runs_outputs_are_replaced_only_with_overwrite() {
     let before = results(&out);
     let stderr = piola_refused(&["run", &scene_arg, "--out", &out_arg, "--frames", "2"]);
     assert!(
-        stderr.contains("holds the outputs of an earlier run (run.json, scene.pvd, stats.csv, rigid.csv, frames.bin, energy.svg, static.vtu, frames/00000.vtu,"),
+        stderr.contains("holds the outputs of an earlier run (run.json, scene.pvd, stats.csv, rigid.csv, reactions.csv, probes.csv, frames.bin, energy.svg, static.vtu, frames/00000.vtu,"),
         "{stderr}"
     );
     assert!(results(&out) == before, "the refused run changed nothing");

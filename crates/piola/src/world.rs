@@ -9,6 +9,7 @@ use crate::deformable::{DeformableDesc, DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::geometry::{Shape, SurfaceMesh, SurfaceSpatial};
+use crate::io::probe::Probe;
 use crate::io::series::CellField;
 use crate::ipc::SoftContact;
 use crate::rigid::MassProperties;
@@ -51,6 +52,8 @@ where
     pub soft_contact: Option<SoftContact>,
     /// The per-element arrays frames write besides the fixed ones.
     pub cell_fields: Vec<CellField>,
+    /// What `probes.csv` reads each frame.
+    pub probes: Vec<Probe>,
 }
 
 /// Everything that evolves.
@@ -102,6 +105,7 @@ where
             solver: SolverSettings::default(),
             soft_contact: None,
             cell_fields: CellField::DEFAULT.to_vec(),
+            probes: Vec::new(),
         }
     }
 

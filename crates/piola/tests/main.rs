@@ -22,6 +22,7 @@ mod material_verification;
 mod mesh_bcc;
 mod mesh_io;
 mod output_guard;
+mod probes;
 mod render;
 mod rigid_dynamics;
 mod rigid_impulses;

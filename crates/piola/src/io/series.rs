@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use super::output_file::{write_atomically, AppendFile};
 
+use super::probe::PROBES_HEADER;
 use super::vtk::{pad3, write_cells, write_pvd, Field, TETRAHEDRON, TRIANGLE};
 use crate::deformable::{element_outputs, ElementOutput, Reaction};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
@@ -157,6 +158,7 @@ pub struct FrameSeries {
     stats: AppendFile,
     rigid: AppendFile,
     reactions: AppendFile,
+    probes: AppendFile,
 }
 
 /// A CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
@@ -217,6 +219,7 @@ impl FrameSeries {
             stats: open("stats.csv", STATS_HEADER)?,
             rigid: open("rigid.csv", RIGID_HEADER)?,
             reactions: open("reactions.csv", REACTIONS_HEADER)?,
+            probes: open("probes.csv", PROBES_HEADER)?,
         })
     }
 
@@ -253,6 +256,7 @@ impl FrameSeries {
             stats: AppendFile::reopen(&path, stats_len as u64).map_err(|e| about(&path, e))?,
             rigid: reopen_rows(dir, "rigid.csv", RIGID_HEADER, last)?,
             reactions: reopen_rows(dir, "reactions.csv", REACTIONS_HEADER, last)?,
+            probes: reopen_rows(dir, "probes.csv", PROBES_HEADER, last)?,
         };
         series.write_collection()?;
         Ok(series)
@@ -280,12 +284,18 @@ impl FrameSeries {
         Dim<D>: Spatial<D>,
     {
         let name = format!("frames/{:05}.vtu", self.frames.len());
-        let marks = (self.stats.len(), self.rigid.len(), self.reactions.len());
+        let marks = (
+            self.stats.len(),
+            self.rigid.len(),
+            self.reactions.len(),
+            self.probes.len(),
+        );
         let written = self.append(frame, &name, time, steps);
         if written.is_err() {
             self.stats.cut(marks.0)?;
             self.rigid.cut(marks.1)?;
             self.reactions.cut(marks.2)?;
+            self.probes.cut(marks.3)?;
             let _ = fs::remove_file(self.dir.join(&name));
         }
         written
@@ -328,6 +338,13 @@ impl FrameSeries {
             row.push('\n');
         }
         self.reactions.append(row.as_bytes())?;
+        row.clear();
+        for (name, components, values) in &frame.probes {
+            for (component, value) in components.iter().zip(values) {
+                let _ = writeln!(row, "{time},{},{component},{value:e}", csv_field(name));
+            }
+        }
+        self.probes.append(row.as_bytes())?;
         self.frames.push((time, name.to_string()));
         if let Err(e) = self.write_collection() {
             self.frames.pop();
@@ -388,6 +405,8 @@ where
     /// Per constraint of a deformable body: the body's name, the
     /// constraint's index, its reaction.
     reactions: Vec<(&'a str, usize, Reaction)>,
+    /// Per probe of the model: its name, component names and values.
+    probes: Vec<(&'a str, &'static [&'static str], Vec<f64>)>,
 }
 
 const TOTALS: [&str; 11] = [
@@ -470,11 +489,12 @@ where
                     .map(|(x, r)| pad3(&(x - r))),
             );
             frame.velocity.extend(s.velocities.iter().map(pad3));
-            for out in element_outputs(body, &s.positions, &s.activations) {
+            let outputs = element_outputs(body, &s.positions, &s.activations);
+            for out in &outputs {
                 frame.j.push(out.volume_ratio);
                 frame.von_mises.push(out.von_mises);
                 for (field, values) in &mut frame.extra {
-                    values.push(field.value(&out));
+                    values.push(field.value(out));
                 }
             }
             for (field, values) in &frame.extra {
@@ -505,6 +525,18 @@ where
                 element,
                 time,
             )?;
+            for (probe, slot) in model.probes.iter().zip(&mut frame.probes) {
+                if probe.body == b {
+                    slot.2 = probe.read(body, s, &outputs);
+                    if slot.2.iter().any(|v| !v.is_finite()) {
+                        return Err(PiolaError::NonFinite {
+                            quantity: "probe value",
+                            location: format!("probe '{}'", probe.name),
+                            time,
+                        });
+                    }
+                }
+            }
         }
         for (r, (body, s)) in model.rigid_bodies.iter().zip(&state.rigid).enumerate() {
             let x = pad3(&s.position);
@@ -577,7 +609,7 @@ where
     }
 
     /// A frame with no body in it yet.
-    fn empty(model: &Model<D>) -> Self {
+    fn empty(model: &'a Model<D>) -> Self {
         Self {
             positions: Vec::new(),
             elements: Vec::new(),
@@ -594,6 +626,11 @@ where
             intersections: 0,
             rigid: Vec::new(),
             reactions: Vec::new(),
+            probes: model
+                .probes
+                .iter()
+                .map(|p| (p.name.as_str(), p.field.components(), Vec::new()))
+                .collect(),
         }
     }
 

@@ -30,11 +30,13 @@ pub const MANIFEST: &str = "run.json";
 const PREVIEW_PNG: &str = "preview.png";
 const PREVIEW_GIF: &str = "preview.gif";
 /// What a run writes besides its frames.
-const OUTPUTS: [&str; 10] = [
+const OUTPUTS: [&str; 12] = [
     MANIFEST,
     "scene.pvd",
     "stats.csv",
     "rigid.csv",
+    "reactions.csv",
+    "probes.csv",
     frame_record::FILE_NAME,
     checkpoint::FILE_NAME,
     "energy.svg",

@@ -308,6 +308,17 @@ impl SceneFile {
         if let Some(outputs) = &scene.outputs {
             model.cell_fields = outputs.cell_fields();
         }
+        let mut probe_names: BTreeMap<&str, usize> = BTreeMap::new();
+        for (i, probe) in scene.probes.iter().enumerate() {
+            if let Some(first) = probe_names.insert(&probe.name, i) {
+                return Err(at(
+                    format!("probes[{i}].name"),
+                    format!("name '{}' is already used by probes[{first}]", probe.name),
+                ));
+            }
+            let built = probe.build::<D>(i, &names, &model)?;
+            model.probes.push(built);
+        }
         let render = match &scene.render {
             Some(r) => r.build(D)?,
             None => RenderOptions::default(),

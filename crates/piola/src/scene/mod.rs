@@ -18,6 +18,7 @@ mod locate;
 mod material;
 mod mesh;
 mod outputs;
+mod probe;
 mod render;
 mod rigid;
 mod run;
@@ -38,6 +39,7 @@ pub use material::{
 };
 pub use mesh::{CylinderSpec, GridMeshSpec, InlineMesh, MeshSpec, SphereSpec, SurfaceSpec};
 pub use outputs::OutputsSpec;
+pub use probe::ProbeSpec;
 pub use render::{CameraSpec, RenderOptions, RenderSpec};
 pub use rigid::{
     AngularSpec, BallSpec, BoxShapeSpec, KindSpec, MeshShapeSpec, OrientationSpec, PlaneSpec,
@@ -88,6 +90,10 @@ pub struct Scene {
     /// principal values besides J, von Mises, activation and body).
     #[serde(default)]
     pub outputs: Option<OutputsSpec>,
+    /// Output fields read at points or over regions of deformable bodies,
+    /// per frame into `probes.csv`.
+    #[serde(default)]
+    pub probes: Vec<ProbeSpec>,
 }
 
 /// A parsed scene and the file it came from (relative paths inside it
