@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use clap::Args;
-use piola::deformable::element_outputs;
+use piola::io::probe::probe_values;
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{self, Recorder, MANIFEST};
 use piola::scene::{Limits, Run, SceneFile};
@@ -251,17 +251,12 @@ where
     Dim<D>: Spatial<D>,
 {
     let mut text = String::new();
-    for probe in &model.probes {
-        let (body, s) = (
-            &model.deformables[probe.body],
-            &state.deformables[probe.body],
-        );
-        let outputs = element_outputs(body, &s.positions, &s.activations);
+    for (probe, value) in model.probes.iter().zip(probe_values(model, state)) {
         let values: Vec<String> = probe
             .field
             .components()
             .iter()
-            .zip(probe.read(body, s, &outputs))
+            .zip(value)
             .map(|(c, v)| format!("{c} = {v:.6e}"))
             .collect();
         text.push_str(&format!(

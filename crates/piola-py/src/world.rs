@@ -9,6 +9,7 @@ use pyo3::types::{PyBytes, PyDict};
 
 use piola::contact::ContactBody;
 use piola::deformable::{element_outputs, ElementOutput};
+use piola::io::probe::probe_values;
 use piola::io::series::{CellField, FrameMeasures};
 use piola::recorder::checkpoint::{self, Checkpoint};
 use piola::recorder::{write_pictures, Recorder};
@@ -847,6 +848,20 @@ impl World {
             }
             Ok(out)
         })
+    }
+
+    /// The scene's probes now, by name: each a 1-D array of its field's
+    /// components in the order of `probes.csv` (x, y, z for vectors, row
+    /// by row xx ... zz for tensors, padded to 3D in 2D; one value for
+    /// scalars). Empty for a scene without probes.
+    fn probes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        dispatch!(&self.engine, e => {
+            for (probe, value) in e.run.model.probes.iter().zip(probe_values(&e.run.model, &e.run.state)) {
+                out.set_item(&probe.name, PyArray1::from_vec(py, value))?;
+            }
+        });
+        Ok(out)
     }
 
     /// Pairs of surface faces of the deformable bodies with contact (and,

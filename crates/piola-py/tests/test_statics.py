@@ -117,3 +117,18 @@ def test_sets_of_a_gmsh_file_and_cooks_membrane_from_python():
     assert abs(u[1] - 23.412000) < 1e-6
     (clamp,) = world.reactions()
     np.testing.assert_allclose(clamp["force"], [0.0, -1.0], atol=1e-9)
+
+
+def test_the_cook_membrane_probe_reads_the_tip_displacement_from_python():
+    # scenes/cook-membrane.json probes u at C = (48, 52): 23.412 on its
+    # N = 16 mesh (docs/verification.md), read here as the CLI writes it.
+    world = piola.World.from_scene(REPO / "scenes" / "cook-membrane.json")
+    assert list(world.probes()) == ["C"]
+    np.testing.assert_array_equal(world.probes()["C"], [0.0, 0.0, 0.0])
+    world.run()
+    (u,) = world.probes().values()
+    assert u.shape == (3,) and u.dtype == np.float64
+    assert abs(u[1] - 23.412) < 5e-4 and u[2] == 0.0
+    # C is a node of the mesh: the interpolation gives that node's value.
+    c = np.flatnonzero(np.all(world.rest_positions("membrane") == [48.0, 52.0], axis=1))
+    np.testing.assert_array_equal(u[:2], world.positions("membrane")[c[0]] - [48.0, 52.0])

@@ -147,6 +147,8 @@ class World:
         """Named sets of the body's mesh file: dimension, nodes, facets (f, D), elements."""
     def reactions(self) -> list[dict[str, Any]]:
         """Reactions of the constraints at the end of the last step: body, constraint, force (D,), moment ((1,) or (3,)); empty for explicit runs."""
+    def probes(self) -> dict[str, F64Array]:
+        """The scene's probes now, by name: each field's components as in probes.csv (empty without probes)."""
     def surface_intersections(self) -> int:
         """Pairs of contacting surface faces that intersect now (0: nothing passes through anything)."""
     def newton_reports(self) -> list[dict[str, Any]]:

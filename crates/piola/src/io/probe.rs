@@ -4,8 +4,9 @@
 //! reduced over a region of it, written per frame to `probes.csv`.
 
 use super::series::CellField;
-use crate::deformable::{DeformableModel, DeformableState, ElementOutput};
+use crate::deformable::{element_outputs, DeformableModel, DeformableState, ElementOutput};
 use crate::dim::{Dim, Spatial, Vector};
+use crate::world::{Model, State};
 
 /// Columns of `probes.csv`: one row per frame, probe and component.
 pub const PROBES_HEADER: &str = "time,probe,component,value";
@@ -222,6 +223,26 @@ impl Probe {
         };
         value[..count].to_vec()
     }
+}
+
+/// The value of every probe of `model` at `state`, in order ([`Probe::read`];
+/// each probed body's element outputs computed once).
+pub fn probe_values<const D: usize>(model: &Model<D>, state: &State<D>) -> Vec<Vec<f64>>
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut values = vec![Vec::new(); model.probes.len()];
+    for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
+        if model.probes.iter().any(|p| p.body == b) {
+            let outputs = element_outputs(body, &s.positions, &s.activations);
+            for (probe, value) in model.probes.iter().zip(&mut values) {
+                if probe.body == b {
+                    *value = probe.read(body, s, &outputs);
+                }
+            }
+        }
+    }
+    values
 }
 
 /// `reduce` over weighted values, component by component.
