@@ -319,3 +319,108 @@ $Elements\n3\n1 15 2 7 1 4\n2 2 2 5 1 2 3 4\n3 4 2 1 1 1 2 3 4\n$EndElements\n";
     let error = read_msh(twice.as_bytes(), "t.msh").unwrap_err().to_string();
     assert!(error.contains("the name 'top face' is given to a group of dimension 2 (line 6) and one of dimension 3"), "{error}");
 }
+
+/// A set as (name, dimension, nodes, facets, elements).
+type SetRow<'a> = (&'a str, usize, Vec<u32>, Vec<u32>, Vec<u32>);
+
+/// The sets of `m` as rows.
+fn sets_of(m: &VolumeMesh) -> Vec<SetRow<'_>> {
+    m.sets
+        .iter()
+        .map(|s| {
+            (
+                s.name.as_str(),
+                s.dimension,
+                s.nodes.clone(),
+                s.facets.clone(),
+                s.elements.clone(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn medit_references_become_named_sets_per_kind_of_entity() {
+    // Reference 0 is none; the same number on two kinds is two sets.
+    let text =
+        "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 1\n1 0 0 0\n0 1 0 1\n0 0 1 0\n\
+Triangles\n2\n1 2 3 5\n1 2 4 0\nEdges\n1\n1 2 9\nTetrahedra\n1\n1 2 3 4 1\nEnd\n";
+    let m = read_medit(text.as_bytes(), "t.mesh").unwrap();
+    assert_eq!(
+        sets_of(&m),
+        [
+            ("vertices 1", 0, vec![0, 2], vec![], vec![]),
+            ("edges 9", 1, vec![0, 1], vec![], vec![]),
+            ("triangles 5", 2, vec![0, 1, 2], vec![0, 1, 2], vec![]),
+            ("tetrahedra 1", 3, vec![0, 1, 2, 3], vec![], vec![0]),
+        ]
+    );
+    // In 2D the triangles are the elements and the edges the facets.
+    let text = "MeshVersionFormatted 2\nDimension 2\nVertices\n3\n0 0 0\n1 0 0\n0 1 3\n\
+Edges\n1\n1 2 4\nTriangles\n1\n1 2 3 6\nEnd\n";
+    let m = read_medit(text.as_bytes(), "t.mesh").unwrap();
+    assert_eq!(
+        sets_of(&m),
+        [
+            ("vertices 3", 0, vec![2], vec![], vec![]),
+            ("edges 4", 1, vec![0, 1], vec![0, 1], vec![]),
+            ("triangles 6", 2, vec![0, 1, 2], vec![], vec![0]),
+        ]
+    );
+    let bad = read_medit(text.replace("1 2 4", "1 2 x").as_bytes(), "t.mesh")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        bad.contains("t.mesh:10: expected element reference (an integer), found 'x'"),
+        "{bad}"
+    );
+}
+
+#[test]
+fn tetgen_and_triangle_markers_and_regions_become_named_sets() {
+    let dir = std::env::temp_dir().join(format!("piola-tetgen-sets-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| std::fs::write(dir.join(name), text).unwrap();
+    // TetGen: node markers, the region attribute, .face markers (0: none).
+    write(
+        "t.node",
+        "4 3 0 1\n1 0 0 0 1\n2 1 0 0 1\n3 0 1 0 0\n4 0 0 1 2\n",
+    );
+    write("t.ele", "1 4 1\n1 1 2 3 4 5\n");
+    write("t.face", "# faces\n2 1\n1 1 2 3 3\n2 1 2 4 0\n");
+    let m = piola::io::mesh_file::read_volume_mesh(&dir.join("t.node")).unwrap();
+    assert_eq!(
+        sets_of(&m),
+        [
+            ("node marker 1", 0, vec![0, 1], vec![], vec![]),
+            ("node marker 2", 0, vec![3], vec![], vec![]),
+            ("boundary marker 3", 2, vec![0, 1, 2], vec![0, 1, 2], vec![]),
+            ("region 5", 3, vec![0, 1, 2, 3], vec![], vec![0]),
+        ]
+    );
+    // Triangle (2D): .edge markers are the boundary facets.
+    write("r.node", "3 2 0 1\n1 0 0 1\n2 1 0 1\n3 0 1 0\n");
+    write("r.ele", "1 3 1\n1 1 2 3 2\n");
+    write("r.edge", "1 1\n1 1 2 7\n");
+    let m = piola::io::mesh_file::read_volume_mesh(&dir.join("r.ele")).unwrap();
+    assert_eq!(
+        sets_of(&m),
+        [
+            ("node marker 1", 0, vec![0, 1], vec![], vec![]),
+            ("boundary marker 7", 1, vec![0, 1], vec![0, 1], vec![]),
+            ("region 2", 2, vec![0, 1, 2], vec![], vec![0]),
+        ]
+    );
+    // A boundary facet naming a point that does not exist.
+    write("r.edge", "1 1\n1 1 9 7\n");
+    let bad = piola::io::mesh_file::read_volume_mesh(&dir.join("r.ele"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        bad.ends_with(
+            "r.edge:2: point index 9 out of range (the file has 3 points, numbered from 1)"
+        ),
+        "{bad}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -16,8 +16,8 @@ pub struct SimplexMesh<const D: usize> {
     pub sets: Vec<MeshSet>,
 }
 
-/// A named set of a mesh (a Gmsh physical group): nodes, boundary facets
-/// or elements, by index.
+/// A named set of a mesh (a Gmsh physical group, a MEDIT reference, a
+/// TetGen marker or region): nodes, boundary facets or elements, by index.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshSet {
     /// The group's name, or its number when the file names none.

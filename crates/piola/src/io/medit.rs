@@ -2,8 +2,11 @@
 //! sections `Vertices`, `Tetrahedra`, `Triangles`, ... each with a count
 //! and entries ending in a reference number; indices start at 1; `#`
 //! starts a comment. Tetrahedra are kept, or the triangles of a 2D mesh
-//! without tetrahedra; edges, corners, ridges, required entities, normals
-//! and tangents are skipped; other volume elements are an error.
+//! without tetrahedra; corners, ridges, required entities, normals and
+//! tangents are skipped; other volume elements are an error. Nonzero
+//! references become named sets, one per kind of entity and number:
+//! `vertices 3` (nodes), `edges 3` (facets of a 2D mesh), `triangles 3`
+//! (facets of a 3D mesh, elements of a 2D one), `tetrahedra 3`.
 
 use std::io::{self, Write};
 
@@ -16,7 +19,6 @@ type EntrySize = fn(usize) -> usize;
 
 /// Sections that are skipped, by lower-case keyword.
 const SKIPPED: &[(&str, EntrySize)] = &[
-    ("edges", |_| 3),
     ("corners", |_| 1),
     ("ridges", |_| 1),
     ("requiredvertices", |_| 1),
@@ -83,20 +85,29 @@ pub(crate) fn read_medit_from(source: Source<'_>, file: &str) -> Result<VolumeMe
                 let n = t.count("number of vertices", dimension + 1)?;
                 vertices_seen = true;
                 mesh.points.reserve(n);
-                for _ in 0..n {
+                for v in 0..n {
                     let mut p = [0.0; 3];
                     for c in p.iter_mut().take(dimension) {
                         *c = t.f64("vertex coordinate")?;
                     }
-                    t.next("vertex reference")?;
+                    let reference = t.i64("vertex reference")?;
+                    if reference != 0 {
+                        mesh.group(0, reference, format!("vertices {reference}"), line)
+                            .cells
+                            .push(vec![v as u32]);
+                    }
                     mesh.points.push(p);
                 }
             }
-            "tetrahedra" | "triangles" => {
+            "tetrahedra" | "triangles" | "edges" => {
                 if !vertices_seen {
                     return Err(t.error(line, format!("{kw} before Vertices")));
                 }
-                let corners = if key == "tetrahedra" { 4 } else { 3 };
+                let corners = match key.as_str() {
+                    "tetrahedra" => 4,
+                    "triangles" => 3,
+                    _ => 2,
+                };
                 let n = t.count("number of elements", corners + 1)?;
                 for _ in 0..n {
                     let line = t.line_number();
@@ -105,11 +116,30 @@ pub(crate) fn read_medit_from(source: Source<'_>, file: &str) -> Result<VolumeMe
                         let raw = t.usize("element vertex index")?;
                         *slot = point_index(file, line, raw, 1, mesh.points.len())?;
                     }
-                    t.next("element reference")?;
-                    if corners == 4 {
-                        mesh.tetrahedra.push((c, line));
-                    } else {
-                        mesh.triangles.push(([c[0], c[1], c[2]], line));
+                    let reference = t.i64("element reference")?;
+                    // A group holds an entity as its nodes (facets, nodes)
+                    // and, for simplices, by its index among those read.
+                    let (index, cell) = match corners {
+                        4 => (mesh.tetrahedra.len(), c.to_vec()),
+                        3 => (mesh.triangles.len(), c[..3].to_vec()),
+                        _ => (0, c[..2].to_vec()),
+                    };
+                    if reference != 0 {
+                        let g =
+                            mesh.group(corners - 1, reference, format!("{key} {reference}"), line);
+                        match corners {
+                            4 => g.tetrahedra.push(index as u32),
+                            3 => g.triangles.push(index as u32),
+                            _ => {}
+                        }
+                        if corners < 4 {
+                            g.cells.push(cell);
+                        }
+                    }
+                    match corners {
+                        4 => mesh.tetrahedra.push((c, line)),
+                        3 => mesh.triangles.push(([c[0], c[1], c[2]], line)),
+                        _ => {}
                     }
                 }
             }

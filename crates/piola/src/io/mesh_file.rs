@@ -167,6 +167,20 @@ pub fn read_volume_mesh(path: &Path) -> Result<VolumeMesh> {
                 &node.display().to_string(),
                 open(&ele, MeshFormat::TetGen)?,
                 &ele.display().to_string(),
+                |dimension| {
+                    // Boundary facets: `.face` in 3D (TetGen), `.edge` in
+                    // 2D (Triangle), when the file is there.
+                    let facets = path.with_extension(if dimension == 3 { "face" } else { "edge" });
+                    facets
+                        .is_file()
+                        .then(|| {
+                            Ok((
+                                open(&facets, MeshFormat::TetGen)?,
+                                facets.display().to_string(),
+                            ))
+                        })
+                        .transpose()
+                },
             )
         }
         MeshFormat::Vtu => read_vtu_from(open(path, MeshFormat::Vtu)?, &name),

@@ -4,7 +4,11 @@
 //! elements (10 or 6 nodes) are read as their linear corners, which come
 //! first. TetGen does not document its corner orientation, so a file whose
 //! elements are all negatively oriented is mirrored as a whole; mixed
-//! orientations are an error.
+//! orientations are an error. Markers become named sets: nonzero boundary
+//! markers of the `.node` file `node marker M` (nodes), those of the
+//! `.face` file (3D) or `.edge` file (2D) beside it `boundary marker M`
+//! (boundary facets), and an element's first attribute, TetGen's and
+//! Triangle's region number, `region R` when it is an integer.
 
 use std::io::{self, Write};
 
@@ -14,14 +18,24 @@ use crate::error::Result;
 
 /// Reads a `.node` and its `.ele` file.
 pub fn read_tetgen(node: &[u8], node_file: &str, ele: &[u8], ele_file: &str) -> Result<VolumeMesh> {
-    read_tetgen_from(Source::bytes(node), node_file, Source::bytes(ele), ele_file)
+    read_tetgen_from(
+        Source::bytes(node),
+        node_file,
+        Source::bytes(ele),
+        ele_file,
+        |_| Ok(None),
+    )
 }
 
-pub(crate) fn read_tetgen_from(
+/// Reads a `.node`, its `.ele` and the `.face` (3D) or `.edge` (2D) file
+/// of boundary facets and their markers that `boundary(dimension)` opens,
+/// if any.
+pub(crate) fn read_tetgen_from<'b>(
     node: Source<'_>,
     node_file: &str,
     ele: Source<'_>,
     ele_file: &str,
+    boundary: impl FnOnce(usize) -> Result<Option<(Source<'b>, String)>>,
 ) -> Result<VolumeMesh> {
     let mut t = Text::new(node, node_file, Some('#'));
     let line = t.line_number();
@@ -42,6 +56,7 @@ pub(crate) fn read_tetgen_from(
         ));
     }
     let mut points = Vec::with_capacity(count);
+    let mut mesh = ParsedMesh::default();
     let mut base = 0;
     for i in 0..count {
         let line = t.line_number();
@@ -64,8 +79,16 @@ pub(crate) fn read_tetgen_from(
         for c in p.iter_mut().take(dimension) {
             *c = t.f64("point coordinate")?;
         }
-        for _ in 0..attributes + markers {
-            t.next("point attribute or boundary marker")?;
+        for _ in 0..attributes {
+            t.next("point attribute")?;
+        }
+        if markers == 1 {
+            let marker = t.i64("point boundary marker")?;
+            if marker != 0 {
+                mesh.group(0, marker, format!("node marker {marker}"), line)
+                    .cells
+                    .push(vec![i as u32]);
+            }
         }
         points.push(p);
     }
@@ -83,11 +106,8 @@ pub(crate) fn read_tetgen_from(
         ));
     }
     let attributes = e.usize("number of element attributes")?;
-    let mut mesh = ParsedMesh {
-        points,
-        ..Default::default()
-    };
-    for _ in 0..elements {
+    mesh.points = points;
+    for index in 0..elements {
         let line = e.line_number();
         e.usize("element index")?;
         let mut nodes = Vec::with_capacity(per);
@@ -97,8 +117,17 @@ pub(crate) fn read_tetgen_from(
         }
         let mut corners = [0u32; 4];
         corners[..=dimension].copy_from_slice(&nodes[..=dimension]);
-        for _ in 0..attributes {
-            e.next("element attribute")?;
+        for a in 0..attributes {
+            let region = e.f64("element attribute")?;
+            if a == 0 && region.fract() == 0.0 && region.abs() < 1e15 {
+                let r = region as i64;
+                let g = mesh.group(dimension, r, format!("region {r}"), line);
+                if dimension == 3 {
+                    g.tetrahedra.push(index as u32);
+                } else {
+                    g.triangles.push(index as u32);
+                }
+            }
         }
         if dimension == 3 {
             mesh.tetrahedra.push((corners, line));
@@ -107,7 +136,54 @@ pub(crate) fn read_tetgen_from(
                 .push(([corners[0], corners[1], corners[2]], line));
         }
     }
+    if let Some((source, file)) = boundary(dimension)? {
+        read_boundary_markers(&mut mesh, source, &file, dimension, base, count)?;
+    }
     mesh.into_volume_mesh(ele_file, Orientation::Consistent)
+}
+
+/// The `.face` (3D) or `.edge` (2D) file: facets with an optional marker.
+fn read_boundary_markers(
+    mesh: &mut ParsedMesh,
+    source: Source<'_>,
+    file: &str,
+    dimension: usize,
+    base: usize,
+    points: usize,
+) -> Result<()> {
+    let mut t = Text::new(source, file, Some('#'));
+    let line = t.line_number();
+    let count = t.count("number of boundary facets", dimension + 1)?;
+    let markers = t.usize("number of boundary markers (0 or 1)")?;
+    if markers > 1 {
+        return Err(t.error(
+            line,
+            format!("expected 0 or 1 boundary markers, found {markers}"),
+        ));
+    }
+    for _ in 0..count {
+        let line = t.line_number();
+        t.usize("facet index")?;
+        let mut nodes = Vec::with_capacity(dimension);
+        for _ in 0..dimension {
+            let raw = t.usize("facet node index")?;
+            nodes.push(point_index(file, line, raw, base, points)?);
+        }
+        if markers == 1 {
+            let marker = t.i64("facet boundary marker")?;
+            if marker != 0 {
+                mesh.group(
+                    dimension - 1,
+                    marker,
+                    format!("boundary marker {marker}"),
+                    line,
+                )
+                .cells
+                .push(nodes);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes the `.node` and `.ele` files of a mesh, numbered from 1.

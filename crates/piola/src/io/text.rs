@@ -231,6 +231,18 @@ impl<'a> Text<'a> {
         })
     }
 
+    pub(crate) fn i64(&mut self, what: &str) -> Result<i64, PiolaError> {
+        let file = self.file;
+        let (t, line) = self.next(what)?;
+        t.parse::<i64>().map_err(|_| {
+            error_at(
+                file,
+                line,
+                format!("expected {what} (an integer), found '{}'", clip(t)),
+            )
+        })
+    }
+
     pub(crate) fn f64(&mut self, what: &str) -> Result<f64, PiolaError> {
         let file = self.file;
         let (t, line) = self.next(what)?;

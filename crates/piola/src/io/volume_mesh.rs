@@ -15,7 +15,8 @@ pub struct VolumeMesh {
     pub dimension: usize,
     pub points: Vec<[f64; 3]>,
     pub simplices: Vec<u32>,
-    /// Named sets (Gmsh physical groups), by name.
+    /// Named sets (Gmsh physical groups, MEDIT references, TetGen markers
+    /// and regions), by name.
     pub sets: Vec<MeshSet>,
 }
 
@@ -34,7 +35,8 @@ pub(crate) struct ParsedMesh {
     pub groups: BTreeMap<(usize, i64), ParsedGroup>,
 }
 
-/// A group of a file's entities (a Gmsh physical group) before the mesh
+/// A group of a file's entities (a Gmsh physical group, a MEDIT reference,
+/// a TetGen marker) before the mesh
 /// is known: cells by their nodes, and the file's triangles or tetrahedra
 /// in it by their index among those read.
 #[derive(Default)]
@@ -123,6 +125,24 @@ fn signed_measure(points: &[[f64; 3]], s: &[u32]) -> f64 {
 }
 
 impl ParsedMesh {
+    /// The group of entities of `dimension` numbered `number`, named
+    /// `name` (with the `line` that opened it) when it is new.
+    pub(crate) fn group(
+        &mut self,
+        dimension: usize,
+        number: i64,
+        name: String,
+        line: usize,
+    ) -> &mut ParsedGroup {
+        self.groups
+            .entry((dimension, number))
+            .or_insert_with(|| ParsedGroup {
+                name: Some(name),
+                line,
+                ..Default::default()
+            })
+    }
+
     /// Picks the highest-dimensional simplices (tetrahedra if there are
     /// any, lower-dimensional elements are boundary markup and ignored),
     /// and checks every element's orientation and measure.

@@ -25,7 +25,8 @@ pub enum RegionSpec {
     },
     /// The nodes with these indices (from 0, in the mesh's own order).
     Nodes(Vec<u32>),
-    /// A named set of the mesh file (a Gmsh physical group): its nodes,
+    /// A named set of the mesh file (a Gmsh physical group, a MEDIT
+    /// reference, a TetGen marker or region: docs/meshes.md): its nodes,
     /// or for a group of boundary facets (dimension D - 1) those facets.
     Set(String),
 }
@@ -119,7 +120,7 @@ where
         at(
             format!("{path}.set"),
             if known.is_empty() {
-                format!("no set '{name}': the mesh has no named sets (they come from a mesh file's physical groups)")
+                format!("no set '{name}': the mesh has no named sets (they come from a mesh file's physical groups, references or markers)")
             } else {
                 format!("no set '{name}' in the mesh; its sets are {}", known.join(", "))
             },
