@@ -424,3 +424,39 @@ fn tetgen_and_triangle_markers_and_regions_become_named_sets() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn vtu_integer_point_and_cell_data_become_named_sets() {
+    // As meshio writes a Gmsh mesh: the boundary triangle and the
+    // tetrahedron in one piece, group numbers reused across dimensions;
+    // float arrays and 0 are no sets.
+    let vtu = r#"<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="0.1">
+<UnstructuredGrid><Piece NumberOfPoints="4" NumberOfCells="2">
+<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0 0 0 1</DataArray></Points>
+<Cells>
+<DataArray type="Int64" Name="connectivity" format="ascii">0 1 2 0 1 2 3</DataArray>
+<DataArray type="Int64" Name="offsets" format="ascii">3 7</DataArray>
+<DataArray type="UInt8" Name="types" format="ascii">5 10</DataArray>
+</Cells>
+<PointData><DataArray type="Int32" Name="marker" format="ascii">4 0 4 0</DataArray>
+<DataArray type="Float64" Name="temperature" format="ascii">1 2 3 4</DataArray></PointData>
+<CellData><DataArray type="Int32" Name="gmsh:physical" format="ascii">1 1</DataArray></CellData>
+</Piece></UnstructuredGrid></VTKFile>
+"#;
+    let m = read_vtu(vtu.as_bytes(), "t.vtu").unwrap();
+    assert_eq!(
+        sets_of(&m),
+        [
+            ("marker 4", 0, vec![0, 2], vec![], vec![]),
+            ("gmsh:physical triangles 1", 2, vec![0, 1, 2], vec![0, 1, 2], vec![]),
+            ("gmsh:physical tetrahedra 1", 3, vec![0, 1, 2, 3], vec![], vec![0]),
+        ]
+    );
+    let short = vtu.replace(">4 0 4 0<", ">4 0 4<");
+    let bad = read_vtu(short.as_bytes(), "t.vtu").unwrap_err().to_string();
+    assert!(
+        bad.contains("t.vtu:10: point data 'marker': expected 4 values, found 3"),
+        "{bad}"
+    );
+}

@@ -1,6 +1,9 @@
 //! VTK XML unstructured grids (`.vtu`) as volume meshes: a reader for
 //! ASCII data arrays, and the writer of [`super::vtk::write_vtu`] without
-//! fields. Also the VTK cell-type table shared with the legacy `.vtk`
+//! fields. Integer point and cell data arrays of one component become
+//! named sets, one per array and nonzero value: `NAME V` of the points,
+//! `NAME KIND V` of the cells (KIND: vertices, lines, triangles or
+//! tetrahedra). Also the VTK cell-type table shared with the legacy `.vtk`
 //! reader.
 
 use std::io::{self, Write};
@@ -104,6 +107,23 @@ enum Array {
     Connectivity,
     Offsets,
     Types,
+    /// An integer point or cell array: its index in `labels`.
+    Labels(usize),
+}
+
+/// VTK's integer types: their arrays of one component label points or
+/// cells, and become named sets.
+const INTEGER_TYPES: [&str; 8] = [
+    "Int8", "Int16", "Int32", "Int64", "UInt8", "UInt16", "UInt32", "UInt64",
+];
+
+/// An integer data array: point (false) or cell (true) data, its name, the
+/// line of its tag and its values.
+struct Labels {
+    cells: bool,
+    name: String,
+    line: usize,
+    values: Vec<i64>,
 }
 
 /// Reads a `.vtu` file with ASCII data arrays.
@@ -129,6 +149,7 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
     let (mut connectivity, mut connectivity_seen): (Vec<u32>, _) = (Vec::new(), false);
     let (mut offsets, mut offsets_line) = (Vec::new(), None);
     let (mut types, mut types_line) = (Vec::new(), None);
+    let mut labels: Vec<Labels> = Vec::new();
     let mut last_line = 1;
     while let Some(item) = xml.next()? {
         let t = match item {
@@ -137,6 +158,19 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                 let tok = xml.token();
                 match array {
                     Array::None => {}
+                    Array::Labels(k) => {
+                        let v = tok.parse::<i64>().map_err(|_| {
+                            err(
+                                line,
+                                format!(
+                                    "expected an integer in {}, found '{}'",
+                                    labels[k].name,
+                                    clip(tok)
+                                ),
+                            )
+                        })?;
+                        labels[k].values.push(v);
+                    }
                     Array::Points => {
                         coords.push(parse_finite(tok).ok_or_else(|| {
                             err(
@@ -233,6 +267,21 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                 "appended (binary) data is not supported: write the file with ASCII data arrays"
                     .into(),
             )),
+            "DataArray"
+                if (section == "PointData" || section == "CellData")
+                    && t.attribute("type")
+                        .is_some_and(|ty| INTEGER_TYPES.contains(&ty))
+                    && t.attribute("NumberOfComponents").is_none_or(|c| c == "1")
+                    && t.attribute("format") == Some("ascii") =>
+            {
+                labels.push(Labels {
+                    cells: section == "CellData",
+                    name: t.attribute("Name").unwrap_or("").to_string(),
+                    line: t.line,
+                    values: Vec::new(),
+                });
+                array = Array::Labels(labels.len() - 1);
+            }
             "DataArray" if section == "Points" || section == "Cells" => {
                 if t.attribute("format") != Some("ascii") {
                     return Err(err(
@@ -321,6 +370,48 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
         points,
         ..Default::default()
     };
+    for l in &labels {
+        let expected = if l.cells { n_cells } else { n_points };
+        if l.values.len() != expected {
+            return Err(err(
+                l.line,
+                format!(
+                    "{} data '{}': expected {expected} values, found {}",
+                    if l.cells { "cell" } else { "point" },
+                    l.name,
+                    l.values.len()
+                ),
+            ));
+        }
+    }
+    // A set per array and nonzero value, numbered in order of appearance.
+    let mut numbers: std::collections::BTreeMap<(usize, usize, i64), i64> = Default::default();
+    let mut number = |mesh: &mut ParsedMesh, k: usize, dim: usize, v: i64, line: usize| {
+        let next = numbers.len() as i64;
+        let n = *numbers.entry((k, dim, v)).or_insert(next);
+        // Cell sets say which cells they hold: Gmsh reuses a group number
+        // across dimensions.
+        let kind = if labels[k].cells {
+            [" vertices", " lines", " triangles", " tetrahedra"][dim]
+        } else {
+            ""
+        };
+        let name = format!("{}{kind} {v}", labels[k].name)
+            .trim_start()
+            .to_string();
+        mesh.group(dim, n, name, line);
+        (dim, n)
+    };
+    for (k, l) in labels.iter().enumerate().filter(|(_, l)| !l.cells) {
+        for (p, &v) in l.values.iter().enumerate().filter(|(_, &v)| v != 0) {
+            let key = number(&mut mesh, k, 0, v, l.line);
+            mesh.groups
+                .get_mut(&key)
+                .expect("made")
+                .cells
+                .push(vec![p as u32]);
+        }
+    }
     let mut unsupported_2d = None;
     let mut start = 0;
     for (c, (&(offset, line), &cell_type)) in offsets.iter().zip(&types).enumerate() {
@@ -333,14 +424,32 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                 ),
             ));
         }
-        add_vtk_cell(
-            &mut mesh,
-            &mut unsupported_2d,
-            cell_type,
-            &connectivity[start..offset],
-            file,
-            line,
-        )?;
+        let (tetrahedra, triangles) = (mesh.tetrahedra.len(), mesh.triangles.len());
+        let nodes = &connectivity[start..offset];
+        add_vtk_cell(&mut mesh, &mut unsupported_2d, cell_type, nodes, file, line)?;
+        let dim = match cell_type {
+            10 => 3,
+            5 => 2,
+            3 => 1,
+            1 => 0,
+            _ => usize::MAX,
+        };
+        for (k, l) in labels.iter().enumerate().filter(|(_, l)| l.cells) {
+            let v = l.values[c];
+            if v == 0 || dim == usize::MAX {
+                continue;
+            }
+            let key = number(&mut mesh, k, dim, v, l.line);
+            let group = mesh.groups.get_mut(&key).expect("made");
+            match dim {
+                3 => group.tetrahedra.push(tetrahedra as u32),
+                2 => {
+                    group.triangles.push(triangles as u32);
+                    group.cells.push(nodes.to_vec());
+                }
+                _ => group.cells.push(nodes.to_vec()),
+            }
+        }
         start = offset;
     }
     check_unsupported_2d(&mesh, unsupported_2d, file)?;
