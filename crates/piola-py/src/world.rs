@@ -826,7 +826,8 @@ impl World {
     /// The reaction of each constraint of each deformable body at the end
     /// of the last step, one dict each: `body` (name), `constraint` (its
     /// index in the scene's `constraints`), `force` (D,) that the constraint
-    /// exerts on the body, `moment` about the origin ((1,) in 2D, (3,) in
+    /// exerts on the body, `moment` about the scene constraint's
+    /// `moment_about` point (default the origin) ((1,) in 2D, (3,) in
     /// 3D). Empty before the first step and for explicit integration.
     fn reactions<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let dimension = self.dimension();

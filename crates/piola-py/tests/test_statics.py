@@ -2,6 +2,8 @@
 describes them: the "static" integrator, World.reactions(), pins as one
 constraint, node-list regions."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -132,3 +134,15 @@ def test_the_cook_membrane_probe_reads_the_tip_displacement_from_python():
     # C is a node of the mesh: the interpolation gives that node's value.
     c = np.flatnonzero(np.all(world.rest_positions("membrane") == [48.0, 52.0], axis=1))
     np.testing.assert_array_equal(u[:2], world.positions("membrane")[c[0]] - [48.0, 52.0])
+
+
+def test_a_constraints_moment_about_point_sets_the_reactions_moment():
+    # scenes/patch-test.json with the x rollers' moment taken about the
+    # centre of their face, (0, 0.5, 0.5): the face contracts by nu 1e-2
+    # toward the origin, so the -1000 N acts 1.5 mm off that point
+    # (crates/piola/tests/static_solve.rs derives the numbers).
+    scene = json.loads((REPO / "scenes" / "patch-test.json").read_text())
+    scene["bodies"][0]["constraints"][0]["moment_about"] = [0, 0.5, 0.5]
+    world = piola.World.from_dict(scene)
+    world.run()
+    np.testing.assert_allclose(world.reactions()[0]["moment"], [0.0, 1.5, -1.5], rtol=0, atol=1e-9)

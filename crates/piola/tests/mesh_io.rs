@@ -449,8 +449,20 @@ fn vtu_integer_point_and_cell_data_become_named_sets() {
         sets_of(&m),
         [
             ("marker 4", 0, vec![0, 2], vec![], vec![]),
-            ("gmsh:physical triangles 1", 2, vec![0, 1, 2], vec![0, 1, 2], vec![]),
-            ("gmsh:physical tetrahedra 1", 3, vec![0, 1, 2, 3], vec![], vec![0]),
+            (
+                "gmsh:physical triangles 1",
+                2,
+                vec![0, 1, 2],
+                vec![0, 1, 2],
+                vec![]
+            ),
+            (
+                "gmsh:physical tetrahedra 1",
+                3,
+                vec![0, 1, 2, 3],
+                vec![],
+                vec![0]
+            ),
         ]
     );
     let short = vtu.replace(">4 0 4 0<", ">4 0 4<");

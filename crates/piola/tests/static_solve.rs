@@ -458,3 +458,49 @@ fn frames_write_the_cell_fields_the_scene_asks_for() {
     assert!(!none.contains("NumberOfComponents=\"9\""));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_reactions_moment_is_about_its_constraints_point() {
+    // The patch test's x rollers carry F = (-1000, 0, 0) N spread over the
+    // face x = 0 as uniform stress: its centre (0, 0.5, 0.5) contracts by
+    // nu 1e-2 to (0, 0.4985, 0.4985) at the end. About the origin the
+    // moment is r_c x F = (0, -498.5, 498.5); about the point p = (0, 0.5,
+    // 0.5) given to the constraint it is that minus p x F = (0, -500, 500).
+    // Tolerance 1e-12 of 1000 N m, the rounding of the stress test above.
+    let rollers = r#""normal": [-1, 0, 0] } }, "axes": ["x"] }"#;
+    let text = patch_scene().replace(
+        rollers,
+        r#""normal": [-1, 0, 0] } }, "axes": ["x"], "moment_about": [0, 0.5, 0.5] }"#,
+    );
+    for (scene, expected) in [
+        (patch_scene(), [0.0, -498.5, 498.5]),
+        (text, [0.0, 1.5, -1.5]),
+    ] {
+        let mut run = run_of(&scene);
+        for _ in 0..4 {
+            run.advance_frame().unwrap();
+        }
+        let r = run.world().reactions().unwrap()[0][0];
+        for k in 0..3 {
+            assert!(
+                (r.moment[k] - expected[k]).abs() < 1e-12 * 1000.0,
+                "{r:?} against {expected:?}"
+            );
+        }
+    }
+    let bad = SceneFile::parse(
+        &patch_scene().replace(
+            rollers,
+            r#""normal": [-1, 0, 0] } }, "axes": ["x"], "moment_about": [0, 0.5] }"#,
+        ),
+        Path::new("static.json"),
+    )
+    .unwrap()
+    .build::<3>()
+    .unwrap_err()
+    .to_string();
+    assert!(
+        bad.contains("bodies[0].constraints[0].moment_about: has 2 components"),
+        "{bad}"
+    );
+}

@@ -72,6 +72,9 @@ pub struct DeformableDesc<const D: usize> {
     /// e.g. the per-node constraints of a scene's rotation); empty: each
     /// constraint its own set.
     pub constraint_sets: Vec<u32>,
+    /// The point each reaction set's moment is taken about, one per set
+    /// (empty: the origin for every set).
+    pub reaction_points: Vec<Vector<D>>,
     pub loads: Vec<Load<D>>,
     /// Muscle activation over time as piecewise-linear `(time, level)` keys.
     pub activation: Vec<(f64, f64)>,
@@ -94,6 +97,7 @@ impl<const D: usize> DeformableDesc<D> {
             plane_mode: PlaneMode::default(),
             constraints: Vec::new(),
             constraint_sets: Vec::new(),
+            reaction_points: Vec::new(),
             loads: Vec::new(),
             activation: Vec::new(),
         }
@@ -129,6 +133,8 @@ pub struct DeformableModel<const D: usize> {
     pub constraints: Vec<Constraint<D>>,
     /// The reaction set of each constraint (see [`DeformableDesc::constraint_sets`]).
     pub constraint_sets: Vec<u32>,
+    /// Per reaction set, the point its moment is about.
+    pub reaction_points: Vec<Vector<D>>,
     /// Bit k set: axis k of the node is prescribed by a constraint, or the
     /// node is held by an attachment to a rigid body (then also the bit
     /// [`crate::attachment::HELD`]).
@@ -156,6 +162,7 @@ where
             plane_mode,
             constraints,
             constraint_sets,
+            reaction_points,
             loads,
             activation,
         } = desc;
@@ -179,6 +186,24 @@ where
                 )));
             }
             constraint_sets
+        };
+        let sets = constraint_sets.last().map_or(0, |&s| s as usize + 1);
+        let reaction_points = if reaction_points.is_empty() {
+            vec![Vector::<D>::zeros(); sets]
+        } else if reaction_points.len() != sets {
+            return Err(PiolaError::InvalidInput(format!(
+                "body '{name}': {} reaction points for {sets} constraint sets",
+                reaction_points.len()
+            )));
+        } else if let Some(k) = reaction_points
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return Err(PiolaError::InvalidInput(format!(
+                "body '{name}': the reaction point of constraint set {k} is not finite"
+            )));
+        } else {
+            reaction_points
         };
         if !(density.is_finite() && density > 0.0) {
             return Err(PiolaError::InvalidInput(format!(
@@ -315,6 +340,7 @@ where
             plane_mode,
             constraints,
             constraint_sets,
+            reaction_points,
             constrained_axes,
             loads,
             activation,

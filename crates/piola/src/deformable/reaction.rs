@@ -5,8 +5,8 @@ use super::body::DeformableModel;
 use crate::dim::{Dim, Spatial, Vector};
 
 /// The resultant a constraint exerts on its body (N; N/m in 2D): force, and
-/// moment about the origin of the current positions (3D vectors; in 2D the
-/// force's z and the moment's x and y are 0).
+/// moment about the set's reaction point at the current positions (3D
+/// vectors; in 2D the force's z and the moment's x and y are 0).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Reaction {
     pub force: [f64; 3],
@@ -37,7 +37,7 @@ where
                 f[k] = balance[n][k];
             }
             let mut p = [0.0; 3];
-            p[..D].copy_from_slice(x[n].as_slice());
+            p[..D].copy_from_slice((x[n] - body.reaction_points[set as usize]).as_slice());
             let m = [
                 p[1] * f[2] - p[2] * f[1],
                 p[2] * f[0] - p[0] * f[2],

@@ -37,7 +37,8 @@ pub const RIGID_HEADER: &str = "time,id,name,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz
 
 /// Columns of `reactions.csv`, one row per frame (from frame 1 on) and
 /// constraint of a deformable body: the force the constraint exerts on the
-/// body and its moment about the origin (N and N m; per unit thickness in
+/// body and its moment about the constraint's `moment_about` point (default
+/// the origin) (N and N m; per unit thickness in
 /// 2D, where z of the force and x, y of the moment are 0). Written by the
 /// implicit and static integrators (header only for explicit runs).
 pub const REACTIONS_HEADER: &str = "time,body,constraint,fx,fy,fz,mx,my,mz";

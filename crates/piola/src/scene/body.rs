@@ -135,6 +135,10 @@ impl BodySpec {
             desc.constraint_sets
                 .extend(std::iter::repeat_n(c as u32, built.len()));
             desc.constraints.extend(built);
+            desc.reaction_points.push(match &spec.moment_about {
+                Some(p) => p.to::<D>(&format!("{path}.constraints[{c}].moment_about"))?,
+                None => Vector::<D>::zeros(),
+            });
         }
         for (l, spec) in self.loads.iter().enumerate() {
             desc.loads

@@ -50,6 +50,10 @@ pub struct ConstraintSpec {
     /// Default `"fixed"`.
     #[serde(default)]
     pub motion: MotionSpec,
+    /// The point the reaction's moment is about (`reactions.csv`; default
+    /// the origin).
+    #[serde(default)]
+    pub moment_about: Option<VectorSpec>,
 }
 
 /// Prescribed offset of the constrained nodes from their rest positions.
