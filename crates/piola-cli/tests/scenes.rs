@@ -24,6 +24,31 @@ fn is_passive(scene: &serde_json::Value) -> bool {
 }
 
 /// The deformable bodies of a scene (none if the key is left out).
+/// The bytes of a `format="binary"` array of a frame: base64 of a UInt64
+/// block header `[blocks, block size, last size, sizes...]`, then base64
+/// of the zlib blocks (VTK's layout, decoded independently of the reader).
+fn inflate_vtu_array(text: &str) -> Vec<u8> {
+    use base64::Engine;
+    use std::io::Read;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let word = |b: &[u8], k: usize| u64::from_le_bytes(b[8 * k..8 * k + 8].try_into().unwrap());
+    let head = b64.decode(&text[..16]).unwrap();
+    let blocks = word(&head, 0) as usize;
+    // The header is 8 * (3 + blocks) bytes: its base64 length, padded.
+    let head_len = (8 * (3 + blocks)).div_ceil(3) * 4;
+    let head = b64.decode(&text[..head_len]).unwrap();
+    let data = b64.decode(&text[head_len..]).unwrap();
+    let (mut out, mut at) = (Vec::new(), 0);
+    for k in 0..blocks {
+        let size = word(&head, 3 + k) as usize;
+        flate2::read::ZlibDecoder::new(&data[at..at + size])
+            .read_to_end(&mut out)
+            .unwrap();
+        at += size;
+    }
+    out
+}
+
 fn bodies(scene: &serde_json::Value) -> Vec<serde_json::Value> {
     scene["bodies"].as_array().cloned().unwrap_or_default()
 }
@@ -164,9 +189,9 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             let values = &text[at..];
             let values =
                 &values[values.find('>').unwrap() + 1..values.find("</DataArray>").unwrap()];
-            values
-                .split_whitespace()
-                .map(|v| v.parse().unwrap())
+            inflate_vtu_array(values.trim())
+                .chunks_exact(4)
+                .map(|b| i32::from_le_bytes(b.try_into().unwrap()) as usize)
                 .collect()
         };
         assert!(

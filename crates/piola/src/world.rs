@@ -11,6 +11,7 @@ use crate::error::{PiolaError, Result};
 use crate::geometry::{Shape, SurfaceMesh, SurfaceSpatial};
 use crate::io::probe::Probe;
 use crate::io::series::CellField;
+use crate::io::vtk::VtuEncoding;
 use crate::ipc::SoftContact;
 use crate::rigid::MassProperties;
 use crate::rigid::{Joint, RigidBodyModel, RigidBodyState, RigidSpace};
@@ -52,6 +53,8 @@ where
     pub soft_contact: Option<SoftContact>,
     /// The per-element arrays frames write besides the fixed ones.
     pub cell_fields: Vec<CellField>,
+    /// How frames store their arrays.
+    pub vtu_encoding: VtuEncoding,
     /// What `probes.csv` reads each frame.
     pub probes: Vec<Probe>,
 }
@@ -105,6 +108,7 @@ where
             solver: SolverSettings::default(),
             soft_contact: None,
             cell_fields: CellField::DEFAULT.to_vec(),
+            vtu_encoding: VtuEncoding::default(),
             probes: Vec::new(),
         }
     }

@@ -6,6 +6,7 @@
 use crate::common;
 
 use common::Rng;
+use piola::io::vtk::VtuEncoding;
 use piola::io::{
     read_medit, read_msh, read_obj, read_stl, read_tetgen, read_vtk, read_vtu, write_medit,
     write_msh, write_obj, write_stl_ascii, write_stl_binary, write_tetgen, write_vtk,
@@ -53,9 +54,15 @@ fn formats() -> Vec<(&'static str, Writer, Reader)> {
         ),
         (
             "vtu",
-            |m| bytes(|w| write_vtu_mesh(w, m)),
+            |m| bytes(|w| write_vtu_mesh(w, m, VtuEncoding::Ascii)),
             |b| read_vtu(b, "t.vtu"),
         ),
+        (
+            "vtu compressed",
+            |m| bytes(|w| write_vtu_mesh(w, m, VtuEncoding::Compressed)),
+            |b| read_vtu(b, "t.vtu"),
+        ),
+        ("msh 4.1 binary", binary_msh_41, |b| read_msh(b, "t.msh")),
         (
             "vtk",
             |m| bytes(|w| write_vtk(w, m)),
@@ -82,6 +89,59 @@ fn formats() -> Vec<(&'static str, Writer, Reader)> {
             },
         ),
     ]
+}
+
+/// A binary Gmsh 4.1 file of `mesh` as Gmsh writes one (8-byte size_t):
+/// one volume or surface entity, with its bounding box, holding every node
+/// and element.
+fn binary_msh_41(mesh: &VolumeMesh) -> Vec<u8> {
+    let size = |out: &mut Vec<u8>, v: usize| out.extend((v as u64).to_le_bytes());
+    let int = |out: &mut Vec<u8>, v: i32| out.extend(v.to_le_bytes());
+    let (dim, kind) = match mesh.dimension {
+        3 => (3, 4),
+        _ => (2, 2),
+    };
+    let mut out = b"$MeshFormat\n4.1 1 8\n".to_vec();
+    int(&mut out, 1);
+    out.extend(b"\n$EndMeshFormat\n$Entities\n");
+    for n in [0, 0, usize::from(dim == 2), usize::from(dim == 3)] {
+        size(&mut out, n);
+    }
+    int(&mut out, 1);
+    for v in [0.0f64, 0.0, 0.0, 1.0, 1.0, 1.0] {
+        out.extend(v.to_le_bytes());
+    }
+    size(&mut out, 0);
+    size(&mut out, 0);
+    out.extend(b"\n$EndEntities\n$Nodes\n");
+    let n = mesh.points.len();
+    for v in [1, n, 1, n] {
+        size(&mut out, v);
+    }
+    int(&mut out, dim);
+    int(&mut out, 1);
+    int(&mut out, 0);
+    size(&mut out, n);
+    (1..=n).for_each(|t| size(&mut out, t));
+    for p in &mesh.points {
+        p.iter().for_each(|v| out.extend(v.to_le_bytes()));
+    }
+    out.extend(b"\n$EndNodes\n$Elements\n");
+    let k = mesh.dimension + 1;
+    let cells = mesh.simplices.len() / k;
+    for v in [1, cells, 1, cells] {
+        size(&mut out, v);
+    }
+    int(&mut out, dim);
+    int(&mut out, 1);
+    int(&mut out, kind);
+    size(&mut out, cells);
+    for (c, element) in mesh.simplices.chunks(k).enumerate() {
+        size(&mut out, c + 1);
+        element.iter().for_each(|&v| size(&mut out, v as usize + 1));
+    }
+    out.extend(b"\n$EndElements\n");
+    out
 }
 
 fn bytes(f: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Vec<u8> {
@@ -470,5 +530,137 @@ fn vtu_integer_point_and_cell_data_become_named_sets() {
     assert!(
         bad.contains("t.vtu:10: point data 'marker': expected 4 values, found 3"),
         "{bad}"
+    );
+}
+
+/// A `format="binary"` array: base64 of a big-endian UInt32 size header
+/// and the values' big-endian bytes.
+fn big_endian_array(kind: &str, name: &str, values: &[u8]) -> String {
+    use base64::Engine;
+    let mut bytes = (values.len() as u32).to_be_bytes().to_vec();
+    bytes.extend_from_slice(values);
+    let text = base64::engine::general_purpose::STANDARD.encode(bytes);
+    format!(r#"<DataArray type="{kind}" {name}format="binary">{text}</DataArray>"#)
+}
+
+#[test]
+fn big_endian_binary_vtu_reads_as_its_values() {
+    // The unit tetrahedron with UInt32 headers, no compression, every
+    // array big-endian and of another type than our writer's.
+    let points: Vec<u8> = [0.0f32, 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1.]
+        .iter()
+        .flat_map(|v| v.to_be_bytes())
+        .collect();
+    let connectivity: Vec<u8> = [0i32, 1, 2, 3]
+        .iter()
+        .flat_map(|v| v.to_be_bytes())
+        .collect();
+    let vtu = format!(
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="BigEndian">
+<UnstructuredGrid><Piece NumberOfPoints="4" NumberOfCells="1">
+<Points>{}</Points>
+<Cells>{}{}{}</Cells>
+</Piece></UnstructuredGrid></VTKFile>
+"#,
+        big_endian_array("Float32", r#"NumberOfComponents="3" "#, &points),
+        big_endian_array("Int32", r#"Name="connectivity" "#, &connectivity),
+        big_endian_array("UInt16", r#"Name="offsets" "#, &4u16.to_be_bytes()),
+        big_endian_array("UInt8", r#"Name="types" "#, &[10]),
+    );
+    let m = read_vtu(vtu.as_bytes(), "be.vtu").unwrap();
+    assert_eq!(m.dimension, 3);
+    assert_eq!(m.simplices, [0, 1, 2, 3]);
+    assert_eq!(m.points[3], [0.0, 0.0, 1.0]);
+}
+
+#[test]
+fn a_corrupt_compressed_block_is_an_error_naming_its_array() {
+    use base64::engine::general_purpose::STANDARD;
+    use base64::Engine;
+    let valid = bytes(|w| write_vtu_mesh(w, &volume_mesh::<3>(), VtuEncoding::Compressed));
+    let text = String::from_utf8(valid).unwrap();
+    // The points array: a UInt64 header of 4 words (one block), then zlib.
+    let start = text.find(r#"format="binary">"#).unwrap() + 16;
+    let start = start + text[start..].find(|c: char| !c.is_whitespace()).unwrap();
+    let end = start + text[start..].find('<').unwrap();
+    // The header (4 UInt64 words, one block) and the zlib data are
+    // encoded separately, as VTK does.
+    let (header, data) = text[start..end].trim().split_at(44);
+    let header = STANDARD.decode(header).unwrap();
+    assert_eq!(u64::from_le_bytes(header[..8].try_into().unwrap()), 1);
+    let mut data = STANDARD.decode(data).unwrap();
+    // One bit of the deflate stream: its Huffman codes or its Adler-32
+    // checksum no longer agree.
+    data[10] ^= 0x10;
+    let corrupt = format!(
+        "{}{}{}{}",
+        &text[..start],
+        STANDARD.encode(&header),
+        STANDARD.encode(&data),
+        &text[end..]
+    );
+    let e = read_vtu(corrupt.as_bytes(), "c.vtu")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("c.vtu:") && e.contains("points: compressed block 0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn binary_msh_22_keeps_its_physical_groups_and_errors_name_the_byte() {
+    // The unit tetrahedron and one boundary triangle, as Gmsh writes a
+    // binary 2.2 file: text counts, then runs of (type, count, tags).
+    let int = |out: &mut Vec<u8>, v: i32| out.extend(v.to_le_bytes());
+    let mut msh = b"$MeshFormat\n2.2 1 8\n".to_vec();
+    int(&mut msh, 1);
+    msh.extend(b"\n$EndMeshFormat\n$PhysicalNames\n2\n2 5 \"base\"\n3 9 \"solid\"\n$EndPhysicalNames\n$Nodes\n4\n");
+    for (tag, p) in [
+        (1, [0.0f64, 0., 0.]),
+        (2, [1., 0., 0.]),
+        (3, [0., 1., 0.]),
+        (4, [0., 0., 1.]),
+    ] {
+        int(&mut msh, tag);
+        p.iter().for_each(|v| msh.extend(v.to_le_bytes()));
+    }
+    msh.extend(b"\n$EndNodes\n$Elements\n2\n");
+    // (type, count, tags), then number, the tags, the nodes.
+    for v in [2, 1, 2, 1, 5, 1, 1, 3, 2, 4, 1, 2, 2, 9, 1, 1, 2, 3, 4] {
+        int(&mut msh, v);
+    }
+    msh.extend(b"\n$EndElements\n");
+    let m = read_msh(&msh, "b.msh").unwrap();
+    let ascii = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n2 5 \"base\"\n\
+        3 9 \"solid\"\n$EndPhysicalNames\n$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n\
+        $EndNodes\n$Elements\n2\n1 2 2 5 1 1 3 2\n2 4 2 9 1 1 2 3 4\n$EndElements\n";
+    assert_eq!(m, read_msh(ascii.as_bytes(), "a.msh").unwrap());
+    assert_eq!((m.dimension, m.simplices.clone()), (3, vec![0, 1, 2, 3]));
+    assert_eq!(
+        sets_of(&m),
+        [
+            ("base", 2, vec![0, 1, 2], vec![0, 1, 2], vec![]),
+            ("solid", 3, vec![0, 1, 2, 3], vec![], vec![0]),
+        ]
+    );
+    // A node tag that is no node: named with its byte offset.
+    let last_node = msh.len() - b"\n$EndElements\n".len() - 4;
+    let mut bad = msh.clone();
+    bad[last_node..last_node + 4].copy_from_slice(&7i32.to_le_bytes());
+    let e = read_msh(&bad, "b.msh").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!(
+            "b.msh: byte {last_node}: element node tag '7' is not a node of the $Nodes section"
+        )
+    );
+    // Big-endian files are refused at the byte-order integer.
+    let mut big = msh.clone();
+    big[20..24].copy_from_slice(&1i32.to_be_bytes());
+    let e = read_msh(&big, "b.msh").unwrap_err().to_string();
+    assert!(
+        e.contains("b.msh: byte 20: a big-endian binary .msh is not supported"),
+        "{e}"
     );
 }

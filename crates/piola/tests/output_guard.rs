@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use piola::io::series::FrameMeasures;
+use piola::io::vtk::VtuEncoding;
 use piola::recorder::{self, Recorder};
 use piola::scene::{Run, SceneFile};
 
@@ -259,7 +260,7 @@ fn a_frame_record_with_padding_or_a_nan_time_is_refused_naming_the_frame() {
 /// The estimated bytes of one frame of `file`, and the bytes its second
 /// recorded frame (after a frame of motion, so every value has its full
 /// digits) added to `dir`.
-fn frame_bytes<const D: usize>(file: &SceneFile, dir: &Path) -> (f64, f64)
+fn frame_bytes<const D: usize>(file: &SceneFile, encoding: VtuEncoding, dir: &Path) -> (f64, f64)
 where
     piola::Dim<D>: piola::Spatial<D>,
 {
@@ -269,7 +270,15 @@ where
             .map(|f| std::fs::metadata(f).unwrap().len())
             .sum()
     };
-    let mut run = Run::new(file.build::<D>().unwrap()).unwrap();
+    let mut scene: serde_json::Value = serde_json::from_str(&file.text).unwrap();
+    scene["outputs"]["vtu_encoding"] = match encoding {
+        VtuEncoding::Ascii => "ascii",
+        VtuEncoding::Compressed => "compressed",
+    }
+    .into();
+    let file = SceneFile::parse(&scene.to_string(), &file.path).unwrap();
+    let model = file.build::<D>().unwrap();
+    let mut run = Run::new(model).unwrap();
     let mut recorder = Recorder::create(dir, &run.model, false).unwrap();
     run.advance_frame().unwrap();
     recorder
@@ -287,24 +296,27 @@ where
 fn the_output_estimate_of_a_frame_is_within_a_quarter_of_what_it_writes() {
     // Tetrahedra, triangles and rigid bodies: the per cell, per point and
     // per rigid body terms of the estimate (`scene/work.rs`) against the
-    // bytes a recorded frame adds to the directory.
-    for name in [
+    // bytes a recorded frame adds to the directory, in either encoding.
+    for (name, encoding) in [
         "cantilever-3d.json",
         "box-stack.json",
         "feature-tour-2d.json",
-    ] {
+    ]
+    .into_iter()
+    .flat_map(|n| [(n, VtuEncoding::Ascii), (n, VtuEncoding::Compressed)])
+    {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../scenes")
             .join(name);
         let file = SceneFile::load(&path).unwrap();
-        let dir = fresh_dir(&format!("estimate-{name}"));
+        let dir = fresh_dir(&format!("estimate-{name}-{encoding:?}"));
         let (estimate, frame) = match file.dimension() {
-            2 => frame_bytes::<2>(&file, &dir),
-            _ => frame_bytes::<3>(&file, &dir),
+            2 => frame_bytes::<2>(&file, encoding, &dir),
+            _ => frame_bytes::<3>(&file, encoding, &dir),
         };
         assert!(
             (estimate / frame - 1.0).abs() < 0.25,
-            "{name}: estimated {estimate} B per frame, wrote {frame} B"
+            "{name} {encoding:?}: estimated {estimate} B per frame, wrote {frame} B"
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -446,8 +446,13 @@ fn frames_write_the_cell_fields_the_scene_asks_for() {
     let default = frame("");
     assert!(default.contains(r#"Name="cauchy_stress" NumberOfComponents="9""#));
     assert!(default.contains(r#"Name="principal_stresses" NumberOfComponents="3""#));
-    let chosen =
-        frame(r#""outputs": { "cell_fields": ["green_strain", "deformation_gradient"] },"#);
+    // Compressed by default; ASCII on request, with the values as text.
+    assert!(default.contains(r#"compressor="vtkZLibDataCompressor""#));
+    let chosen = frame(
+        r#""outputs": { "cell_fields": ["green_strain", "deformation_gradient"],
+                        "vtu_encoding": "ascii" },"#,
+    );
+    assert!(!chosen.contains("compressor"));
     assert!(!chosen.contains("cauchy_stress") && chosen.contains(r#"Name="green_strain""#));
     // At rest F = I: its 2D padding has F_zz = 1.
     assert!(

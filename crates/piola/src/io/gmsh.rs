@@ -1,4 +1,5 @@
-//! Gmsh `.msh` meshes, ASCII format versions 4.1 and 2.2.
+//! Gmsh `.msh` meshes, format versions 4.1 and 2.2, ASCII or binary
+//! (little-endian, as Gmsh writes on every platform it runs on).
 //!
 //! Reading keeps the linear tetrahedra (type 4), or the linear triangles
 //! (type 2) of a 2D mesh when there are no tetrahedra; points and lines,
@@ -10,6 +11,11 @@
 //! an element's first tag is its group): every group's nodes, and the
 //! boundary facets (triangles in 3D, lines in 2D) or the elements of the
 //! groups of those dimensions. Other sections are skipped.
+//!
+//! A binary file has the ASCII file's sections, with the numbers of
+//! `$Entities`, `$Nodes` and `$Elements` (in 2.2, those after each count)
+//! as `int`, `size_t` (4.1, of the header's data size) and `double`
+//! values; its errors name the byte offset instead of the line.
 
 use std::collections::HashMap;
 use std::io::{self, Write};
@@ -48,8 +54,26 @@ pub enum MshVersion {
     V22,
 }
 
+/// How the numbers of the mesh sections are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Encoding {
+    Ascii,
+    /// Little-endian binary with `size_t` of `size` bytes.
+    Binary {
+        size: usize,
+    },
+}
+
+/// The binary width of an integer: Gmsh's `int` or `size_t`.
+#[derive(Debug, Clone, Copy)]
+enum Width {
+    Int,
+    Size,
+}
+
 struct Reader<'a> {
     text: Text<'a>,
+    encoding: Encoding,
     tags: HashMap<usize, u32>,
     /// Per (dimension, entity tag), its physical groups (4.1).
     entities: HashMap<(usize, i64), Vec<i64>>,
@@ -61,7 +85,8 @@ struct Reader<'a> {
     unsupported_2d: Option<(usize, String)>,
 }
 
-/// Reads an ASCII `.msh` file of version 4.1 or 2.2 (`file` names it in errors).
+/// Reads a `.msh` file of version 4.1 or 2.2, ASCII or binary (`file`
+/// names it in errors).
 pub fn read_msh(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
     read_msh_from(Source::bytes(bytes), file)
 }
@@ -69,6 +94,7 @@ pub fn read_msh(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
 pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh> {
     let mut r = Reader {
         text: Text::new(source, file, None),
+        encoding: Encoding::Ascii,
         tags: HashMap::new(),
         entities: HashMap::new(),
         names: HashMap::new(),
@@ -91,15 +117,61 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
             ))
         }
     };
-    let (kind, line) = r.text.next("the file type (0 for ASCII)")?;
-    if kind != "0" {
-        return Err(error_at(
-            file,
-            line,
-            format!("expected file type 0 (ASCII), found '{}': binary .msh is not supported, save as ASCII", clip(kind)),
-        ));
+    let (kind, line) = r.text.next("the file type (0 ASCII, 1 binary)")?;
+    let binary = match kind {
+        "0" => false,
+        "1" => true,
+        other => {
+            return Err(error_at(
+                file,
+                line,
+                format!(
+                    "expected file type 0 (ASCII) or 1 (binary), found '{}'",
+                    clip(other)
+                ),
+            ))
+        }
+    };
+    let (size, line) = r.text.next("the data size")?;
+    if binary {
+        // 4.1: the size of size_t; 2.2: the size of a double.
+        let size = match (size, v41) {
+            ("4", true) => 4,
+            ("8", _) => 8,
+            _ => {
+                return Err(error_at(
+                    file,
+                    line,
+                    format!(
+                        "expected data size {}, found '{}'",
+                        if v41 { "4 or 8" } else { "8" },
+                        clip(size)
+                    ),
+                ))
+            }
+        };
+        r.encoding = Encoding::Binary { size };
+        // The integer 1, by which a reader tells the byte order.
+        let at = r.text.offset();
+        let mut one = [0u8; 4];
+        r.text
+            .read_exact(&mut one, "the binary integer 1 (byte order)")?;
+        match i32::from_le_bytes(one) {
+            1 => {}
+            0x0100_0000 => {
+                return Err(r.text.error_at_byte(
+                    at,
+                    "a big-endian binary .msh is not supported: save it as ASCII or on a little-endian machine",
+                ))
+            }
+            other => {
+                return Err(r.text.error_at_byte(
+                    at,
+                    format!("expected the binary integer 1 after the format line, found {other}"),
+                ))
+            }
+        }
     }
-    r.text.next("the data size")?;
     r.text.keyword("$EndMeshFormat")?;
     let (mut nodes_seen, mut elements_seen) = (false, false);
     let (mut names_seen, mut entities_seen) = (false, false);
@@ -142,8 +214,7 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                 && !s.starts_with("$End")
                 && !["$Nodes", "$Elements", "$PhysicalNames", "$Entities"].contains(&s) =>
             {
-                let end = format!("$End{}", &s[1..]);
-                while r.text.next(&format!("'{end}'"))?.0 != end {}
+                r.text.skip_to_line(&format!("$End{}", &s[1..]))?;
             }
             other => {
                 return Err(error_at(
@@ -161,9 +232,9 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
         return Err(error_at(file, r.text.line_number(), "no $Elements section"));
     }
     if r.mesh.tetrahedra.is_empty() {
-        if let Some((line, name)) = r.unsupported_2d {
-            return Err(r.text.error(
-                line,
+        if let Some((mark, name)) = &r.unsupported_2d {
+            return Err(r.fail(
+                *mark,
                 format!("{name} elements are not supported: only linear triangles (type 2) and tetrahedra (type 4)"),
             ));
         }
@@ -178,12 +249,113 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
 }
 
 impl Reader<'_> {
-    fn add_node(&mut self, tag: usize, line: usize, p: [f64; 3]) -> Result<()> {
-        let index = self.mesh.points.len() as u32;
-        if self.tags.insert(tag, index).is_some() {
+    /// Where the next number is: its line, or in binary its byte offset.
+    fn mark(&mut self) -> usize {
+        match self.encoding {
+            Encoding::Ascii => self.text.line_number(),
+            Encoding::Binary { .. } => self.text.offset() as usize,
+        }
+    }
+
+    /// An error at a [`Reader::mark`].
+    fn fail(&self, mark: usize, message: impl std::fmt::Display) -> crate::error::PiolaError {
+        match self.encoding {
+            Encoding::Ascii => self.text.error(mark, message),
+            Encoding::Binary { .. } => self.text.error_at_byte(mark as u64, message),
+        }
+    }
+
+    /// The line an element of the mesh records for a mark (0: none).
+    fn line_of(&self, mark: usize) -> usize {
+        match self.encoding {
+            Encoding::Ascii => mark,
+            Encoding::Binary { .. } => 0,
+        }
+    }
+
+    /// The next `N` bytes of binary data and their offset.
+    fn bytes<const N: usize>(&mut self, what: &str) -> Result<([u8; N], u64)> {
+        let at = self.text.offset();
+        let mut b = [0u8; N];
+        self.text.read_exact(&mut b, what)?;
+        Ok((b, at))
+    }
+
+    /// A signed integer: a token, or a binary `int` or `size_t`.
+    fn integer_of(&mut self, what: &str, width: Width) -> Result<(i64, u64)> {
+        let size = match self.encoding {
+            Encoding::Ascii => return Ok((self.integer(what)?, 0)),
+            Encoding::Binary { size } => size,
+        };
+        Ok(match (width, size) {
+            (Width::Int, _) | (Width::Size, 4) => {
+                let (b, at) = self.bytes::<4>(what)?;
+                match width {
+                    Width::Int => (i32::from_le_bytes(b) as i64, at),
+                    Width::Size => (u32::from_le_bytes(b) as i64, at),
+                }
+            }
+            (Width::Size, _) => {
+                let (b, at) = self.bytes::<8>(what)?;
+                let v = u64::from_le_bytes(b);
+                let v = i64::try_from(v).map_err(|_| {
+                    self.text
+                        .error_at_byte(at, format!("{what} {v} is out of range"))
+                })?;
+                (v, at)
+            }
+        })
+    }
+
+    /// A non-negative integer of `width`.
+    fn unsigned(&mut self, what: &str, width: Width) -> Result<usize> {
+        if self.encoding == Encoding::Ascii {
+            return self.text.usize(what);
+        }
+        let (v, at) = self.integer_of(what, width)?;
+        usize::try_from(v).map_err(|_| {
+            self.text
+                .error_at_byte(at, format!("expected {what} (an integer >= 0), found {v}"))
+        })
+    }
+
+    /// A finite number: a token or a binary `double`.
+    fn real(&mut self, what: &str) -> Result<f64> {
+        if self.encoding == Encoding::Ascii {
+            return self.text.f64(what);
+        }
+        let (b, at) = self.bytes::<8>(what)?;
+        let v = f64::from_le_bytes(b);
+        if !v.is_finite() {
             return Err(self
                 .text
-                .error(line, format!("node tag {tag} defined twice")));
+                .error_at_byte(at, format!("expected {what} (a finite number), found {v}")));
+        }
+        Ok(v)
+    }
+
+    /// A count of items of at least `numbers_each` more numbers each: one
+    /// the rest of the file cannot hold is an error before any allocation.
+    fn count(&mut self, what: &str, numbers_each: usize, width: Width) -> Result<usize> {
+        if self.encoding == Encoding::Ascii {
+            return self.text.count(what, numbers_each);
+        }
+        let at = self.text.offset();
+        let n = self.unsigned(what, width)?;
+        // Every binary number takes at least 4 bytes.
+        if (n as u64).saturating_mul(4 * numbers_each as u64) > self.text.unread() {
+            return Err(self.text.error_at_byte(
+                at,
+                format!("{what} {n} is more than the rest of the file holds (truncated file?)"),
+            ));
+        }
+        Ok(n)
+    }
+
+    fn add_node(&mut self, tag: usize, mark: usize, p: [f64; 3]) -> Result<()> {
+        let index = self.mesh.points.len() as u32;
+        if self.tags.insert(tag, index).is_some() {
+            return Err(self.fail(mark, format!("node tag {tag} defined twice")));
         }
         self.mesh.points.push(p);
         Ok(())
@@ -191,58 +363,63 @@ impl Reader<'_> {
 
     fn point(&mut self) -> Result<[f64; 3]> {
         Ok([
-            self.text.f64("node x coordinate")?,
-            self.text.f64("node y coordinate")?,
-            self.text.f64("node z coordinate")?,
+            self.real("node x coordinate")?,
+            self.real("node y coordinate")?,
+            self.real("node z coordinate")?,
         ])
     }
 
     fn nodes_41(&mut self) -> Result<()> {
-        let blocks = self.text.count("number of node blocks", 4)?;
-        self.text.count("number of nodes", 4)?;
-        self.text.usize("minimum node tag")?;
-        self.text.usize("maximum node tag")?;
+        let blocks = self.count("number of node blocks", 4, Width::Size)?;
+        self.count("number of nodes", 4, Width::Size)?;
+        self.unsigned("minimum node tag", Width::Size)?;
+        self.unsigned("maximum node tag", Width::Size)?;
         for _ in 0..blocks {
-            let entity_dim = self.text.usize("entity dimension")?;
-            self.text.usize("entity tag")?;
-            let line = self.text.line_number();
-            let parametric = self.text.usize("parametric flag (0 or 1)")?;
+            let mark = self.mark();
+            let entity_dim = self.unsigned("entity dimension", Width::Int)?;
+            self.integer_of("entity tag", Width::Int)?;
+            let parametric = self.unsigned("parametric flag (0 or 1)", Width::Int)?;
             if parametric > 1 || entity_dim > 3 {
-                return Err(self.text.error(
-                    line,
+                return Err(self.fail(
+                    mark,
                     "expected entity dimension 0..3 and parametric flag 0 or 1",
                 ));
             }
-            let n = self.text.count("number of nodes in block", 4)?;
+            let n = self.count("number of nodes in block", 4, Width::Size)?;
             let mut tags = Vec::with_capacity(n);
             for _ in 0..n {
-                let line = self.text.line_number();
-                tags.push((self.text.usize("node tag")?, line));
+                let mark = self.mark();
+                tags.push((self.unsigned("node tag", Width::Size)?, mark));
             }
-            for (tag, _) in tags {
-                let line = self.text.line_number();
+            for (tag, tag_mark) in tags {
+                let mark = match self.encoding {
+                    Encoding::Ascii => self.mark(),
+                    Encoding::Binary { .. } => tag_mark,
+                };
                 let p = self.point()?;
                 for _ in 0..parametric * entity_dim {
-                    self.text.f64("parametric coordinate")?;
+                    self.real("parametric coordinate")?;
                 }
-                self.add_node(tag, line, p)?;
+                self.add_node(tag, mark, p)?;
             }
         }
         Ok(())
     }
 
     fn nodes_22(&mut self) -> Result<()> {
+        // The count is text in either encoding.
         let n = self.text.count("number of nodes", 4)?;
         for _ in 0..n {
-            let line = self.text.line_number();
-            let tag = self.text.usize("node tag")?;
+            let mark = self.mark();
+            let tag = self.unsigned("node tag", Width::Int)?;
             let p = self.point()?;
-            self.add_node(tag, line, p)?;
+            self.add_node(tag, mark, p)?;
         }
         Ok(())
     }
 
-    /// `$PhysicalNames`: `dimension number "name"` per group.
+    /// `$PhysicalNames` (text in either encoding): `dimension number
+    /// "name"` per group.
     fn physical_names(&mut self) -> Result<()> {
         let n = self.text.count("number of physical names", 3)?;
         for _ in 0..n {
@@ -266,27 +443,27 @@ impl Reader<'_> {
     /// `$Entities` (4.1): each entity's physical groups.
     fn entities(&mut self) -> Result<()> {
         let counts = [
-            self.text.count("number of points", 5)?,
-            self.text.count("number of curves", 8)?,
-            self.text.count("number of surfaces", 8)?,
-            self.text.count("number of volumes", 8)?,
+            self.count("number of points", 5, Width::Size)?,
+            self.count("number of curves", 8, Width::Size)?,
+            self.count("number of surfaces", 8, Width::Size)?,
+            self.count("number of volumes", 8, Width::Size)?,
         ];
         for (dim, &n) in counts.iter().enumerate() {
             for _ in 0..n {
-                let tag = self.integer("entity tag")?;
+                let (tag, _) = self.integer_of("entity tag", Width::Int)?;
                 // A point has its coordinates, the others their bounding box.
                 for _ in 0..if dim == 0 { 3 } else { 6 } {
-                    self.text.f64("entity coordinate")?;
+                    self.real("entity coordinate")?;
                 }
-                let groups = self.text.count("number of physical tags", 1)?;
+                let groups = self.count("number of physical tags", 1, Width::Size)?;
                 let mut physical = Vec::with_capacity(groups);
                 for _ in 0..groups {
-                    physical.push(self.integer("physical tag")?);
+                    physical.push(self.integer_of("physical tag", Width::Int)?.0);
                 }
                 if dim > 0 {
-                    let bounding = self.text.count("number of bounding entities", 1)?;
+                    let bounding = self.count("number of bounding entities", 1, Width::Size)?;
                     for _ in 0..bounding {
-                        self.integer("bounding entity tag")?;
+                        self.integer_of("bounding entity tag", Width::Int)?;
                     }
                 }
                 self.entities.insert((dim, tag), physical);
@@ -308,35 +485,54 @@ impl Reader<'_> {
         })
     }
 
-    /// Reads `count` node tags of one element of `element_type`, a member
-    /// of the physical groups `physical`.
-    fn element(&mut self, element_type: usize, line: usize, physical: &[i64]) -> Result<()> {
+    /// A node tag of an element, as its index among the nodes.
+    fn element_node(&mut self, width: Width) -> Result<u32> {
+        let mark = self.mark();
+        let what = "element node tag";
+        let tag = match self.encoding {
+            Encoding::Ascii => {
+                let (t, _) = self.text.next(what)?;
+                t.parse::<usize>().map_err(|_| clip(t))
+            }
+            Encoding::Binary { .. } => {
+                let (v, _) = self.integer_of(what, width)?;
+                usize::try_from(v).map_err(|_| v.to_string())
+            }
+        };
+        tag.as_ref()
+            .ok()
+            .and_then(|tag| self.tags.get(tag).copied())
+            .ok_or_else(|| {
+                let shown = match tag {
+                    Ok(t) => t.to_string(),
+                    Err(t) => t,
+                };
+                self.fail(
+                    mark,
+                    format!("element node tag '{shown}' is not a node of the $Nodes section"),
+                )
+            })
+    }
+
+    /// Reads the node tags (of `width` in binary) of one element of
+    /// `element_type`, a member of the physical groups `physical`.
+    fn element(
+        &mut self,
+        element_type: usize,
+        mark: usize,
+        physical: &[i64],
+        width: Width,
+    ) -> Result<()> {
         let Some(&(_, count, dim, name)) = ELEMENT_TYPES.iter().find(|t| t.0 == element_type)
         else {
-            return Err(self.text.error(
-                line,
+            return Err(self.fail(
+                mark,
                 format!("element type {element_type} is not supported: only linear triangles (type 2) and tetrahedra (type 4)"),
             ));
         };
         let mut nodes = Vec::with_capacity(count);
         for _ in 0..count {
-            let file = self.text.file();
-            let (t, l) = self.text.next("element node tag")?;
-            let index = t
-                .parse::<usize>()
-                .ok()
-                .and_then(|tag| self.tags.get(&tag).copied())
-                .ok_or_else(|| {
-                    error_at(
-                        file,
-                        l,
-                        format!(
-                            "element node tag '{}' is not a node of the $Nodes section",
-                            clip(t)
-                        ),
-                    )
-                })?;
-            nodes.push(index);
+            nodes.push(self.element_node(width)?);
         }
         let (tets, tris) = (
             self.mesh.tetrahedra.len() as u32,
@@ -354,6 +550,7 @@ impl Reader<'_> {
                 _ => {}
             }
         }
+        let line = self.line_of(mark);
         match (element_type, dim) {
             (4, _) => self
                 .mesh
@@ -364,13 +561,13 @@ impl Reader<'_> {
                 .triangles
                 .push(([nodes[0], nodes[1], nodes[2]], line)),
             (_, 3) => {
-                return Err(self.text.error(
-                    line,
-                    format!("{name} elements are not supported: only linear tetrahedra (type 4)"),
+                return Err(self.fail(
+                    mark,
+                    format!("{name} elements are not supported: only linear tetrahedra (type 4); export first-order elements from Gmsh (Mesh.ElementOrder = 1, or gmsh -order 1)"),
                 ))
             }
             (_, 2) => {
-                self.unsupported_2d.get_or_insert((line, name.to_string()));
+                self.unsupported_2d.get_or_insert((mark, name.to_string()));
             }
             _ => {}
         }
@@ -378,45 +575,68 @@ impl Reader<'_> {
     }
 
     fn elements_41(&mut self) -> Result<()> {
-        let blocks = self.text.count("number of element blocks", 4)?;
-        self.text.count("number of elements", 2)?;
-        self.text.usize("minimum element tag")?;
-        self.text.usize("maximum element tag")?;
+        let blocks = self.count("number of element blocks", 4, Width::Size)?;
+        self.count("number of elements", 2, Width::Size)?;
+        self.unsigned("minimum element tag", Width::Size)?;
+        self.unsigned("maximum element tag", Width::Size)?;
         for _ in 0..blocks {
-            let dim = self.text.usize("entity dimension")?;
-            let entity = self.integer("entity tag")?;
-            let element_type = self.text.usize("element type")?;
-            let n = self.text.count("number of elements in block", 2)?;
+            let dim = self.unsigned("entity dimension", Width::Int)?;
+            let (entity, _) = self.integer_of("entity tag", Width::Int)?;
+            let element_type = self.unsigned("element type", Width::Int)?;
+            let n = self.count("number of elements in block", 2, Width::Size)?;
             let physical = self
                 .entities
                 .get(&(dim, entity))
                 .cloned()
                 .unwrap_or_default();
             for _ in 0..n {
-                let line = self.text.line_number();
-                self.text.usize("element tag")?;
-                self.element(element_type, line, &physical)?;
+                let mark = self.mark();
+                self.unsigned("element tag", Width::Size)?;
+                self.element(element_type, mark, &physical, Width::Size)?;
             }
         }
         Ok(())
     }
 
     fn elements_22(&mut self) -> Result<()> {
+        // The count is text in either encoding; binary elements come in
+        // runs of one type behind a header (type, count, number of tags).
         let n = self.text.count("number of elements", 4)?;
+        let (mut run, mut left_in_run) = ((0, 0), 0);
         for _ in 0..n {
-            let line = self.text.line_number();
-            self.text.usize("element number")?;
-            let element_type = self.text.usize("element type")?;
-            let tags = self.text.count("number of tags", 1)?;
+            let mark = self.mark();
+            let (element_type, tags) = match self.encoding {
+                Encoding::Ascii => {
+                    self.unsigned("element number", Width::Int)?;
+                    (
+                        self.unsigned("element type", Width::Int)?,
+                        self.count("number of tags", 1, Width::Int)?,
+                    )
+                }
+                Encoding::Binary { .. } => {
+                    if left_in_run == 0 {
+                        let element_type = self.unsigned("element type", Width::Int)?;
+                        left_in_run =
+                            self.count("number of elements that follow", 2, Width::Int)?;
+                        run = (element_type, self.count("number of tags", 1, Width::Int)?);
+                        if left_in_run == 0 {
+                            return Err(self.fail(mark, "an element header of 0 elements"));
+                        }
+                    }
+                    left_in_run -= 1;
+                    self.unsigned("element number", Width::Int)?;
+                    run
+                }
+            };
             let mut physical = Vec::new();
             for t in 0..tags {
-                let tag = self.integer("element tag")?;
+                let (tag, _) = self.integer_of("element tag", Width::Int)?;
                 // The first tag is the physical group (0: none).
                 if t == 0 && tag != 0 {
                     physical.push(tag);
                 }
             }
-            self.element(element_type, line, &physical)?;
+            self.element(element_type, mark, &physical, Width::Int)?;
         }
         Ok(())
     }

@@ -14,6 +14,7 @@ use super::stl::read_stl_from;
 use super::tetgen::{read_tetgen_from, write_tetgen};
 use super::text::Source;
 use super::volume_mesh::VolumeMesh;
+use super::vtk::VtuEncoding;
 use super::vtk_legacy::{read_vtk_from, write_vtk};
 use super::vtu::{read_vtu_from, write_vtu_mesh};
 use crate::error::{PiolaError, Result};
@@ -231,7 +232,7 @@ pub fn write_volume_mesh(path: &Path, mesh: &VolumeMesh) -> Result<()> {
                 .and_then(|_| ele_w.flush())
                 .map_err(|e| failed(&node, e))
         }
-        MeshFormat::Vtu => write_one(path, &|w| write_vtu_mesh(w, mesh)),
+        MeshFormat::Vtu => write_one(path, &|w| write_vtu_mesh(w, mesh, VtuEncoding::Ascii)),
         MeshFormat::VtkLegacy => write_one(path, &|w| write_vtk(w, mesh)),
         MeshFormat::Medit => write_one(path, &|w| write_medit(w, mesh)),
         MeshFormat::Obj | MeshFormat::Stl => Err(PiolaError::InvalidInput(format!(

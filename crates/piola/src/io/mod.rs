@@ -18,6 +18,7 @@ pub(crate) mod text;
 mod time_text;
 mod volume_mesh;
 pub mod vtk;
+mod vtk_data;
 mod vtk_legacy;
 mod vtu;
 mod xml;

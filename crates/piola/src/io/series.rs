@@ -14,7 +14,9 @@ use std::path::{Path, PathBuf};
 use super::output_file::{write_atomically, AppendFile};
 
 use super::probe::PROBES_HEADER;
-use super::vtk::{pad3, write_cells, write_pvd, Field, TETRAHEDRON, TRIANGLE};
+use super::vtk::{
+    pad3, write_cells, write_pvd, CellList, Field, VtuEncoding, TETRAHEDRON, TRIANGLE,
+};
 use crate::deformable::{element_outputs, ElementOutput, Reaction};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::error::{PiolaError, Result};
@@ -396,6 +398,7 @@ where
     /// The chosen extra cell fields with their values (9 per cell; the
     /// first 3 of a vector field).
     extra: Vec<(CellField, Vec<[f64; 9]>)>,
+    encoding: VtuEncoding,
     /// Kinetic, elastic, active and gravitational energy, momentum (3), angular
     /// momentum (3), the deepest penetration: `stats.csv` in its order.
     totals: [f64; 11],
@@ -623,6 +626,7 @@ where
             activation: Vec::new(),
             body_index: Vec::new(),
             extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
+            encoding: model.vtu_encoding,
             totals: [0.0; 11],
             intersections: 0,
             rigid: Vec::new(),
@@ -725,12 +729,16 @@ where
                 _ => Field::Tensor(field.name(), values),
             });
         }
+        let cell_list = CellList {
+            connectivity: &self.elements,
+            offsets: &self.offsets,
+            types: &self.types,
+        };
         write_cells(
             w,
+            self.encoding,
             &self.positions,
-            &self.elements,
-            &self.offsets,
-            &self.types,
+            &cell_list,
             &points,
             &cells,
         )

@@ -2,7 +2,7 @@
 //! line, shared by the text mesh formats, so every parse error can say
 //! `file:line: expected ..., found ...`.
 
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 
 use crate::error::PiolaError;
 
@@ -108,6 +108,73 @@ impl<'a> Text<'a> {
         self.line.clear();
         self.line.push_str(text.strip_suffix('\r').unwrap_or(text));
         Ok(true)
+    }
+
+    /// Bytes of the source not yet read.
+    pub(crate) fn unread(&self) -> u64 {
+        self.unread
+    }
+
+    /// Bytes of the source read so far.
+    pub(crate) fn offset(&self) -> u64 {
+        self.source.len.saturating_sub(self.unread)
+    }
+
+    /// A parse failure at byte `offset` of the file (binary data).
+    pub(crate) fn error_at_byte(&self, offset: u64, message: impl std::fmt::Display) -> PiolaError {
+        PiolaError::InvalidInput(format!("{}: byte {offset}: {message}", self.file))
+    }
+
+    /// Fills `buf` with the bytes that follow the last line read (binary
+    /// data between text lines); only once that line's tokens are read.
+    pub(crate) fn read_exact(&mut self, buf: &mut [u8], what: &str) -> Result<(), PiolaError> {
+        debug_assert_eq!(self.column, self.spans.len(), "binary data inside a line");
+        if let Some(e) = self.failure.take() {
+            return Err(e);
+        }
+        let at = self.offset();
+        self.source
+            .reader
+            .read_exact(buf)
+            .map_err(|e| match e.kind() {
+                std::io::ErrorKind::UnexpectedEof => {
+                    self.error_at_byte(at, format!("unexpected end of file, expected {what}"))
+                }
+                _ => PiolaError::InvalidInput(format!("{}: cannot read: {e}", self.file)),
+            })?;
+        self.unread = self.unread.saturating_sub(buf.len() as u64);
+        // Line numbers stay those of the file's physical lines.
+        self.lines_read += buf.iter().filter(|&&b| b == b'\n').count();
+        Ok(())
+    }
+
+    /// Skips the rest of the current line and whole lines after it, unread
+    /// as text (they may hold binary data), up to and including the line
+    /// `end`.
+    pub(crate) fn skip_to_line(&mut self, end: &str) -> Result<(), PiolaError> {
+        self.column = self.spans.len();
+        loop {
+            self.raw.clear();
+            let n = self
+                .source
+                .reader
+                .read_until(b'\n', &mut self.raw)
+                .map_err(|e| {
+                    PiolaError::InvalidInput(format!("{}: cannot read: {e}", self.file))
+                })?;
+            if n == 0 {
+                return Err(self.error(
+                    self.lines_read,
+                    format!("unexpected end of file, expected '{end}'"),
+                ));
+            }
+            self.unread = self.unread.saturating_sub(n as u64);
+            self.lines_read += 1;
+            if self.raw.trim_ascii() == end.as_bytes() {
+                self.number = self.lines_read;
+                return Ok(());
+            }
+        }
     }
 
     /// Makes `line` hold the next token, unless the file has ended.

@@ -2,6 +2,10 @@
 
 use std::io::{self, Write};
 
+use schemars::JsonSchema;
+use serde::Deserialize;
+
+use super::vtk_data::write_compressed;
 use crate::dim::Vector;
 
 /// A named per-point or per-cell array with 1, 3 or 9 components.
@@ -20,55 +24,120 @@ pub fn pad3<const D: usize>(v: &Vector<D>) -> [f64; 3] {
     [v[0], v[1], if D == 3 { v[D - 1] } else { 0.0 }]
 }
 
-impl Field<'_> {
-    fn write(&self, w: &mut impl Write) -> io::Result<()> {
-        match self {
-            Field::Scalar(name, values) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
-                )?;
-                for v in *values {
-                    write!(w, "{v:e} ")?;
-                }
+/// How a `.vtu` file stores its data arrays.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum VtuEncoding {
+    /// zlib-compressed binary (base64 in the XML, `vtkZLibDataCompressor`):
+    /// exact values, read by ParaView, VTK and meshio.
+    #[default]
+    Compressed,
+    /// Numbers as text (`{:e}`, shortest round-trip form): for reading by eye.
+    Ascii,
+}
+
+/// A value of a data array: its VTK type, text and little-endian bytes.
+trait Value: Copy {
+    const TYPE: &'static str;
+    fn text(self, w: &mut impl Write) -> io::Result<()>;
+    fn bytes(self, out: &mut Vec<u8>);
+}
+
+impl Value for f64 {
+    const TYPE: &'static str = "Float64";
+    fn text(self, w: &mut impl Write) -> io::Result<()> {
+        write!(w, "{self:e} ")
+    }
+    fn bytes(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+/// Integer arrays are written as `$t` (the reader of any VTK tool).
+macro_rules! integer_value {
+    ($t:ty, $name:literal) => {
+        impl Value for $t {
+            const TYPE: &'static str = $name;
+            fn text(self, w: &mut impl Write) -> io::Result<()> {
+                write!(w, "{self} ")
             }
-            Field::Index(name, values) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Int32" Name="{name}" format="ascii">"#
-                )?;
-                for v in *values {
-                    write!(w, "{v} ")?;
-                }
-            }
-            Field::Vector(name, values) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#
-                )?;
-                for v in *values {
-                    write!(w, "{:e} {:e} {:e} ", v[0], v[1], v[2])?;
-                }
-            }
-            Field::Tensor(name, values) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="9" format="ascii">"#
-                )?;
-                for t in *values {
-                    for c in t {
-                        write!(w, "{c:e} ")?;
-                    }
-                }
+            fn bytes(self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
             }
         }
-        writeln!(w, "\n</DataArray>")
+    };
+}
+integer_value!(i32, "Int32");
+integer_value!(i64, "Int64");
+integer_value!(u8, "UInt8");
+
+/// Writes one `<DataArray>` with the attributes `attributes` (name,
+/// components) and the values `values`.
+fn data_array<T: Value>(
+    w: &mut impl Write,
+    encoding: VtuEncoding,
+    attributes: &str,
+    values: impl Iterator<Item = T>,
+) -> io::Result<()> {
+    let format = match encoding {
+        VtuEncoding::Compressed => "binary",
+        VtuEncoding::Ascii => "ascii",
+    };
+    writeln!(
+        w,
+        r#"<DataArray type="{}" {attributes}format="{format}">"#,
+        T::TYPE
+    )?;
+    match encoding {
+        VtuEncoding::Ascii => {
+            for v in values {
+                v.text(w)?;
+            }
+        }
+        VtuEncoding::Compressed => {
+            let mut bytes = Vec::new();
+            values.for_each(|v| v.bytes(&mut bytes));
+            write_compressed(w, &bytes)?;
+        }
+    }
+    writeln!(w, "\n</DataArray>")
+}
+
+impl Field<'_> {
+    fn write(&self, w: &mut impl Write, encoding: VtuEncoding) -> io::Result<()> {
+        match self {
+            Field::Scalar(name, values) => data_array(
+                w,
+                encoding,
+                &format!(r#"Name="{name}" "#),
+                values.iter().copied(),
+            ),
+            Field::Index(name, values) => data_array(
+                w,
+                encoding,
+                &format!(r#"Name="{name}" "#),
+                values.iter().map(|&v| v as i32),
+            ),
+            Field::Vector(name, values) => data_array(
+                w,
+                encoding,
+                &format!(r#"Name="{name}" NumberOfComponents="3" "#),
+                values.iter().flatten().copied(),
+            ),
+            Field::Tensor(name, values) => data_array(
+                w,
+                encoding,
+                &format!(r#"Name="{name}" NumberOfComponents="9" "#),
+                values.iter().flatten().copied(),
+            ),
+        }
     }
 }
 
 /// Writes one simplicial mesh (triangles if D = 2, tetrahedra if D = 3).
 pub fn write_vtu<const D: usize>(
     w: &mut impl Write,
+    encoding: VtuEncoding,
     positions: &[Vector<D>],
     elements: &[u32],
     point_data: &[Field],
@@ -78,15 +147,13 @@ pub fn write_vtu<const D: usize>(
     let cells = elements.len() / k;
     let cell_type = if D == 2 { TRIANGLE } else { TETRAHEDRON };
     let offsets: Vec<usize> = (1..=cells).map(|c| c * k).collect();
-    write_cells(
-        w,
-        positions,
-        elements,
-        &offsets,
-        &vec![cell_type; cells],
-        point_data,
-        cell_data,
-    )
+    let types = vec![cell_type; cells];
+    let cell_list = CellList {
+        connectivity: elements,
+        offsets: &offsets,
+        types: &types,
+    };
+    write_cells(w, encoding, positions, &cell_list, point_data, cell_data)
 }
 
 /// VTK cell type of a triangle.
@@ -94,22 +161,37 @@ pub const TRIANGLE: u8 = 5;
 /// VTK cell type of a tetrahedron.
 pub const TETRAHEDRON: u8 = 10;
 
-/// Writes cells of any types: cell c has the nodes
+/// Cells of any types: cell c has the nodes
 /// `connectivity[offsets[c - 1]..offsets[c]]` and VTK type `types[c]`.
+pub struct CellList<'a> {
+    pub connectivity: &'a [u32],
+    pub offsets: &'a [usize],
+    pub types: &'a [u8],
+}
+
+/// Writes the cells of a [`CellList`] over `positions`.
 pub fn write_cells<const D: usize>(
     w: &mut impl Write,
+    encoding: VtuEncoding,
     positions: &[Vector<D>],
-    connectivity: &[u32],
-    offsets: &[usize],
-    types: &[u8],
+    cell_list: &CellList,
     point_data: &[Field],
     cell_data: &[Field],
 ) -> io::Result<()> {
+    let CellList {
+        connectivity,
+        offsets,
+        types,
+    } = cell_list;
     let cells = offsets.len();
     writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    let compression = match encoding {
+        VtuEncoding::Compressed => r#" header_type="UInt64" compressor="vtkZLibDataCompressor""#,
+        VtuEncoding::Ascii => "",
+    };
     writeln!(
         w,
-        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">"#
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian"{compression}>"#
     )?;
     writeln!(w, "<UnstructuredGrid>")?;
     writeln!(
@@ -118,44 +200,25 @@ pub fn write_cells<const D: usize>(
         positions.len()
     )?;
     writeln!(w, "<Points>")?;
-    writeln!(
+    let points = positions.iter().flat_map(pad3);
+    data_array(w, encoding, r#"NumberOfComponents="3" "#, points)?;
+    writeln!(w, "</Points>\n<Cells>")?;
+    let connectivity = connectivity.iter().map(|&n| n as i64);
+    data_array(w, encoding, r#"Name="connectivity" "#, connectivity)?;
+    data_array(
         w,
-        r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
+        encoding,
+        r#"Name="offsets" "#,
+        offsets.iter().map(|&o| o as i64),
     )?;
-    for p in positions {
-        let [x, y, z] = pad3(p);
-        write!(w, "{x:e} {y:e} {z:e} ")?;
-    }
-    writeln!(w, "\n</DataArray>\n</Points>")?;
-    writeln!(w, "<Cells>")?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#
-    )?;
-    for n in connectivity {
-        write!(w, "{n} ")?;
-    }
-    writeln!(w, "\n</DataArray>")?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#
-    )?;
-    for o in offsets {
-        write!(w, "{o} ")?;
-    }
-    writeln!(w, "\n</DataArray>")?;
-    writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
-    for t in types {
-        write!(w, "{t} ")?;
-    }
-    writeln!(w, "\n</DataArray>\n</Cells>")?;
-    writeln!(w, "<PointData>")?;
+    data_array(w, encoding, r#"Name="types" "#, types.iter().copied())?;
+    writeln!(w, "</Cells>\n<PointData>")?;
     for f in point_data {
-        f.write(w)?;
+        f.write(w, encoding)?;
     }
     writeln!(w, "</PointData>\n<CellData>")?;
     for f in cell_data {
-        f.write(w)?;
+        f.write(w, encoding)?;
     }
     writeln!(w, "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>")
 }
@@ -187,6 +250,7 @@ mod tests {
         let mut out = Vec::new();
         write_vtu(
             &mut out,
+            VtuEncoding::Ascii,
             &x,
             &[0, 1, 2],
             &[Field::Vector(

@@ -1,6 +1,7 @@
-//! VTK XML unstructured grids (`.vtu`) as volume meshes: a reader for
-//! ASCII data arrays, and the writer of [`super::vtk::write_vtu`] without
-//! fields. Integer point and cell data arrays of one component become
+//! VTK XML unstructured grids (`.vtu`) as volume meshes: a reader of
+//! ASCII, binary (base64) and appended (raw or base64) data arrays, zlib
+//! compressed or not ([`super::vtk_data`]), and the writer of
+//! [`super::vtk::write_vtu`] without fields. Integer point and cell data arrays of one component become
 //! named sets, one per array and nonzero value: `NAME V` of the points,
 //! `NAME KIND V` of the cells (KIND: vertices, lines, triangles or
 //! tetrahedra). Also the VTK cell-type table shared with the legacy `.vtk`
@@ -10,7 +11,8 @@ use std::io::{self, Write};
 
 use super::text::{clip, error_at, parse_finite, parse_usize, Source};
 use super::volume_mesh::{Orientation, ParsedMesh, VolumeMesh};
-use super::vtk::write_vtu;
+use super::vtk::{write_vtu, VtuEncoding};
+use super::vtk_data::{base64_pieces, Layout, Scalar};
 use super::xml::{Item, Scanner};
 use crate::dim::Vector;
 use crate::error::{PiolaError, Result};
@@ -111,12 +113,6 @@ enum Array {
     Labels(usize),
 }
 
-/// VTK's integer types: their arrays of one component label points or
-/// cells, and become named sets.
-const INTEGER_TYPES: [&str; 8] = [
-    "Int8", "Int16", "Int32", "Int64", "UInt8", "UInt16", "UInt32", "UInt64",
-];
-
 /// An integer data array: point (false) or cell (true) data, its name, the
 /// line of its tag and its values.
 struct Labels {
@@ -126,93 +122,172 @@ struct Labels {
     values: Vec<i64>,
 }
 
-/// Reads a `.vtu` file with ASCII data arrays.
+/// An appended array waiting for `<AppendedData>`: its target, type, offset
+/// and the line of its tag.
+struct Pending {
+    array: Array,
+    scalar: Scalar,
+    offset: usize,
+    line: usize,
+}
+
+/// The arrays of the grid, filled value by value from ASCII tokens or
+/// decoded binary data.
+#[derive(Default)]
+struct Grid {
+    n_points: usize,
+    points: Vec<[f64; 3]>,
+    coords: Vec<f64>,
+    connectivity: Vec<u32>,
+    offsets: Vec<(usize, usize)>,
+    types: Vec<usize>,
+    labels: Vec<Labels>,
+}
+
+impl Grid {
+    fn name(&self, array: Array) -> &str {
+        match array {
+            Array::Points => "points",
+            Array::Connectivity => "connectivity",
+            Array::Offsets => "offsets",
+            Array::Types => "types",
+            Array::Labels(k) => &self.labels[k].name,
+            Array::None => "",
+        }
+    }
+
+    /// A point coordinate, finite.
+    fn coordinate(&mut self, v: f64) -> std::result::Result<(), String> {
+        if !v.is_finite() {
+            return Err(format!("expected a finite point coordinate, found {v}"));
+        }
+        self.coords.push(v);
+        if self.coords.len() == 3 {
+            let c = &self.coords;
+            self.points.push([c[0], c[1], c[2]]);
+            self.coords.clear();
+        }
+        Ok(())
+    }
+
+    /// An integer of a cell or label array, checked against its array.
+    fn integer(&mut self, array: Array, v: i64, line: usize) -> std::result::Result<(), String> {
+        if let Array::Labels(k) = array {
+            self.labels[k].values.push(v);
+            return Ok(());
+        }
+        let Ok(u) = usize::try_from(v) else {
+            return Err(format!(
+                "expected a non-negative integer in {}, found {v}",
+                self.name(array)
+            ));
+        };
+        match array {
+            Array::Connectivity if u >= self.n_points => {
+                return Err(format!(
+                    "cell connectivity: point index {u} out of range (the grid has {} points, numbered from 0)",
+                    self.n_points
+                ))
+            }
+            Array::Connectivity => self.connectivity.push(u as u32),
+            Array::Offsets => self.offsets.push((u, line)),
+            _ => self.types.push(u),
+        }
+        Ok(())
+    }
+
+    /// An ASCII token of `array`.
+    fn token(&mut self, array: Array, tok: &str, line: usize) -> std::result::Result<(), String> {
+        match array {
+            Array::None => Ok(()),
+            Array::Points => match parse_finite(tok) {
+                Some(v) => self.coordinate(v),
+                None => Err(format!(
+                    "expected a finite point coordinate, found '{}'",
+                    clip(tok)
+                )),
+            },
+            _ => match tok.parse::<i64>() {
+                Ok(v) => self.integer(array, v, line),
+                Err(_) => Err(format!(
+                    "expected {} in {}, found '{}'",
+                    match array {
+                        Array::Labels(_) => "an integer",
+                        _ => "a non-negative integer",
+                    },
+                    self.name(array),
+                    clip(tok)
+                )),
+            },
+        }
+    }
+
+    /// The values of a binary array, `bytes` being its header and data.
+    fn binary(
+        &mut self,
+        array: Array,
+        scalar: Scalar,
+        layout: Layout,
+        bytes: &[u8],
+        line: usize,
+    ) -> std::result::Result<(), String> {
+        let name = self.name(array).to_string();
+        let (data, _) = layout.unpack(bytes).map_err(|e| format!("{name}: {e}"))?;
+        if data.len() % scalar.bytes() != 0 {
+            return Err(format!(
+                "{name}: {} bytes of data, not a whole number of {scalar:?} values",
+                data.len()
+            ));
+        }
+        if array == Array::Points {
+            return layout
+                .floats(scalar, &data)
+                .into_iter()
+                .try_for_each(|v| self.coordinate(v));
+        }
+        if !scalar.is_integer() {
+            return Err(format!(
+                "{name}: expected an integer type, found {scalar:?}"
+            ));
+        }
+        layout
+            .integers(scalar, &data)
+            .ok_or_else(|| format!("{name}: a value does not fit a 64-bit integer"))?
+            .into_iter()
+            .try_for_each(|v| self.integer(array, v, line))
+    }
+}
+
+/// Reads a `.vtu` file.
 pub fn read_vtu(bytes: &[u8], file: &str) -> Result<VolumeMesh> {
     read_vtu_from(Source::bytes(bytes), file)
 }
 
-/// Reads a `.vtu` file as it streams, each number parsed and checked when
-/// it is read.
+/// Reads a `.vtu` file as it streams: ASCII numbers parsed and checked when
+/// they are read, each binary array decoded whole, appended data at the end.
 pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh> {
     let mut xml = Scanner::new(source.into_parts().0, file);
     let err = |line: usize, m: String| PiolaError::InvalidInput(format!("{file}:{line}: {m}"));
     let mut root = false;
     // Whether the last tag read closes the root: a truncated file loses it first.
     let mut closed = false;
+    let mut layout: std::result::Result<Layout, String> = Err(String::new());
     let mut section = String::new();
     let mut array = Array::None;
     let mut pieces = 0;
-    let (mut n_points, mut n_cells) = (0, 0);
-    let mut points = Vec::new();
+    let mut n_cells = 0;
+    let mut grid = Grid::default();
     let mut points_line = None;
-    let mut coords = Vec::with_capacity(3);
-    let (mut connectivity, mut connectivity_seen): (Vec<u32>, _) = (Vec::new(), false);
-    let (mut offsets, mut offsets_line) = (Vec::new(), None);
-    let (mut types, mut types_line) = (Vec::new(), None);
-    let mut labels: Vec<Labels> = Vec::new();
+    let mut connectivity_seen = false;
+    let (mut offsets_line, mut types_line) = (None, None);
+    let mut pending: Vec<Pending> = Vec::new();
     let mut last_line = 1;
     while let Some(item) = xml.next()? {
         let t = match item {
             Item::Token(line) => {
                 last_line = line;
-                let tok = xml.token();
-                match array {
-                    Array::None => {}
-                    Array::Labels(k) => {
-                        let v = tok.parse::<i64>().map_err(|_| {
-                            err(
-                                line,
-                                format!(
-                                    "expected an integer in {}, found '{}'",
-                                    labels[k].name,
-                                    clip(tok)
-                                ),
-                            )
-                        })?;
-                        labels[k].values.push(v);
-                    }
-                    Array::Points => {
-                        coords.push(parse_finite(tok).ok_or_else(|| {
-                            err(
-                                line,
-                                format!(
-                                    "expected a finite point coordinate, found '{}'",
-                                    clip(tok)
-                                ),
-                            )
-                        })?);
-                        if coords.len() == 3 {
-                            points.push([coords[0], coords[1], coords[2]]);
-                            coords.clear();
-                        }
-                    }
-                    _ => {
-                        let name = match array {
-                            Array::Connectivity => "connectivity",
-                            Array::Offsets => "offsets",
-                            _ => "types",
-                        };
-                        let v = parse_usize(tok).ok_or_else(|| {
-                            err(
-                                line,
-                                format!(
-                                    "expected a non-negative integer in {name}, found '{}'",
-                                    clip(tok)
-                                ),
-                            )
-                        })?;
-                        match array {
-                            Array::Connectivity if v >= n_points => {
-                                return Err(err(line, format!(
-                                    "cell connectivity: point index {v} out of range (the grid has {n_points} points, numbered from 0)"
-                                )))
-                            }
-                            Array::Connectivity => connectivity.push(v as u32),
-                            Array::Offsets => offsets.push((v, line)),
-                            _ => types.push(v),
-                        }
-                    }
-                }
+                let tok = xml.token().to_string();
+                grid.token(array, &tok, line).map_err(|m| err(line, m))?;
                 continue;
             }
             Item::Tag(t) => t,
@@ -232,6 +307,7 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                     ),
                 ));
             }
+            layout = Layout::of(|k| t.attribute(k).map(str::to_string));
             root = true;
             continue;
         }
@@ -244,7 +320,7 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
             }
             continue;
         }
-        match t.name.as_str() {
+        let target = match t.name.as_str() {
             "Piece" => {
                 pieces += 1;
                 if pieces > 1 {
@@ -258,68 +334,118 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
                         .and_then(parse_usize)
                         .ok_or_else(|| err(t.line, format!("expected <Piece {key}=\"N\">")))
                 };
-                n_points = count("NumberOfPoints")?;
+                grid.n_points = count("NumberOfPoints")?;
                 n_cells = count("NumberOfCells")?;
+                continue;
             }
-            "Points" | "Cells" | "PointData" | "CellData" | "FieldData" => section = t.name.clone(),
-            "AppendedData" => return Err(err(
-                t.line,
-                "appended (binary) data is not supported: write the file with ASCII data arrays"
-                    .into(),
-            )),
-            "DataArray"
-                if (section == "PointData" || section == "CellData")
-                    && t.attribute("type")
-                        .is_some_and(|ty| INTEGER_TYPES.contains(&ty))
-                    && t.attribute("NumberOfComponents").is_none_or(|c| c == "1")
-                    && t.attribute("format") == Some("ascii") =>
-            {
-                labels.push(Labels {
-                    cells: section == "CellData",
-                    name: t.attribute("Name").unwrap_or("").to_string(),
-                    line: t.line,
-                    values: Vec::new(),
-                });
-                array = Array::Labels(labels.len() - 1);
+            "Points" | "Cells" | "PointData" | "CellData" | "FieldData" => {
+                section = t.name.clone();
+                continue;
             }
-            "DataArray" if section == "Points" || section == "Cells" => {
-                if t.attribute("format") != Some("ascii") {
-                    return Err(err(
-                        t.line,
-                        format!(
-                            "DataArray format=\"{}\" is not supported: expected format=\"ascii\"",
-                            clip(t.attribute("format").unwrap_or(""))
-                        ),
-                    ));
+            "AppendedData" => {
+                let data = xml.rest()?;
+                closed = data.trim_ascii_end().ends_with(b"</VTKFile>");
+                let layout = layout.clone().map_err(|m| err(t.line, m))?;
+                let base64 = match t.attribute("encoding") {
+                    Some("raw") => false,
+                    Some("base64") => true,
+                    other => {
+                        return Err(err(
+                            t.line,
+                            format!(
+                                "<AppendedData encoding=\"{}\">: expected raw or base64",
+                                clip(other.unwrap_or(""))
+                            ),
+                        ))
+                    }
+                };
+                appended(&mut grid, &pending, layout, base64, &data, t.line)
+                    .map_err(|(line, m)| err(line, m))?;
+                pending.clear();
+                break;
+            }
+            "DataArray" => match section.as_str() {
+                "PointData" | "CellData" => {
+                    let integer = t
+                        .attribute("type")
+                        .and_then(Scalar::parse)
+                        .is_some_and(Scalar::is_integer);
+                    if !integer || t.attribute("NumberOfComponents").is_some_and(|c| c != "1") {
+                        continue;
+                    }
+                    grid.labels.push(Labels {
+                        cells: section == "CellData",
+                        name: t.attribute("Name").unwrap_or("").to_string(),
+                        line: t.line,
+                        values: Vec::new(),
+                    });
+                    Array::Labels(grid.labels.len() - 1)
                 }
-                if section == "Points" {
+                "Points" => {
                     if t.attribute("NumberOfComponents") != Some("3") {
                         return Err(err(
                             t.line,
                             "expected points with NumberOfComponents=\"3\"".into(),
                         ));
                     }
-                    array = Array::Points;
                     points_line = Some(t.line);
-                } else {
-                    array = match t.attribute("Name").unwrap_or("") {
-                        "connectivity" => {
-                            connectivity_seen = true;
-                            Array::Connectivity
-                        }
-                        "offsets" => {
-                            offsets_line = Some(t.line);
-                            Array::Offsets
-                        }
-                        "types" => {
-                            types_line = Some(t.line);
-                            Array::Types
-                        }
-                        _ => Array::None,
-                    };
+                    Array::Points
                 }
+                "Cells" => match t.attribute("Name").unwrap_or("") {
+                    "connectivity" => {
+                        connectivity_seen = true;
+                        Array::Connectivity
+                    }
+                    "offsets" => {
+                        offsets_line = Some(t.line);
+                        Array::Offsets
+                    }
+                    "types" => {
+                        types_line = Some(t.line);
+                        Array::Types
+                    }
+                    _ => continue,
+                },
+                _ => continue,
+            },
+            _ => continue,
+        };
+        let ty = t.attribute("type").unwrap_or("");
+        let scalar = Scalar::parse(ty).ok_or_else(|| {
+            err(
+                t.line,
+                format!("DataArray type=\"{}\" is not a VTK scalar type", clip(ty)),
+            )
+        })?;
+        match t.attribute("format") {
+            Some("ascii") => array = target,
+            Some("binary") => {
+                let layout = layout.clone().map_err(|m| err(t.line, m))?;
+                let text = xml.text_block()?;
+                let bytes = base64_pieces(&text).map_err(|m| err(t.line, m))?;
+                grid.binary(target, scalar, layout, &bytes, t.line)
+                    .map_err(|m| err(t.line, m))?;
             }
-            _ => {}
+            Some("appended") => {
+                let offset = t.attribute("offset").and_then(parse_usize).ok_or_else(|| {
+                    err(t.line, "an appended DataArray needs offset=\"N\"".into())
+                })?;
+                pending.push(Pending {
+                    array: target,
+                    scalar,
+                    offset,
+                    line: t.line,
+                });
+            }
+            other => {
+                return Err(err(
+                    t.line,
+                    format!(
+                    "DataArray format=\"{}\" is not supported: expected ascii, binary or appended",
+                    clip(other.unwrap_or(""))
+                ),
+                ))
+            }
         }
     }
     if !root {
@@ -331,6 +457,21 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
             "unexpected end of file, expected </VTKFile>".into(),
         ));
     }
+    if let Some(p) = pending.first() {
+        return Err(err(
+            p.line,
+            "an appended DataArray, but no <AppendedData> in the file".into(),
+        ));
+    }
+    let Grid {
+        n_points,
+        points,
+        coords,
+        connectivity,
+        offsets,
+        types,
+        labels,
+    } = grid;
     let points_line = points_line.ok_or_else(|| err(last_line, "no <Points> data array".into()))?;
     if !coords.is_empty() {
         return Err(err(
@@ -456,18 +597,79 @@ pub(crate) fn read_vtu_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
     mesh.into_volume_mesh(file, Orientation::Positive)
 }
 
+/// Decodes the pending arrays from the bytes after `<AppendedData>` (on
+/// `line`): raw bytes or base64 text after the `_` that starts them, each
+/// array at its offset (base64: up to the next array's offset).
+fn appended(
+    grid: &mut Grid,
+    pending: &[Pending],
+    layout: Layout,
+    base64: bool,
+    data: &[u8],
+    line: usize,
+) -> std::result::Result<(), (usize, String)> {
+    let start = data.iter().position(|&b| b == b'_').ok_or((
+        line,
+        "<AppendedData> without the '_' that starts its data".to_string(),
+    ))?;
+    let body = &data[start + 1..];
+    let end = match base64 {
+        true => body
+            .windows(15)
+            .position(|w| w == b"</AppendedData>")
+            .unwrap_or(body.len()),
+        false => body.len(),
+    };
+    for p in pending {
+        let past = || {
+            (
+                p.line,
+                format!("offset {} is past the appended data", p.offset),
+            )
+        };
+        if p.offset > end {
+            return Err(past());
+        }
+        let decoded;
+        let bytes = if base64 {
+            let next = pending
+                .iter()
+                .map(|q| q.offset)
+                .filter(|&o| o > p.offset && o <= end)
+                .min()
+                .unwrap_or(end);
+            let text: Vec<u8> = body[p.offset..next]
+                .iter()
+                .copied()
+                .filter(|b| !b.is_ascii_whitespace())
+                .collect();
+            decoded = base64_pieces(&text).map_err(|m| (p.line, m))?;
+            &decoded[..]
+        } else {
+            &body[p.offset..]
+        };
+        grid.binary(p.array, p.scalar, layout, bytes, p.line)
+            .map_err(|m| (p.line, m))?;
+    }
+    Ok(())
+}
+
 /// Writes a volume mesh as a `.vtu` file (no point or cell data).
-pub fn write_vtu_mesh(w: &mut impl Write, mesh: &VolumeMesh) -> io::Result<()> {
+pub fn write_vtu_mesh(
+    w: &mut impl Write,
+    mesh: &VolumeMesh,
+    encoding: VtuEncoding,
+) -> io::Result<()> {
     if mesh.dimension == 3 {
         let p: Vec<Vector<3>> = mesh.points.iter().map(|p| Vector::<3>::from(*p)).collect();
-        write_vtu(w, &p, &mesh.simplices, &[], &[])
+        write_vtu(w, encoding, &p, &mesh.simplices, &[], &[])
     } else {
         let p: Vec<Vector<2>> = mesh
             .points
             .iter()
             .map(|p| Vector::<2>::new(p[0], p[1]))
             .collect();
-        write_vtu(w, &p, &mesh.simplices, &[], &[])
+        write_vtu(w, encoding, &p, &mesh.simplices, &[], &[])
     }
 }
 

@@ -6,7 +6,7 @@
 //! such as quick-xml hands over each text node whole, and a data array of
 //! a large mesh is one text node of many megabytes.)
 
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 
 use super::text::{clip, error_at};
 use crate::error::{PiolaError, Result};
@@ -132,6 +132,38 @@ impl<'a> Scanner<'a> {
                 return Ok(Some(Item::Token(line)));
             }
         }
+    }
+
+    /// The text up to the next tag, whitespace left out, whole (a base64
+    /// data array).
+    pub(crate) fn text_block(&mut self) -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        loop {
+            let buf = self.reader.fill_buf().map_err(|e| {
+                PiolaError::InvalidInput(format!("{}: cannot read: {e}", self.file))
+            })?;
+            if buf.is_empty() {
+                return Ok(out);
+            }
+            let end = buf.iter().position(|&b| b == b'<');
+            let text = &buf[..end.unwrap_or(buf.len())];
+            self.line += text.iter().filter(|&&b| b == b'\n').count();
+            out.extend(text.iter().filter(|b| !b.is_ascii_whitespace()));
+            let n = text.len();
+            self.reader.consume(n);
+            if end.is_some() {
+                return Ok(out);
+            }
+        }
+    }
+
+    /// Every byte not yet read (appended binary data, which ends the file).
+    pub(crate) fn rest(&mut self) -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        self.reader
+            .read_to_end(&mut out)
+            .map_err(|e| PiolaError::InvalidInput(format!("{}: cannot read: {e}", self.file)))?;
+        Ok(out)
     }
 
     /// The markup after a '<' on `line`: a tag, or `None` for a comment,

@@ -307,6 +307,7 @@ impl SceneFile {
         };
         if let Some(outputs) = &scene.outputs {
             model.cell_fields = outputs.cell_fields();
+            model.vtu_encoding = outputs.vtu_encoding;
         }
         let mut probe_names: BTreeMap<&str, usize> = BTreeMap::new();
         for (i, probe) in scene.probes.iter().enumerate() {

@@ -4,6 +4,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 
 use crate::io::series::CellField;
+use crate::io::vtk::VtuEncoding;
 
 /// What the `.vtu` frames hold besides the displacement, the velocity and
 /// the cell arrays `J`, `von_mises`, `activation` and `body`.
@@ -14,6 +15,10 @@ pub struct OutputsSpec {
     /// `[]` for none).
     #[serde(default = "default_cell_fields")]
     pub cell_fields: Vec<CellField>,
+    /// How the frames store their arrays: `"compressed"` (default; zlib
+    /// binary, exact, about 40% of the text's size) or `"ascii"`.
+    #[serde(default)]
+    pub vtu_encoding: VtuEncoding,
 }
 
 fn default_cell_fields() -> Vec<CellField> {

@@ -18,6 +18,7 @@ use super::run::{whole_count, FrameSchedule};
 use super::Scene;
 use crate::dim::{Dim, Spatial};
 use crate::integrator::stable_time_step;
+use crate::io::vtk::VtuEncoding;
 use crate::rigid::tessellate;
 use crate::world::Model;
 
@@ -44,12 +45,38 @@ const PROCESS_BYTES: f64 = 8.0 * 1024.0 * 1024.0;
 /// contact scenes, from a cube resting on the ground to a stack of four;
 /// 12 KB puts every one within 22% of its peak).
 const BARRIER_BYTES_PER_VERTEX: f64 = 12_288.0;
-/// An ASCII `.vtu` frame: per cell and per point (100 and 83 B measured).
-const VTU_BYTES: (f64, f64) = (110.0, 90.0);
-/// One component of an extra cell array (`Model::cell_fields`): of a
-/// deformable element mostly `1.2345678901234567e3 ` (up to 23 B, some
-/// short zeros), of a rigid surface triangle `0e0 `.
-const CELL_COMPONENT_BYTES: (f64, f64) = (20.0, 4.0);
+/// The bytes of a `.vtu` frame per deformable element, rigid surface
+/// triangle and point (in 2D and 3D), and per component of an extra cell
+/// array (`Model::cell_fields`) of each kind of cell.
+struct VtuBytes {
+    cell: f64,
+    rigid_cell: f64,
+    point: [f64; 2],
+    component: f64,
+    rigid_component: f64,
+}
+
+/// ASCII: 100 B per cell and 83 per point measured; a component mostly
+/// `1.2345678901234567e3 ` (up to 23 B, some short zeros), of a rigid
+/// triangle `0e0 `.
+const ASCII_VTU: VtuBytes = VtuBytes {
+    cell: 110.0,
+    rigid_cell: 110.0,
+    point: [90.0, 90.0],
+    component: 20.0,
+    rigid_component: 4.0,
+};
+/// zlib and base64: a Float64 takes about 10 B, small integers, zero z
+/// coordinates and constant arrays almost nothing (measured on
+/// cantilever-3d: 28 B per element, 88 per point, 7.8 to 10.1 per
+/// component).
+const COMPRESSED_VTU: VtuBytes = VtuBytes {
+    cell: 30.0,
+    rigid_cell: 10.0,
+    point: [60.0, 90.0],
+    component: 10.0,
+    rigid_component: 0.5,
+};
 /// `stats.csv` and `rigid.csv` rows per frame (about 250 and 200 B).
 const ROW_BYTES: (f64, f64) = (260.0, 210.0);
 /// Elements per BCC lattice cube (each of its 6 faces between two cube
@@ -191,9 +218,13 @@ impl Work {
         }
         let components: usize = model.cell_fields.iter().map(|f| f.components()).sum();
         let components = components as f64;
-        let frame_bytes = (VTU_BYTES.0 + CELL_COMPONENT_BYTES.0 * components) * n
-            + (VTU_BYTES.0 + CELL_COMPONENT_BYTES.1 * components) * rigid_cells
-            + VTU_BYTES.1 * (nodes as f64 + rigid_points)
+        let vtu = match model.vtu_encoding {
+            VtuEncoding::Ascii => ASCII_VTU,
+            VtuEncoding::Compressed => COMPRESSED_VTU,
+        };
+        let frame_bytes = (vtu.cell + vtu.component * components) * n
+            + (vtu.rigid_cell + vtu.rigid_component * components) * rigid_cells
+            + vtu.point[D - 2] * (nodes as f64 + rigid_points)
             + 8.0 * (1.0 + D as f64 * nodes as f64 + n + 13.0 * rigid)
             + ROW_BYTES.0
             + ROW_BYTES.1 * rigid;
