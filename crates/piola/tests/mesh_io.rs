@@ -68,6 +68,7 @@ fn formats() -> Vec<(&'static str, Writer, Reader)> {
             |m| bytes(|w| write_vtk(w, m)),
             |b| read_vtk(b, "t.vtk"),
         ),
+        ("vtk binary", binary_vtk, |b| read_vtk(b, "t.vtk")),
         (
             "medit",
             |m| bytes(|w| write_medit(w, m)),
@@ -141,6 +142,31 @@ fn binary_msh_41(mesh: &VolumeMesh) -> Vec<u8> {
         element.iter().for_each(|&v| size(&mut out, v as usize + 1));
     }
     out.extend(b"\n$EndElements\n");
+    out
+}
+
+/// A legacy BINARY `.vtk` file of `mesh` as VTK writes one: big-endian
+/// doubles and int32 cell lists after their header lines.
+fn binary_vtk(mesh: &VolumeMesh) -> Vec<u8> {
+    let int = |out: &mut Vec<u8>, v: usize| out.extend((v as i32).to_be_bytes());
+    let mut out = format!(
+        "# vtk DataFile Version 3.0\nmesh\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        mesh.points.len()
+    )
+    .into_bytes();
+    for p in &mesh.points {
+        p.iter().for_each(|v| out.extend(v.to_be_bytes()));
+    }
+    let k = mesh.dimension + 1;
+    let cells = mesh.simplices.len() / k;
+    out.extend(format!("\nCELLS {cells} {}\n", cells * (k + 1)).bytes());
+    for element in mesh.simplices.chunks(k) {
+        int(&mut out, k);
+        element.iter().for_each(|&v| int(&mut out, v as usize));
+    }
+    out.extend(format!("\nCELL_TYPES {cells}\n").bytes());
+    (0..cells).for_each(|_| int(&mut out, if k == 4 { 10 } else { 5 }));
+    out.push(b'\n');
     out
 }
 

@@ -128,9 +128,17 @@ impl<'a> Text<'a> {
     /// Fills `buf` with the bytes that follow the last line read (binary
     /// data between text lines); only once that line's tokens are read.
     pub(crate) fn read_exact(&mut self, buf: &mut [u8], what: &str) -> Result<(), PiolaError> {
-        debug_assert_eq!(self.column, self.spans.len(), "binary data inside a line");
         if let Some(e) = self.failure.take() {
             return Err(e);
+        }
+        if let Some(&(a, b)) = self.spans.get(self.column) {
+            return Err(self.error(
+                self.number,
+                format!(
+                    "expected the end of the line before {what}, found '{}'",
+                    clip(&self.line[a..b])
+                ),
+            ));
         }
         let at = self.offset();
         self.source
