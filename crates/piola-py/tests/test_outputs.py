@@ -1,12 +1,14 @@
 """World.run(out=...) writes the outputs of `piola run` through the same
 engine code (piola::recorder), frame by frame as the CLI steps a scene."""
 
+import base64
 import csv
 import json
 import os
 import re
 import subprocess
 import xml.etree.ElementTree as ET
+import zlib
 
 import numpy as np
 import pytest
@@ -118,13 +120,27 @@ def test_stats_rigid_rows_and_frames_are_the_states_the_run_passed_through(tmp_p
     nodes = len(world.rest_positions("pad"))
     for k, (_, name) in enumerate(datasets):
         piece = ET.parse(out / name).getroot().find("UnstructuredGrid/Piece")
-        points = np.array(piece.find("Points/DataArray").text.split(), dtype=np.float64).reshape(-1, 3)
+        points = compressed_array(piece.find("Points/DataArray"), np.float64).reshape(-1, 3)
         assert int(piece.get("NumberOfPoints")) == len(points) > nodes
         pad = trace.samples[ends[k]]["positions"]
         assert np.array_equal(points[:nodes, :2], pad) and not points[:nodes, 2].any()
     # energy.svg: the four curves through every frame.
     svg = (out / "energy.svg").read_text()
     assert svg.count("<polyline") == 4
+
+
+def compressed_array(element, dtype):
+    """The values of a frame's data array as docs/scene-format.md describes
+    it: base64 of a UInt64 header [blocks, block size, last size, sizes...],
+    then base64 of the zlib blocks."""
+    text = "".join(element.text.split())
+    blocks = int.from_bytes(base64.b64decode(text[:12])[:8], "little")
+    header_chars = 4 * -(-8 * (3 + blocks) // 3)
+    header = np.frombuffer(base64.b64decode(text[:header_chars]), dtype="<u8")
+    data = base64.b64decode(text[header_chars:])
+    ends = np.cumsum(header[3:])
+    raw = b"".join(zlib.decompress(data[a:b]) for a, b in zip([0, *ends[:-1]], ends))
+    return np.frombuffer(raw, dtype=dtype)
 
 
 def test_every_python_route_to_a_scene_writes_the_same_bytes(tmp_path):
