@@ -690,3 +690,25 @@ fn binary_msh_22_keeps_its_physical_groups_and_errors_name_the_byte() {
         "{e}"
     );
 }
+
+#[test]
+fn second_order_gmsh_elements_are_refused_with_the_setting_for_linear_ones() {
+    // A 10-node tetrahedron, and a 6-node triangle of a 2D mesh.
+    let nodes: String = (1..=10)
+        .map(|t| format!("{t} {} {} {}\n", t % 2, t % 3, t % 5))
+        .collect();
+    for (element, line) in [
+        ("11 2 0 1 1 2 3 4 5 6 7 8 9 10", 19),
+        ("9 2 0 1 1 2 3 4 5 6", 19),
+    ] {
+        let msh = format!(
+            "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n10\n{nodes}$EndNodes\n$Elements\n1\n1 {element}\n$EndElements\n"
+        );
+        let e = read_msh(msh.as_bytes(), "q.msh").unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("q.msh:{line}: second-order"))
+                && e.ends_with("export first-order elements from Gmsh (Mesh.ElementOrder = 1, or gmsh -order 1)"),
+            "{e}"
+        );
+    }
+}

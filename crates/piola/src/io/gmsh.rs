@@ -47,6 +47,16 @@ const ELEMENT_TYPES: &[(usize, usize, usize, &str)] = &[
     (19, 13, 3, "serendipity pyramid"),
 ];
 
+/// The error for elements of kind `name`, with Gmsh's setting for linear
+/// elements where they are of a higher order.
+fn unsupported(name: &str, supported: &str) -> String {
+    let advice = match name.starts_with("second-order") || name.starts_with("serendipity") {
+        true => "; export first-order elements from Gmsh (Mesh.ElementOrder = 1, or gmsh -order 1)",
+        false => "",
+    };
+    format!("{name} elements are not supported: only {supported}{advice}")
+}
+
 /// The version of a `.msh` file this module writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MshVersion {
@@ -235,7 +245,7 @@ pub(crate) fn read_msh_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
         if let Some((mark, name)) = &r.unsupported_2d {
             return Err(r.fail(
                 *mark,
-                format!("{name} elements are not supported: only linear triangles (type 2) and tetrahedra (type 4)"),
+                unsupported(name, "linear triangles (type 2) and tetrahedra (type 4)"),
             ));
         }
     }
@@ -560,12 +570,7 @@ impl Reader<'_> {
                 .mesh
                 .triangles
                 .push(([nodes[0], nodes[1], nodes[2]], line)),
-            (_, 3) => {
-                return Err(self.fail(
-                    mark,
-                    format!("{name} elements are not supported: only linear tetrahedra (type 4); export first-order elements from Gmsh (Mesh.ElementOrder = 1, or gmsh -order 1)"),
-                ))
-            }
+            (_, 3) => return Err(self.fail(mark, unsupported(name, "linear tetrahedra (type 4)"))),
             (_, 2) => {
                 self.unsupported_2d.get_or_insert((mark, name.to_string()));
             }
