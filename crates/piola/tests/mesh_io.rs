@@ -635,6 +635,44 @@ fn a_corrupt_compressed_block_is_an_error_naming_its_array() {
 }
 
 #[test]
+fn a_legacy_cell_list_longer_than_its_cells_is_refused_in_both_encodings() {
+    let mesh = volume_mesh::<3>();
+    let cells = mesh.simplices.len() / 4;
+    // Declare one list entry more than the cells use (and, in binary, give it).
+    let declared = format!("CELLS {cells} {}", cells * 5);
+    let longer = format!("CELLS {cells} {}", cells * 5 + 1);
+    let mut binary = binary_vtk(&mesh);
+    let at = binary
+        .windows(declared.len())
+        .position(|w| w == declared.as_bytes())
+        .unwrap();
+    binary.splice(at..at + declared.len(), longer.bytes());
+    let types = binary
+        .windows(11)
+        .position(|w| w == b"\nCELL_TYPES")
+        .unwrap();
+    binary.splice(types..types, 0i32.to_be_bytes());
+    let ascii = String::from_utf8(bytes(|w| write_vtk(w, &mesh))).unwrap();
+    let ascii = ascii
+        .replace(&declared, &longer)
+        .replace("\nCELL_TYPES", " 0\nCELL_TYPES");
+    for (name, file) in [("binary", binary), ("ascii", ascii.into_bytes())] {
+        let e = read_vtk(&file, "long.vtk").unwrap_err().to_string();
+        // Lines count newline bytes, as editors do, binary data included.
+        let line = 6 + mesh.points.len();
+        assert!(
+            (name == "binary" || e.contains(&format!("long.vtk:{line}:")))
+                && e.contains(&format!(
+                    "use {} list entries, not the declared {}",
+                    cells * 5,
+                    cells * 5 + 1
+                )),
+            "{name}: {e}"
+        );
+    }
+}
+
+#[test]
 fn binary_msh_22_keeps_its_physical_groups_and_errors_name_the_byte() {
     // The unit tetrahedron and one boundary triangle, as Gmsh writes a
     // binary 2.2 file: text counts, then runs of (type, count, tags).

@@ -149,6 +149,12 @@ pub(crate) fn read_vtk_from(source: Source<'_>, file: &str) -> Result<VolumeMesh
             let nodes = (0..k).map(|_| r.index(n)).collect::<Result<Vec<_>>>()?;
             cells.push((nodes, mark));
         }
+        if used != second {
+            return Err(r.t.error(
+                line,
+                format!("the {first} cells use {used} list entries, not the declared {second}"),
+            ));
+        }
         cells
     };
     r.t.keyword("CELL_TYPES")?;
