@@ -9,6 +9,7 @@ use pyo3::types::{PyBytes, PyDict};
 
 use piola::contact::ContactBody;
 use piola::deformable::{element_outputs, ElementOutput};
+use piola::io::point_field::{NodalTensors, PointField};
 use piola::io::probe::probe_values;
 use piola::io::series::{CellField, FrameMeasures};
 use piola::recorder::checkpoint::{self, Checkpoint};
@@ -498,6 +499,41 @@ impl World {
                     PyArray1::from_vec(py, values).reshape(shape)
                 }
             }
+        })
+    }
+
+    /// A per-node array of a deformable body (index or name) at the
+    /// current state, as the frames' point arrays: von Mises or a cell
+    /// field made nodal, named `"{field}_volume_average"` or
+    /// `"{field}_l2_projection"` (e.g. "von_mises_l2_projection" (n,),
+    /// "principal_stresses_volume_average" (n, 3),
+    /// "cauchy_stress_l2_projection" (n, 3, 3)).
+    fn point_field<'py>(
+        &self,
+        py: Python<'py>,
+        body: &Bound<'py, PyAny>,
+        name: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let field = PointField::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = PointField::all().map(PointField::name).collect();
+            value_error(format!(
+                "point_field: no field '{name}'; the fields are {}",
+                names.join(", ")
+            ))
+        })?;
+        dispatch!(&self.engine, e => {
+            let b = e.body(body)?;
+            let (model, s) = (&e.run.model.deformables[b], &e.run.state.deformables[b]);
+            let outputs = element_outputs(model, &s.positions, &s.activations);
+            let values = NodalTensors::new(model, &outputs).values(field);
+            let (n, k) = (values.len(), field.quantity.components());
+            let flat: Vec<f64> = values.iter().flat_map(|v| v[..k].to_vec()).collect();
+            let shape = match k {
+                1 => vec![n],
+                3 => vec![n, 3],
+                _ => vec![n, 3, 3],
+            };
+            PyArray1::from_vec(py, flat).reshape(shape)
         })
     }
 

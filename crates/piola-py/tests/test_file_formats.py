@@ -2,6 +2,8 @@
 compressed frames as VTK and meshio read them, and the binary files
 meshio and VTK write as piola reads them."""
 
+import json
+
 import meshio
 import numpy as np
 import pytest
@@ -36,6 +38,27 @@ def test_compressed_frames_read_in_vtk_and_meshio_to_the_last_bit(tmp_path):
     assert np.array_equal(mesh.cell_data["J"][0], j)
     # The bar bends under gravity: J is not 1 everywhere, and stays positive.
     assert 0.0 < j.min() < 1.0 - 1e-9 and j.max() < 2.0
+
+
+def test_point_fields_of_the_frames_are_the_worlds_bitwise(tmp_path):
+    scene = json.loads((REPO / "scenes" / "cantilever-3d.json").read_text())
+    names = ["von_mises_l2_projection", "cauchy_stress_volume_average", "principal_stresses_l2_projection"]
+    scene["outputs"] = {"point_fields": names}
+    world = piola.World.from_dict(scene)
+    world.run(out=tmp_path / "run", frames=2)
+    frame = tmp_path / "run" / "frames" / "00002.vtu"
+    points = vtk_grid(frame).GetPointData()
+    mesh = meshio.read(frame)
+    n = len(world.positions("cantilever"))
+    for name in names:
+        ours = world.point_field("cantilever", name).reshape(n, -1)
+        assert np.array_equal(vtk_to_numpy(points.GetArray(name)).reshape(n, -1), ours), name
+        assert np.array_equal(mesh.point_data[name].reshape(n, -1), ours), name
+    # The L2 projection is sharper than the average: its von Mises spans
+    # a wider range, as the clamp's stress concentration shows.
+    average = world.point_field("cantilever", "von_mises_volume_average")
+    l2 = world.point_field("cantilever", "von_mises_l2_projection")
+    assert l2.max() > average.max() > 0.0
 
 
 def box():

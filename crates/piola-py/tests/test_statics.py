@@ -106,6 +106,28 @@ def test_cell_fields_read_hookes_stress_of_the_patch_test():
         world.cell_field("cube", "stress")
 
 
+def test_point_fields_of_the_patch_test_are_its_uniform_stress_at_every_node():
+    world = piola.World.from_scene(REPO / "scenes" / "patch-test.json")
+    world.run()
+    n = len(world.positions("cube"))
+    expected = np.zeros((3, 3))
+    expected[0, 0] = 1000.0
+    # As the cell fields (1e-9 Pa: rounding of 1e-2 m on 1 m positions);
+    # a constant field is its own average and projection.
+    for method in ["volume_average", "l2_projection"]:
+        sigma = world.point_field("cube", f"cauchy_stress_{method}")
+        assert sigma.shape == (n, 3, 3)
+        np.testing.assert_allclose(sigma, np.broadcast_to(expected, sigma.shape), rtol=0, atol=1e-9)
+        vm = world.point_field("cube", f"von_mises_{method}")
+        assert vm.shape == (n,)
+        np.testing.assert_allclose(vm, 1000.0, rtol=1e-12)
+        principal = world.point_field("cube", f"principal_stresses_{method}")
+        assert principal.shape == (n, 3)
+        np.testing.assert_allclose(principal[:, 0], 1000.0, rtol=1e-12)
+    with pytest.raises(ValueError, match="no field 'von_mises'; the fields are von_mises_volume_average"):
+        world.point_field("cube", "von_mises")
+
+
 def test_sets_of_a_gmsh_file_and_cooks_membrane_from_python():
     world = piola.World.from_scene(REPO / "scenes" / "cook-membrane.json")
     sets = world.sets("membrane")

@@ -9,6 +9,7 @@ use crate::deformable::{DeformableDesc, DeformableModel, DeformableState};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::geometry::{Shape, SurfaceMesh, SurfaceSpatial};
+use crate::io::point_field::PointField;
 use crate::io::probe::Probe;
 use crate::io::series::CellField;
 use crate::io::vtk::VtuEncoding;
@@ -55,6 +56,9 @@ where
     pub cell_fields: Vec<CellField>,
     /// How frames store their arrays.
     pub vtu_encoding: VtuEncoding,
+    /// The point arrays the `.vtu` frames write besides displacement and
+    /// velocity (scene `outputs.point_fields`; none by default).
+    pub point_fields: Vec<PointField>,
     /// What `probes.csv` reads each frame.
     pub probes: Vec<Probe>,
 }
@@ -109,6 +113,7 @@ where
             soft_contact: None,
             cell_fields: CellField::DEFAULT.to_vec(),
             vtu_encoding: VtuEncoding::default(),
+            point_fields: Vec::new(),
             probes: Vec::new(),
         }
     }

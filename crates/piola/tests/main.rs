@@ -21,6 +21,7 @@ mod ipc_reference;
 mod material_verification;
 mod mesh_bcc;
 mod mesh_io;
+mod nodal_values;
 mod output_guard;
 mod probes;
 mod render;

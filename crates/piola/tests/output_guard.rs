@@ -257,10 +257,15 @@ fn a_frame_record_with_padding_or_a_nan_time_is_refused_naming_the_frame() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The estimated bytes of one frame of `file`, and the bytes its second
-/// recorded frame (after a frame of motion, so every value has its full
-/// digits) added to `dir`.
-fn frame_bytes<const D: usize>(file: &SceneFile, encoding: VtuEncoding, dir: &Path) -> (f64, f64)
+/// The estimated bytes of one frame of `file` with `point_fields`, and the
+/// bytes its second recorded frame (after a frame of motion, so every
+/// value has its full digits) added to `dir`.
+fn frame_bytes<const D: usize>(
+    file: &SceneFile,
+    encoding: VtuEncoding,
+    point_fields: &[&str],
+    dir: &Path,
+) -> (f64, f64)
 where
     piola::Dim<D>: piola::Spatial<D>,
 {
@@ -276,6 +281,7 @@ where
         VtuEncoding::Compressed => "compressed",
     }
     .into();
+    scene["outputs"]["point_fields"] = point_fields.into();
     let file = SceneFile::parse(&scene.to_string(), &file.path).unwrap();
     let model = file.build::<D>().unwrap();
     let mut run = Run::new(model).unwrap();
@@ -296,29 +302,32 @@ where
 fn the_output_estimate_of_a_frame_is_within_a_quarter_of_what_it_writes() {
     // Tetrahedra, triangles and rigid bodies: the per cell, per point and
     // per rigid body terms of the estimate (`scene/work.rs`) against the
-    // bytes a recorded frame adds to the directory, in either encoding.
-    for (name, encoding) in [
-        "cantilever-3d.json",
-        "box-stack.json",
-        "feature-tour-2d.json",
-    ]
-    .into_iter()
-    .flat_map(|n| [(n, VtuEncoding::Ascii), (n, VtuEncoding::Compressed)])
-    {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../scenes")
-            .join(name);
-        let file = SceneFile::load(&path).unwrap();
-        let dir = fresh_dir(&format!("estimate-{name}-{encoding:?}"));
-        let (estimate, frame) = match file.dimension() {
-            2 => frame_bytes::<2>(&file, encoding, &dir),
-            _ => frame_bytes::<3>(&file, encoding, &dir),
-        };
-        assert!(
-            (estimate / frame - 1.0).abs() < 0.25,
-            "{name} {encoding:?}: estimated {estimate} B per frame, wrote {frame} B"
-        );
-        std::fs::remove_dir_all(&dir).unwrap();
+    // bytes a recorded frame adds to the directory, in either encoding,
+    // without and with point arrays (a scalar and a tensor).
+    let nodal = ["von_mises_l2_projection", "cauchy_stress_volume_average"];
+    for (name, points) in [
+        ("cantilever-3d.json", &[][..]),
+        ("box-stack.json", &[]),
+        ("feature-tour-2d.json", &[]),
+        ("cantilever-3d.json", &nodal),
+        ("feature-tour-2d.json", &nodal),
+    ] {
+        for encoding in [VtuEncoding::Ascii, VtuEncoding::Compressed] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenes")
+                .join(name);
+            let file = SceneFile::load(&path).unwrap();
+            let dir = fresh_dir(&format!("estimate-{name}-{encoding:?}-{}", points.len()));
+            let (estimate, frame) = match file.dimension() {
+                2 => frame_bytes::<2>(&file, encoding, points, &dir),
+                _ => frame_bytes::<3>(&file, encoding, points, &dir),
+            };
+            assert!(
+                (estimate / frame - 1.0).abs() < 0.25,
+                "{name} {encoding:?} {points:?}: estimated {estimate} B per frame, wrote {frame} B"
+            );
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
     }
 }
 

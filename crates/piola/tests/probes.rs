@@ -33,7 +33,10 @@ fn probes_read_the_patch_tests_exact_stress_and_displacement_each_frame() {
         { "name": "stress integral", "body": "cube", "field": "von_mises", "region": "all", "reduce": "integral" },
         { "name": "end face u max", "body": "cube", "field": "displacement",
           "region": { "half_space": { "point": [1, 0, 0], "normal": [1, 0, 0] } }, "reduce": "max" },
-        { "name": "least J", "body": "cube", "field": "volume_ratio", "region": "all", "reduce": "min" }"#,
+        { "name": "least J", "body": "cube", "field": "volume_ratio", "region": "all", "reduce": "min" },
+        { "name": "nodal stress", "body": "cube", "field": "cauchy_stress_l2_projection", "at": [0.3, 0.7, 0.2] },
+        { "name": "nodal von Mises", "body": "cube", "field": "von_mises_volume_average", "region": "all", "reduce": "min" },
+        { "name": "nodal principal", "body": "cube", "field": "principal_stresses_l2_projection", "region": "all", "reduce": "max" }"#,
     );
     let mut run = Run::new(
         SceneFile::parse(&text, Path::new("probes.json"))
@@ -68,18 +71,22 @@ fn probes_read_the_patch_tests_exact_stress_and_displacement_each_frame() {
         );
         count += 1;
     }
-    // Per frame: 9 + 3 + 9 + 1 + 3 + 1 components, five frames.
-    assert_eq!(count, 5 * 26);
+    // Per frame: 9 + 3 + 9 + 1 + 3 + 1 + 9 + 1 + 3 components, five frames.
+    assert_eq!(count, 5 * 39);
     let at_end = |probe: &str, c: &str| rows[&("1".to_string(), probe.to_string(), c.to_string())];
     // The rounding of 1 m positions against 1e-2 m displacements: 1e-12
     // relative, as in static_solve.rs.
     let close = |a: f64, b: f64, scale: f64| (a - b).abs() < 1e-12 * scale;
-    for probe in ["stress at centre", "mean stress"] {
+    // Nodal values of a constant stress are that stress, by either method.
+    for probe in ["stress at centre", "mean stress", "nodal stress"] {
         assert!(close(at_end(probe, "xx"), 1000.0, 1000.0), "{probe}");
         for c in ["yy", "zz", "xy", "yz", "zx"] {
             assert!(close(at_end(probe, c), 0.0, 1000.0), "{probe} {c}");
         }
     }
+    assert!(close(at_end("nodal von Mises", "value"), 1000.0, 1000.0));
+    assert!(close(at_end("nodal principal", "1"), 1000.0, 1000.0));
+    assert!(close(at_end("nodal principal", "2"), 0.0, 1000.0));
     // Von Mises 1000 Pa over the unit cube's volume.
     assert!(close(at_end("stress integral", "value"), 1000.0, 1000.0));
     // Interpolation of the linear displacement field is exact.

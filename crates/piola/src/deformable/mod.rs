@@ -5,6 +5,7 @@ mod boundary;
 pub mod forces;
 mod loads;
 mod mesh;
+mod nodal_values;
 mod outputs;
 mod reaction;
 mod rest_lanes;
@@ -17,7 +18,8 @@ pub use body::{
 pub use boundary::{Constraint, Motion, Region};
 pub use loads::Load;
 pub use mesh::{facet_area_normal_at, BoundaryFacet, MeshSet, SimplexMesh};
-pub use outputs::{element_outputs, von_mises, ElementOutput};
+pub use nodal_values::{nodal_values, NodalMethod};
+pub use outputs::{element_outputs, principal_stresses, von_mises, ElementOutput};
 pub use reaction::{reactions, Reaction};
 pub use rest_lanes::{group_rest_lanes, MetricLanes, RestGroup, RestLanes};
 pub use rigid_modes::free_rigid_modes;

@@ -41,6 +41,14 @@ pub fn von_mises(sigma: &Matrix3<f64>) -> f64 {
     (1.5 * dev.norm_squared()).sqrt()
 }
 
+/// The eigenvalues of a symmetric 3D stress, largest first.
+pub fn principal_stresses(sigma: &Matrix3<f64>) -> [f64; 3] {
+    let values = SymmetricEigen::new(*sigma).eigenvalues;
+    let mut principal = [values[0], values[1], values[2]];
+    principal.sort_by(|a, b| b.total_cmp(a));
+    principal
+}
+
 /// Outputs for every element at positions x.
 pub fn element_outputs<const D: usize>(
     model: &DeformableModel<D>,
@@ -75,9 +83,6 @@ where
                 f_inv * model.material.first_piola(&f, &point)
             });
             let identity = Matrix::<D>::identity();
-            let values = SymmetricEigen::new(cauchy_3d).eigenvalues;
-            let mut principal = [values[0], values[1], values[2]];
-            principal.sort_by(|a, b| b.total_cmp(a));
             ElementOutput {
                 deformation_gradient: f,
                 volume_ratio: j,
@@ -86,7 +91,7 @@ where
                 second_piola_stress: second_piola,
                 green_strain: 0.5 * (f.transpose() * f - identity),
                 small_strain: 0.5 * (f + f.transpose()) - identity,
-                principal_stresses: principal,
+                principal_stresses: principal_stresses(&cauchy_3d),
                 von_mises: von_mises(&cauchy_3d),
             }
         })

@@ -10,6 +10,7 @@ mod medit;
 pub mod mesh_file;
 mod obj;
 pub mod output_file;
+pub mod point_field;
 pub mod probe;
 pub mod series;
 mod stl;

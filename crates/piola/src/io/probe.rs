@@ -3,6 +3,7 @@
 //! point's barycentric weights, cell fields the element's value) or
 //! reduced over a region of it, written per frame to `probes.csv`.
 
+use super::point_field::{NodalTensors, PointField};
 use super::series::CellField;
 use crate::deformable::{element_outputs, DeformableModel, DeformableState, ElementOutput};
 use crate::dim::{Dim, Spatial, Vector};
@@ -28,6 +29,9 @@ pub enum ProbeField {
     /// Any of the `.vtu` frames' extra cell arrays, by its name there.
     #[serde(untagged)]
     Cell(CellField),
+    /// A nodal field ([`PointField`]), by its name in the frames.
+    #[serde(untagged)]
+    Point(PointField),
 }
 
 /// How a probe over a region combines its nodes' or elements' values,
@@ -73,6 +77,7 @@ impl ProbeField {
         ]
         .into_iter()
         .chain(CellField::ALL.map(ProbeField::Cell))
+        .chain(PointField::all().map(ProbeField::Point))
     }
 
     /// Its spelling in scene files.
@@ -84,6 +89,7 @@ impl ProbeField {
             ProbeField::VonMises => "von_mises",
             ProbeField::VolumeRatio => "volume_ratio",
             ProbeField::Cell(field) => field.name(),
+            ProbeField::Point(field) => field.name(),
         }
     }
 
@@ -91,7 +97,10 @@ impl ProbeField {
     pub fn is_nodal(self) -> bool {
         matches!(
             self,
-            ProbeField::Displacement | ProbeField::Velocity | ProbeField::Position
+            ProbeField::Displacement
+                | ProbeField::Velocity
+                | ProbeField::Position
+                | ProbeField::Point(_)
         )
     }
 
@@ -103,22 +112,37 @@ impl ProbeField {
             ProbeField::VonMises | ProbeField::VolumeRatio => &["value"],
             ProbeField::Cell(CellField::PrincipalStresses) => &["1", "2", "3"],
             ProbeField::Cell(_) => &TENSOR,
+            ProbeField::Point(field) => match field.quantity.components() {
+                1 => &["value"],
+                3 => &["1", "2", "3"],
+                _ => &TENSOR,
+            },
         }
     }
 
-    /// The value at node `n` (nodal fields), padded to 9.
-    fn at_node<const D: usize>(
+    /// The values at every node (nodal fields), padded to 9.
+    fn at_nodes<const D: usize>(
         self,
         body: &DeformableModel<D>,
         s: &DeformableState<D>,
-        n: usize,
-    ) -> [f64; 9] {
-        let v = match self {
-            ProbeField::Displacement => s.positions[n] - body.mesh.positions[n],
-            ProbeField::Velocity => s.velocities[n],
-            _ => s.positions[n],
-        };
-        std::array::from_fn(|k| if k < D { v[k] } else { 0.0 })
+        nodal: &mut NodalTensors<'_, D>,
+    ) -> Vec<[f64; 9]>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let pad = |v: Vector<D>| std::array::from_fn(|k| if k < D { v[k] } else { 0.0 });
+        match self {
+            ProbeField::Displacement => s
+                .positions
+                .iter()
+                .zip(&body.mesh.positions)
+                .map(|(x, r)| pad(x - r))
+                .collect(),
+            ProbeField::Velocity => s.velocities.iter().map(|v| pad(*v)).collect(),
+            ProbeField::Position => s.positions.iter().map(|x| pad(*x)).collect(),
+            ProbeField::Point(field) => nodal.values(field),
+            _ => unreachable!("cell fields are read per element"),
+        }
     }
 
     /// The value of element output `out` (cell fields), padded to 9.
@@ -182,36 +206,38 @@ where
 
 impl Probe {
     /// The probe's value, one number per [`ProbeField::components`], from
-    /// the body's state `s` and its element outputs `outputs`.
+    /// the body's state `s` and its element outputs (in `nodal`).
     pub fn read<const D: usize>(
         &self,
         body: &DeformableModel<D>,
         s: &DeformableState<D>,
-        outputs: &[ElementOutput<D>],
+        nodal: &mut NodalTensors<'_, D>,
     ) -> Vec<f64>
     where
         Dim<D>: Spatial<D>,
     {
         let count = self.field.components().len();
+        let outputs = nodal.outputs();
         let value = match &self.site {
             ProbeSite::Point { element, weights } if self.field.is_nodal() => {
+                let values = self.field.at_nodes(body, s, nodal);
                 let mut sum = [0.0; 9];
                 for (&n, w) in body.mesh.element(*element).iter().zip(weights) {
-                    let v = self.field.at_node(body, s, n as usize);
                     for k in 0..count {
-                        sum[k] += w * v[k];
+                        sum[k] += w * values[n as usize][k];
                     }
                 }
                 sum
             }
             ProbeSite::Point { element, .. } => self.field.of_element(&outputs[*element]),
-            ProbeSite::Nodes { nodes, reduce } => reduced(
-                nodes
-                    .iter()
-                    .map(|&n| (1.0, self.field.at_node(body, s, n as usize))),
-                *reduce,
-                count,
-            ),
+            ProbeSite::Nodes { nodes, reduce } => {
+                let values = self.field.at_nodes(body, s, nodal);
+                reduced(
+                    nodes.iter().map(|&n| (1.0, values[n as usize])),
+                    *reduce,
+                    count,
+                )
+            }
             ProbeSite::Elements { elements, reduce } => reduced(
                 elements.iter().map(|&e| {
                     let e = e as usize;
@@ -235,9 +261,10 @@ where
     for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
         if model.probes.iter().any(|p| p.body == b) {
             let outputs = element_outputs(body, &s.positions, &s.activations);
+            let mut nodal = NodalTensors::new(body, &outputs);
             for (probe, value) in model.probes.iter().zip(&mut values) {
                 if probe.body == b {
-                    *value = probe.read(body, s, &outputs);
+                    *value = probe.read(body, s, &mut nodal);
                 }
             }
         }

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use super::output_file::{write_atomically, AppendFile};
 
+use super::point_field::{NodalQuantity, NodalTensors, PointField};
 use super::probe::PROBES_HEADER;
 use super::vtk::{
     pad3, write_cells, write_pvd, CellList, Field, VtuEncoding, TETRAHEDRON, TRIANGLE,
@@ -398,6 +399,8 @@ where
     /// The chosen extra cell fields with their values (9 per cell; the
     /// first 3 of a vector field).
     extra: Vec<(CellField, Vec<[f64; 9]>)>,
+    /// The chosen point fields with their values (9 per point, as `extra`).
+    point_extra: Vec<(PointField, Vec<[f64; 9]>)>,
     encoding: VtuEncoding,
     /// Kinetic, elastic, active and gravitational energy, momentum (3), angular
     /// momentum (3), the deepest penetration: `stats.csv` in its order.
@@ -426,6 +429,16 @@ const TOTALS: [&str; 11] = [
     "angular momentum",
     "max penetration",
 ];
+
+/// The value of a cell or point field on a rigid surface, which does not
+/// deform: the identity for the deformation gradient, else zero.
+fn rigid_value(deformation_gradient: bool) -> [f64; 9] {
+    let mut v = [0.0; 9];
+    if deformation_gradient {
+        (v[0], v[4], v[8]) = (1.0, 1.0, 1.0);
+    }
+    v
+}
 
 /// A written value: a number or a 3-vector.
 trait Written {
@@ -529,9 +542,23 @@ where
                 element,
                 time,
             )?;
+            let mut nodal = NodalTensors::new(body, &outputs);
+            for (field, values) in &mut frame.point_extra {
+                values.extend(nodal.values(*field));
+                if let Some(n) = values[first_point..]
+                    .iter()
+                    .position(|v| !v.iter().all(|c| c.is_finite()))
+                {
+                    return Err(PiolaError::NonFinite {
+                        quantity: field.name(),
+                        location: format!("body '{}' node {n}", body.name),
+                        time,
+                    });
+                }
+            }
             for (probe, slot) in model.probes.iter().zip(&mut frame.probes) {
                 if probe.body == b {
-                    slot.2 = probe.read(body, s, &outputs);
+                    slot.2 = probe.read(body, s, &mut nodal);
                     if slot.2.iter().any(|v| !v.is_finite()) {
                         return Err(PiolaError::NonFinite {
                             quantity: "probe value",
@@ -626,6 +653,11 @@ where
             activation: Vec::new(),
             body_index: Vec::new(),
             extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
+            point_extra: model
+                .point_fields
+                .iter()
+                .map(|&f| (f, Vec::new()))
+                .collect(),
             encoding: model.vtu_encoding,
             totals: [0.0; 11],
             intersections: 0,
@@ -654,6 +686,11 @@ where
         let surface = tessellate(collider)?;
         let offset = self.positions.len() as u32;
         let first_point = self.displacement.len();
+        for (field, values) in &mut self.point_extra {
+            let value =
+                rigid_value(field.quantity == NodalQuantity::Cell(CellField::DeformationGradient));
+            values.extend(std::iter::repeat_n(value, surface.vertices.len()));
+        }
         for v in &surface.vertices {
             let x = s.world_point(v);
             self.positions.push(x);
@@ -677,11 +714,7 @@ where
             self.von_mises.push(0.0);
             self.activation.push(0.0);
             for (field, values) in &mut self.extra {
-                let mut v = [0.0; 9];
-                if *field == CellField::DeformationGradient {
-                    (v[0], v[4], v[8]) = (1.0, 1.0, 1.0);
-                }
-                values.push(v);
+                values.push(rigid_value(*field == CellField::DeformationGradient));
             }
         }
         Ok(())
@@ -708,10 +741,32 @@ where
     }
 
     fn write_vtu(&self, w: &mut impl Write) -> io::Result<()> {
-        let points = [
+        let point_vectors: Vec<Vec<[f64; 3]>> = self
+            .point_extra
+            .iter()
+            .map(|(_, values)| values.iter().map(|v| [v[0], v[1], v[2]]).collect())
+            .collect();
+        let point_scalars: Vec<Vec<f64>> = self
+            .point_extra
+            .iter()
+            .map(|(_, values)| values.iter().map(|v| v[0]).collect())
+            .collect();
+        let mut points = vec![
             Field::Vector("displacement", &self.displacement),
             Field::Vector("velocity", &self.velocity),
         ];
+        for (((field, values), vector), scalar) in self
+            .point_extra
+            .iter()
+            .zip(&point_vectors)
+            .zip(&point_scalars)
+        {
+            points.push(match field.quantity.components() {
+                1 => Field::Scalar(field.name(), scalar),
+                3 => Field::Vector(field.name(), vector),
+                _ => Field::Tensor(field.name(), values),
+            });
+        }
         let vectors: Vec<Vec<[f64; 3]>> = self
             .extra
             .iter()

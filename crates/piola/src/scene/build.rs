@@ -308,6 +308,7 @@ impl SceneFile {
         if let Some(outputs) = &scene.outputs {
             model.cell_fields = outputs.cell_fields();
             model.vtu_encoding = outputs.vtu_encoding;
+            model.point_fields = outputs.point_fields();
         }
         let mut probe_names: BTreeMap<&str, usize> = BTreeMap::new();
         for (i, probe) in scene.probes.iter().enumerate() {

@@ -3,6 +3,7 @@
 use schemars::JsonSchema;
 use serde::Deserialize;
 
+use crate::io::point_field::PointField;
 use crate::io::series::CellField;
 use crate::io::vtk::VtuEncoding;
 
@@ -19,6 +20,10 @@ pub struct OutputsSpec {
     /// binary, exact, about 40% of the text's size) or `"ascii"`.
     #[serde(default)]
     pub vtu_encoding: VtuEncoding,
+    /// Nodal arrays: von Mises or a cell field by volume averaging or L2
+    /// projection, e.g. `"von_mises_l2_projection"` (default none).
+    #[serde(default)]
+    pub point_fields: Vec<PointField>,
 }
 
 fn default_cell_fields() -> Vec<CellField> {
@@ -26,14 +31,23 @@ fn default_cell_fields() -> Vec<CellField> {
 }
 
 impl OutputsSpec {
-    /// The fields, each once, in the order given.
+    /// The cell fields, each once, in the order given.
     pub(crate) fn cell_fields(&self) -> Vec<CellField> {
-        let mut out: Vec<CellField> = Vec::new();
-        for &field in &self.cell_fields {
-            if !out.contains(&field) {
-                out.push(field);
-            }
-        }
-        out
+        once_each(&self.cell_fields)
     }
+
+    /// The point fields, each once, in the order given.
+    pub(crate) fn point_fields(&self) -> Vec<PointField> {
+        once_each(&self.point_fields)
+    }
+}
+
+fn once_each<T: Copy + PartialEq>(items: &[T]) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for &item in items {
+        if !out.contains(&item) {
+            out.push(item);
+        }
+    }
+    out
 }

@@ -47,7 +47,8 @@ const PROCESS_BYTES: f64 = 8.0 * 1024.0 * 1024.0;
 const BARRIER_BYTES_PER_VERTEX: f64 = 12_288.0;
 /// The bytes of a `.vtu` frame per deformable element, rigid surface
 /// triangle and point (in 2D and 3D), and per component of an extra cell
-/// array (`Model::cell_fields`) of each kind of cell.
+/// or point array (`Model::cell_fields`, `Model::point_fields`) of each
+/// kind of cell or point.
 struct VtuBytes {
     cell: f64,
     rigid_cell: f64,
@@ -216,14 +217,28 @@ impl Work {
                 rigid_points += surface.vertices.len() as f64;
             }
         }
-        let components: usize = model.cell_fields.iter().map(|f| f.components()).sum();
-        let components = components as f64;
+        // In 2D a tensor's xz, yz, zx and zy are 0 (short in text, nothing
+        // compressed): (components with digits, zero components).
+        let split = |components: usize| match (components, D) {
+            (9, 2) => (5.0, 4.0),
+            (k, _) => (k as f64, 0.0),
+        };
+        let sum = |fields: &mut dyn Iterator<Item = usize>| {
+            fields
+                .map(split)
+                .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+        };
+        let cell = sum(&mut model.cell_fields.iter().map(|f| f.components()));
+        let point = sum(&mut model.point_fields.iter().map(|f| f.quantity.components()));
         let vtu = match model.vtu_encoding {
             VtuEncoding::Ascii => ASCII_VTU,
             VtuEncoding::Compressed => COMPRESSED_VTU,
         };
-        let frame_bytes = (vtu.cell + vtu.component * components) * n
-            + (vtu.rigid_cell + vtu.rigid_component * components) * rigid_cells
+        let zero = vtu.rigid_component;
+        let frame_bytes = (vtu.cell + vtu.component * cell.0 + zero * cell.1) * n
+            + (vtu.rigid_cell + zero * (cell.0 + cell.1)) * rigid_cells
+            + (vtu.component * point.0 + zero * point.1) * nodes as f64
+            + zero * (point.0 + point.1) * rigid_points
             + vtu.point[D - 2] * (nodes as f64 + rigid_points)
             + 8.0 * (1.0 + D as f64 * nodes as f64 + n + 13.0 * rigid)
             + ROW_BYTES.0
