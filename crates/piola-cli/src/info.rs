@@ -44,7 +44,7 @@ where
         ));
         for set in &body.mesh.sets {
             let what = if !set.facets.is_empty() {
-                format!(", {} boundary facets", set.facets.len() / D)
+                format!(", {} facets", set.facets.len() / D)
             } else if !set.elements.is_empty() {
                 format!(", {} elements", set.elements.len())
             } else {

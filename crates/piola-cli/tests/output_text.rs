@@ -47,8 +47,8 @@ fn info_lists_the_named_sets_of_a_mesh_file_and_the_static_integrator() {
     let output = piola_ok(&["info", &scene("cook-membrane.json").to_string_lossy()]);
     let out = String::from_utf8_lossy(&output.stdout);
     for line in [
-        "    set 'clamp' (dimension 1): 17 nodes, 16 boundary facets",
-        "    set 'load' (dimension 1): 17 nodes, 16 boundary facets",
+        "    set 'clamp' (dimension 1): 17 nodes, 16 facets",
+        "    set 'load' (dimension 1): 17 nodes, 16 facets",
         "    set 'C' (dimension 0): 1 node\n",
         "    set 'membrane' (dimension 2): 289 nodes, 512 elements",
         "integrator: static (loads ramped over 1 s in increments of at most 0.25 s",

@@ -32,4 +32,5 @@ mod rigid_mass_properties;
 mod scene_build;
 mod scene_docs;
 mod scene_schema;
+mod scene_sets;
 mod static_solve;

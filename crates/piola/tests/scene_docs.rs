@@ -166,3 +166,34 @@ fn the_polygon_example_builds_a_body_of_its_area() {
     let mass = built.model.rigid_bodies[0].model.mass;
     assert!((mass - (0.4 * 0.15 - 0.3 * 0.11)).abs() < 1e-15, "{mass}");
 }
+
+#[test]
+fn the_sets_example_builds_on_a_beam() {
+    let block = json_blocks()
+        .into_iter()
+        .find(|b| b.starts_with("\"sets\""))
+        .unwrap();
+    // A 1 x 0.1 x 0.1 beam of 10 x 1 x 1 cells, 6 tetrahedra each.
+    let text = format!(
+        r#"{{ "settings": {{ "dimension": 3, "duration": 1, "frame_rate": 1, "integrator": {{ "static": {{}} }} }},
+             "materials": {{ "steel": {{ "density": 7800, "model": {{ "linear": {{ "youngs_modulus": 2e11, "poisson_ratio": 0.3 }} }} }} }},
+             "bodies": [ {{ "name": "beam", "material": "steel",
+               "mesh": {{ "box": {{ "size": [1, 0.1, 0.1], "cells": [10, 1, 1] }} }},
+               {block} }} ] }}"#
+    );
+    let file = SceneFile::parse(&text, Path::new("docs/scene-format.md")).unwrap();
+    let built = file.build::<3>().unwrap();
+    let mesh = &built.model.deformables[0].mesh;
+    let count = |name: &str| {
+        let s = mesh.set(name).unwrap();
+        (s.nodes.len(), s.facets.len() / 3, s.elements.len())
+    };
+    assert_eq!(count("clamp"), (4, 0, 0));
+    assert_eq!(count("pins"), (3, 0, 0));
+    // The end face x = 1: one square of 2 triangles.
+    assert_eq!(count("tip"), (4, 2, 0));
+    // The 2 cells between x = 0.4 and 0.6, and their surface: 2 end
+    // squares and 4 sides of 2 squares, 2 triangles per square.
+    assert_eq!(count("core"), (12, 0, 12));
+    assert_eq!(count("core surface"), (12, 20, 0));
+}

@@ -113,6 +113,30 @@ where
         &self.elements[e * (D + 1)..(e + 1) * (D + 1)]
     }
 
+    /// The facets of `elements` that belong to exactly one of them (the
+    /// surface of that part of the mesh), each's nodes ascending, D per
+    /// facet, in the order of the elements and their facets.
+    pub fn surface_of(&self, elements: &[u32]) -> Vec<u32> {
+        let mut count: HashMap<Vec<u32>, u32> = HashMap::new();
+        for &e in elements {
+            for opposite in 0..=D {
+                *count
+                    .entry(sorted_facet(self.element(e as usize), opposite))
+                    .or_insert(0) += 1;
+            }
+        }
+        let mut out = Vec::new();
+        for &e in elements {
+            for opposite in 0..=D {
+                let facet = sorted_facet(self.element(e as usize), opposite);
+                if count[&facet] == 1 {
+                    out.extend(facet);
+                }
+            }
+        }
+        out
+    }
+
     /// Facets that belong to exactly one element, oriented outward.
     /// Sorted by element then local index, so the order is deterministic.
     pub fn boundary_facets(&self) -> Vec<BoundaryFacet> {

@@ -12,6 +12,7 @@ use super::contact::ContactRef;
 use super::error::{at, LocatedResult};
 use super::material::{BuiltMaterial, MaterialRef};
 use super::mesh::MeshSpec;
+use super::set::SetSpec;
 use super::vector::{rotation_axis, VectorSpec};
 use crate::deformable::{Damping, DeformableDesc, SimplexMesh};
 use crate::dim::{Dim, Matrix, Spatial, Vector};
@@ -38,6 +39,11 @@ pub struct BodySpec {
     pub fiber: Option<VectorSpec>,
     #[serde(default)]
     pub damping: DampingSpec,
+    /// Named sets defined here (node lists, regions, a set's boundary), in
+    /// order, after the mesh file's: constraints, loads and probes name
+    /// them as they name the file's.
+    #[serde(default)]
+    pub sets: Vec<SetSpec>,
     #[serde(default)]
     pub constraints: Vec<ConstraintSpec>,
     #[serde(default)]
@@ -120,6 +126,9 @@ impl BodySpec {
         let mut mesh = self.mesh.build::<D>(scene_dir, &format!("{path}.mesh"))?;
         self.transform
             .apply(&mut mesh, &format!("{path}.transform"))?;
+        for (k, set) in self.sets.iter().enumerate() {
+            set.add_to(&mut mesh, &format!("{path}.sets[{k}]"))?;
+        }
         let mut desc = DeformableDesc::new(name, mesh, material.model, material.density);
         desc.plane_mode = material.plane_mode;
         desc.damping = self.damping.build(material, &format!("{path}.damping"))?;

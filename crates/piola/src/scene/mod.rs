@@ -22,6 +22,7 @@ mod probe;
 mod render;
 mod rigid;
 mod run;
+mod set;
 mod settings;
 mod vector;
 mod work;
@@ -46,6 +47,7 @@ pub use rigid::{
     PolygonShapeSpec, RigidBodySpec, RoundSpec, ShapeSpec,
 };
 pub use run::{equal_steps, FrameSchedule, Run};
+pub use set::SetSpec;
 pub use settings::{
     ExplicitSpec, ImplicitSpec, IntegratorSpec, Settings, SoftContactSpec, StaticSpec,
 };
