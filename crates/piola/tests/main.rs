@@ -34,3 +34,4 @@ mod scene_docs;
 mod scene_schema;
 mod scene_sets;
 mod static_solve;
+mod verification_scenes;
