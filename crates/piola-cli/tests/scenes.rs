@@ -66,18 +66,20 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
     for scene in &scenes {
         let name = scene.file_stem().unwrap().to_string_lossy().into_owned();
         let out = fresh_dir(&format!("scene-{name}"));
-        let frames = FRAMES.to_string();
         piola_ok(&[
             "run",
             &scene.to_string_lossy(),
             "--out",
             &out.to_string_lossy(),
             "--frames",
-            &frames,
+            &FRAMES.to_string(),
         ]);
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(scene).unwrap()).unwrap();
         let frame_rate = json["settings"]["frame_rate"].as_f64().unwrap();
+        // `--frames` caps the run; a static scene may have fewer load steps.
+        let duration = json["settings"]["duration"].as_f64().unwrap();
+        let frames = FRAMES.min((duration * frame_rate).round() as usize);
         let json_has_activation = bodies(&json).iter().any(|b| b.get("activation").is_some());
         let (header, rows) = stats(&out);
         let col = |n: &str| header.iter().position(|h| h == n).unwrap();
@@ -89,7 +91,7 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             col("max_penetration"),
             col("steps"),
         );
-        assert_eq!(rows.len(), FRAMES + 1, "{name}");
+        assert_eq!(rows.len(), frames + 1, "{name}");
         // Barrier contact keeps every surface apart at every frame.
         let barrier = json["settings"]["integrator"]["implicit"]
             .get("soft_contact")
@@ -148,7 +150,7 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
         let rigid_count = json["rigid_bodies"].as_array().map_or(0, |r| r.len());
         let rigid = std::fs::read_to_string(out.join("rigid.csv")).unwrap();
         let rigid_rows: Vec<&str> = rigid.lines().skip(1).collect();
-        assert_eq!(rigid_rows.len(), (FRAMES + 1) * rigid_count, "{name}");
+        assert_eq!(rigid_rows.len(), (frames + 1) * rigid_count, "{name}");
         for row in &rigid_rows {
             // 16 columns; a unit quaternion to rounding (1e-12 is far above
             // the renormalisation's few ulps).
@@ -159,14 +161,13 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             assert!((norm - 1.0).abs() < 1e-12, "{name}: {row}");
         }
         // Reactions: from frame 1 on, one row per scene constraint of each
-        // body, for the integrators that compute them.
+        // body, whatever the integrator.
         let reactions = std::fs::read_to_string(out.join("reactions.csv")).unwrap();
         let constraints: usize = bodies(&json)
             .iter()
             .map(|b| b["constraints"].as_array().map_or(0, |c| c.len()))
             .sum();
-        let computed = json["settings"]["integrator"].get("explicit").is_none();
-        let expected = if computed { FRAMES * constraints } else { 0 };
+        let expected = frames * constraints;
         assert_eq!(
             reactions.lines().count(),
             1 + expected,
@@ -208,7 +209,7 @@ fn every_example_scene_runs_with_finite_state_and_sane_energies() {
             );
         }
         let vtus = std::fs::read_dir(out.join("frames")).unwrap().count();
-        assert_eq!(vtus, FRAMES + 1, "{name}");
+        assert_eq!(vtus, frames + 1, "{name}");
         let _ = std::fs::remove_dir_all(&out);
     }
 }

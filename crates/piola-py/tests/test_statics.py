@@ -54,13 +54,17 @@ def test_reactions_in_2d_have_an_in_plane_force_and_a_moment_about_z():
     assert reaction["force"][1] > 0 and reaction["moment"][0] > 0
 
 
-def test_explicit_worlds_have_no_reactions():
+def test_explicit_worlds_report_the_clamps_reaction_after_a_step():
     scene = cantilever_2d()
     scene["settings"]["integrator"] = {"explicit": {}}
     del scene["settings"]["dt"]
     world = piola.World.from_dict(scene)
-    world.step()
     assert world.reactions() == []
+    world.step()
+    (clamp,) = world.reactions()
+    assert clamp["body"] == "beam" and clamp["constraint"] == 0
+    # The beam starts falling from rest; the clamp holds it up.
+    assert clamp["force"].shape == (2,) and clamp["force"][1] > 0.0
 
 
 def test_a_static_solve_of_a_free_body_names_the_free_motion():

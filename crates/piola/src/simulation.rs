@@ -215,12 +215,11 @@ where
     }
 
     /// The reaction of each constraint of each deformable body at the end
-    /// of the last step (model order): the implicit and static integrators'
-    /// momentum balance at the constrained axes. `None` before the first
-    /// step and for explicit integration.
+    /// of the last step (model order): each integrator's momentum balance
+    /// at the constrained axes. `None` before the first step.
     pub fn reactions(&self) -> Option<Vec<&[Reaction]>> {
         match &self.integrator {
-            DeformableIntegrator::Explicit(_) => None,
+            DeformableIntegrator::Explicit(integrator) => integrator.reactions(),
             DeformableIntegrator::Implicit(integrator) => integrator.reactions(),
             DeformableIntegrator::Static(integrator) => integrator.reactions(),
         }

@@ -204,10 +204,51 @@ fn implicit_reactions_close_the_momentum_balance() {
             r.force[1]
         );
     }
-    let explicit = hanging_bar(1)
-        .replace("static", "explicit")
-        .replace(r#""tolerance": 1e-10"#, "");
-    assert!(run_of(&explicit).world().reactions().is_none());
+}
+
+#[test]
+fn explicit_reactions_close_the_momentum_balance_of_every_step() {
+    // Symplectic Euler: v1 = v0 + dt (f(x0) / m + g) on free axes, so the
+    // momentum's rate over one step is the weight, the traction and the
+    // clamp's reaction (internal and viscous forces cancel in the sum) to
+    // the rounding of a sum over 135 nodes: 1e-12 of the weight.
+    let text = hanging_bar(1)
+        .replace(r#""static": { "tolerance": 1e-10 }"#, r#""explicit": {}"#)
+        .replace(
+            r#""constraints""#,
+            r#""damping": { "stiffness_proportional": 0.01 },
+    "loads": [{ "traction": { "region": { "half_space": { "point": [0.4, 0, 0], "normal": [1, 0, 0] } }, "traction": [0, 0, 50] } }],
+    "constraints""#,
+        );
+    let run = run_of(&text);
+    let (model, mut state) = (run.model, run.state);
+    let mut integrator = piola::integrator::ExplicitIntegrator::new(&model);
+    assert!(
+        integrator.reactions().is_none(),
+        "no reactions before a step"
+    );
+    let dt = 0.5 * piola::integrator::stable_time_step(&model, 1.0);
+    let weight = -1000.0 * 0.4 * 0.1 * 0.1 * 9.81;
+    let pull = 50.0 * 0.1 * 0.1;
+    let mut largest: f64 = 0.0;
+    for _ in 0..200 {
+        let before = model.linear_momentum(&state);
+        integrator.step(&model, &mut state, dt).unwrap();
+        let rate = (model.linear_momentum(&state) - before) / dt;
+        let r = integrator.reactions().unwrap()[0][0];
+        let expected = [r.force[0], weight + r.force[1], pull + r.force[2]];
+        for k in 0..3 {
+            assert!(
+                (rate[k] - expected[k]).abs() < 1e-12 * weight.abs(),
+                "axis {k}: dp/dt {} against {}",
+                rate[k],
+                expected[k]
+            );
+        }
+        largest = largest.max(r.force[1].abs());
+    }
+    // The clamp does work: the bar falls and pulls on it.
+    assert!(largest > 0.1 * weight.abs(), "{largest}");
 }
 
 /// The Cook's membrane scene on the Gmsh mesh of N x N cells: u_y at the

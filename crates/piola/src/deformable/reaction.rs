@@ -18,16 +18,19 @@ pub struct Reaction {
 /// momentum balance `m a - f_int - f_ext` of the last solve (the gradient
 /// of its potential), at positions `x`: on a constrained axis it is the
 /// force the constraint supplies. An axis named by two sets counts in both.
+/// They are written into `out` (resized, so a reused vector does not
+/// allocate).
 pub fn reactions<const D: usize>(
     body: &DeformableModel<D>,
     x: &[Vector<D>],
     balance: &[Vector<D>],
-) -> Vec<Reaction>
-where
+    out: &mut Vec<Reaction>,
+) where
     Dim<D>: Spatial<D>,
 {
     let sets = body.constraint_sets.last().map_or(0, |&s| s as usize + 1);
-    let mut out = vec![Reaction::default(); sets];
+    out.clear();
+    out.resize(sets, Reaction::default());
     for (c, &set) in body.constraints.iter().zip(&body.constraint_sets) {
         let r = &mut out[set as usize];
         for &n in &c.nodes {
@@ -49,5 +52,4 @@ where
             }
         }
     }
-    out
 }

@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use crate::attachment::is_held;
 use crate::deformable::forces::{internal_forces, ForceScratch, NODE_CHUNK};
-use crate::deformable::{DeformableModel, DeformableState};
+use crate::deformable::{reactions, DeformableModel, DeformableState, Reaction};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::Result;
 use crate::world::{Model, State};
@@ -54,6 +54,12 @@ pub struct ExplicitIntegrator<const D: usize> {
     scratch: Vec<ForceScratch<D>>,
     internal: Vec<Vec<Vector<D>>>,
     external: Vec<Vec<Vector<D>>>,
+    /// Per body and node: the momentum balance `m a - f` of the last step
+    /// on its constrained axes (other entries are stale).
+    balance: Vec<Vec<Vector<D>>>,
+    /// Per body, the reaction of each constraint after the last step.
+    reactions: Vec<Vec<Reaction>>,
+    stepped: bool,
 }
 
 impl<const D: usize> ExplicitIntegrator<D>
@@ -74,7 +80,22 @@ where
                 .iter()
                 .map(|b| vec![Vector::<D>::zeros(); b.node_count()])
                 .collect(),
+            balance: model
+                .deformables
+                .iter()
+                .map(|b| vec![Vector::<D>::zeros(); b.node_count()])
+                .collect(),
+            reactions: vec![Vec::new(); model.deformables.len()],
+            stepped: false,
         }
+    }
+
+    /// The reaction of each constraint of each body at the end of the last
+    /// step: the momentum balance `m (v1 - v0) / dt - f(x0) - m g` of its
+    /// axes, exact for symplectic Euler. `None` before the first step.
+    pub fn reactions(&self) -> Option<Vec<&[Reaction]>> {
+        self.stepped
+            .then(|| self.reactions.iter().map(Vec::as_slice).collect())
     }
 
     /// One step of size dt (a positive finite number, or an error).
@@ -103,11 +124,14 @@ where
                 scratch: &mut self.scratch[i],
                 internal: &mut self.internal[i],
                 external: &mut self.external[i],
+                balance: &mut self.balance[i],
                 applied: applied.get(i).map_or(&[][..], Vec::as_slice),
             };
             step_body(body, s, model.gravity, t0, dt, buffers);
+            reactions(body, &s.positions, &self.balance[i], &mut self.reactions[i]);
         }
         state.time = t0 + dt;
+        self.stepped = true;
         Ok(())
     }
 
@@ -153,6 +177,7 @@ struct Buffers<'a, const D: usize> {
     scratch: &'a mut ForceScratch<D>,
     internal: &'a mut [Vector<D>],
     external: &'a mut [Vector<D>],
+    balance: &'a mut [Vector<D>],
     /// Forces applied to the nodes from outside (empty: none).
     applied: &'a [Vector<D>],
 }
@@ -171,6 +196,7 @@ fn step_body<const D: usize>(
         scratch,
         internal,
         external,
+        balance,
         applied,
     } = buffers;
     if !body.activation.is_empty() {
@@ -195,8 +221,24 @@ fn step_body<const D: usize>(
         }
     }
     let mass_damping = body.damping.mass;
-    let internal = &*internal;
-    let external = &*external;
+    // The force on node n at velocity v, gravity aside.
+    let force = |n: usize, v: &Vector<D>| {
+        let mut f = internal[n] - *v * (mass_damping * body.mass[n]);
+        if has_loads {
+            f += external[n];
+        }
+        f
+    };
+    // A constrained node's balance, part one: -(f + m g + m v0 / dt).
+    let constrained = |n: usize| {
+        let mask = body.constrained_axes[n];
+        mask != 0 && !is_held(mask)
+    };
+    for (n, v) in s.velocities.iter().enumerate() {
+        if constrained(n) {
+            balance[n] = -(force(n, v) + (gravity + *v / dt) * body.mass[n]);
+        }
+    }
     s.positions
         .par_chunks_mut(NODE_CHUNK)
         .zip(s.velocities.par_chunks_mut(NODE_CHUNK))
@@ -209,16 +251,17 @@ fn step_body<const D: usize>(
                     *x += *v * dt;
                     continue;
                 }
-                let m = body.mass[n];
-                let mut f = internal[n] - *v * (mass_damping * m);
-                if has_loads {
-                    f += external[n];
-                }
-                *v += (f / m + gravity) * dt;
+                let f = force(n, v);
+                *v += (f / body.mass[n] + gravity) * dt;
                 *x += *v * dt;
             }
         });
     apply_constraints(body, s, t0, dt);
+    for (n, v) in s.velocities.iter().enumerate() {
+        if constrained(n) {
+            balance[n] += *v * (body.mass[n] / dt);
+        }
+    }
 }
 
 /// Prescribed axes take their scripted position at `t0 + dt` and the

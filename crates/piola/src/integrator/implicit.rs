@@ -323,10 +323,11 @@ where
                 .resize_with(model.deformables.len(), Vec::new);
             for (b, &i) in group.bodies.iter().enumerate() {
                 let nodes = group.solver.nodes_of(b);
-                self.reactions[i] = reactions(
+                reactions(
                     &model.deformables[i],
                     &group.x[nodes.clone()],
                     &group.solver.gradient()[nodes],
+                    &mut self.reactions[i],
                 );
             }
             if !report.converged {

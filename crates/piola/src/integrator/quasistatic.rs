@@ -169,7 +169,7 @@ where
                     ),
                 });
             }
-            b.reactions = reactions(body, &s.positions, b.solver.gradient());
+            reactions(body, &s.positions, b.solver.gradient(), &mut b.reactions);
             s.velocities.fill(Vector::<D>::zeros());
             reports.push(report);
         }

@@ -42,8 +42,8 @@ pub const RIGID_HEADER: &str = "time,id,name,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz
 /// constraint of a deformable body: the force the constraint exerts on the
 /// body and its moment about the constraint's `moment_about` point (default
 /// the origin) (N and N m; per unit thickness in
-/// 2D, where z of the force and x, y of the moment are 0). Written by the
-/// implicit and static integrators (header only for explicit runs).
+/// 2D, where z of the force and x, y of the moment are 0), from the last
+/// step of the frame.
 pub const REACTIONS_HEADER: &str = "time,body,constraint,fx,fy,fz,mx,my,mz";
 
 /// A per-element array that frames write besides `J`, `von_mises`,
