@@ -1,12 +1,12 @@
-//! `piola mesh IN [--out OUT] [--resolution H]`: converts volume meshes
-//! between formats by extension, tetrahedralises closed OBJ/STL surfaces
+//! `piola mesh IN [--out OUT [--binary]] [--resolution H]`: converts volume
+//! meshes between formats by extension, tetrahedralises closed OBJ/STL surfaces
 //! with the BCC mesher, and prints the quality report.
 
 use std::path::PathBuf;
 
 use clap::Args;
 use piola::io::mesh_file::{read_surface_mesh, read_volume_mesh, write_volume_mesh, MeshFormat};
-use piola::io::VolumeMesh;
+use piola::io::{FileEncoding, VolumeMesh};
 use piola::mesh_gen::{bcc_mesh, mesh_quality, BccOptions, MeshQuality};
 
 #[derive(Args, Debug, Clone)]
@@ -18,6 +18,10 @@ pub struct MeshArgs {
     /// quality report is printed.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the output in its format's binary form: Gmsh `Mesh.Binary = 1`
+    /// (.msh), legacy VTK `BINARY` (.vtk), zlib-compressed arrays (.vtu).
+    #[arg(long, requires = "out")]
+    pub binary: bool,
     /// Lattice spacing for a surface input (default: the largest side of
     /// its bounding box / 16).
     #[arg(long)]
@@ -54,7 +58,11 @@ pub fn run(args: &MeshArgs) -> Result<String, String> {
     };
     let mut report = format!("{how}\n{quality}");
     if let Some(out) = &args.out {
-        write_volume_mesh(out, &mesh).map_err(|e| e.to_string())?;
+        let encoding = match args.binary {
+            true => FileEncoding::Binary,
+            false => FileEncoding::Ascii,
+        };
+        write_volume_mesh(out, &mesh, encoding).map_err(|e| e.to_string())?;
         report.push_str(&format!("\nwrote {}", out.display()));
     }
     Ok(report)

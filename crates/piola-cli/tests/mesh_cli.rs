@@ -101,4 +101,37 @@ fn sphere_obj_is_meshed_and_converted() {
         // Conversion writes shortest round-trip decimals: bit-identical.
         assert_eq!(read_volume_mesh(&target).unwrap(), meshed, "{ext}");
     }
+    // Binary files hold the doubles themselves: bit-identical too.
+    for ext in ["msh", "vtu", "vtk"] {
+        let text = dir.join(format!("sphere-text.{ext}"));
+        let binary = dir.join(format!("sphere-binary.{ext}"));
+        for (target, flags) in [(&text, &[][..]), (&binary, &["--binary"][..])] {
+            let mut args = vec![
+                "mesh",
+                msh.to_str().unwrap(),
+                "--out",
+                target.to_str().unwrap(),
+            ];
+            args.extend(flags);
+            let out = piola(&args);
+            assert_eq!(
+                out.status.code(),
+                Some(0),
+                "{ext}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        assert_eq!(read_volume_mesh(&binary).unwrap(), meshed, "{ext}");
+        assert_eq!(read_volume_mesh(&text).unwrap(), meshed, "{ext}");
+    }
+    let refused = piola(&[
+        "mesh",
+        msh.to_str().unwrap(),
+        "--out",
+        dir.join("sphere-binary.mesh").to_str().unwrap(),
+        "--binary",
+    ]);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("written as text only"), "{stderr}");
 }

@@ -3,6 +3,8 @@ compressed frames as VTK and meshio read them, and the binary files
 meshio and VTK write as piola reads them."""
 
 import json
+import os
+import subprocess
 
 import meshio
 import numpy as np
@@ -125,3 +127,27 @@ def test_an_lzma_compressed_vtu_is_refused_with_the_compressor_named(tmp_path):
     meshio.write(path, meshio.Mesh(v, [("tetra", e)]), file_format="vtu", binary=True, compression="lzma")
     with pytest.raises(ValueError, match="vtkLZMADataCompressor.*is not supported"):
         piola.read_mesh(path)
+
+
+@pytest.mark.skipif("PIOLA_BIN" not in os.environ, reason="PIOLA_BIN (a built piola CLI) not set")
+@pytest.mark.parametrize("name", ["a.msh", "b.vtk", "c.vtu"])
+def test_binary_meshes_piola_writes_read_exactly_in_meshio_and_vtk(tmp_path, name):
+    source = REPO / "scenes" / "meshes" / "le10-4.msh"
+    out = tmp_path / name
+    subprocess.run([os.environ["PIOLA_BIN"], "mesh", str(source), "--out", str(out), "--binary"], check=True, capture_output=True)
+    head = out.read_bytes()[:300]
+    assert {"a.msh": b"4.1 1 8", "b.vtk": b"BINARY", "c.vtu": b"vtkZLibDataCompressor"}[name] in head
+    points, tets = piola.read_mesh(source)
+    mesh = meshio.read(out)
+    assert np.array_equal(mesh.points, points)
+    assert np.array_equal(mesh.cells_dict["tetra"], tets)
+    if name != "a.msh":
+        reader = vtk.vtkUnstructuredGridReader() if name == "b.vtk" else vtk.vtkXMLUnstructuredGridReader()
+        reader.SetFileName(str(out))
+        reader.Update()
+        grid = reader.GetOutput()
+        assert np.array_equal(vtk_to_numpy(grid.GetPoints().GetData()), points)
+        assert np.array_equal(vtk_to_numpy(grid.GetCells().GetConnectivityArray()).reshape(-1, 4), tets)
+    # And piola reads back what it wrote.
+    again, again_tets = piola.read_mesh(out)
+    assert np.array_equal(again, points) and np.array_equal(again_tets, tets)

@@ -10,7 +10,7 @@ use piola::io::vtk::VtuEncoding;
 use piola::io::{
     read_medit, read_msh, read_obj, read_stl, read_tetgen, read_vtk, read_vtu, write_medit,
     write_msh, write_obj, write_stl_ascii, write_stl_binary, write_tetgen, write_vtk,
-    write_vtu_mesh, MshVersion, VolumeMesh,
+    write_vtu_mesh, FileEncoding, MshVersion, VolumeMesh,
 };
 use piola::mesh_gen::{icosphere, structured_grid, GridSpec};
 use piola::Vector;
@@ -44,12 +44,17 @@ fn formats() -> Vec<(&'static str, Writer, Reader)> {
     vec![
         (
             "msh 4.1",
-            |m| bytes(|w| write_msh(w, m, MshVersion::V41)),
+            |m| bytes(|w| write_msh(w, m, MshVersion::V41, FileEncoding::Ascii)),
             |b| read_msh(b, "t.msh"),
         ),
         (
             "msh 2.2",
-            |m| bytes(|w| write_msh(w, m, MshVersion::V22)),
+            |m| bytes(|w| write_msh(w, m, MshVersion::V22, FileEncoding::Ascii)),
+            |b| read_msh(b, "t.msh"),
+        ),
+        (
+            "msh 2.2 binary",
+            |m| bytes(|w| write_msh(w, m, MshVersion::V22, FileEncoding::Binary)),
             |b| read_msh(b, "t.msh"),
         ),
         (
@@ -62,13 +67,24 @@ fn formats() -> Vec<(&'static str, Writer, Reader)> {
             |m| bytes(|w| write_vtu_mesh(w, m, VtuEncoding::Compressed)),
             |b| read_vtu(b, "t.vtu"),
         ),
-        ("msh 4.1 binary", binary_msh_41, |b| read_msh(b, "t.msh")),
+        (
+            "msh 4.1 binary",
+            |m| bytes(|w| write_msh(w, m, MshVersion::V41, FileEncoding::Binary)),
+            |b| read_msh(b, "t.msh"),
+        ),
+        ("msh 4.1 binary with entities", binary_msh_41, |b| {
+            read_msh(b, "t.msh")
+        }),
         (
             "vtk",
-            |m| bytes(|w| write_vtk(w, m)),
+            |m| bytes(|w| write_vtk(w, m, FileEncoding::Ascii)),
             |b| read_vtk(b, "t.vtk"),
         ),
-        ("vtk binary", binary_vtk, |b| read_vtk(b, "t.vtk")),
+        (
+            "vtk binary",
+            |m| bytes(|w| write_vtk(w, m, FileEncoding::Binary)),
+            |b| read_vtk(b, "t.vtk"),
+        ),
         (
             "medit",
             |m| bytes(|w| write_medit(w, m)),
@@ -92,9 +108,10 @@ fn formats() -> Vec<(&'static str, Writer, Reader)> {
     ]
 }
 
-/// A binary Gmsh 4.1 file of `mesh` as Gmsh writes one (8-byte size_t):
-/// one volume or surface entity, with its bounding box, holding every node
-/// and element.
+/// A binary Gmsh 4.1 file of `mesh` as Gmsh itself writes one (8-byte
+/// size_t), with an `$Entities` section (which `write_msh` leaves out): one
+/// volume or surface entity, with its bounding box, holding every node and
+/// element.
 fn binary_msh_41(mesh: &VolumeMesh) -> Vec<u8> {
     let size = |out: &mut Vec<u8>, v: usize| out.extend((v as u64).to_le_bytes());
     let int = |out: &mut Vec<u8>, v: i32| out.extend(v.to_le_bytes());
@@ -142,31 +159,6 @@ fn binary_msh_41(mesh: &VolumeMesh) -> Vec<u8> {
         element.iter().for_each(|&v| size(&mut out, v as usize + 1));
     }
     out.extend(b"\n$EndElements\n");
-    out
-}
-
-/// A legacy BINARY `.vtk` file of `mesh` as VTK writes one: big-endian
-/// doubles and int32 cell lists after their header lines.
-fn binary_vtk(mesh: &VolumeMesh) -> Vec<u8> {
-    let int = |out: &mut Vec<u8>, v: usize| out.extend((v as i32).to_be_bytes());
-    let mut out = format!(
-        "# vtk DataFile Version 3.0\nmesh\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
-        mesh.points.len()
-    )
-    .into_bytes();
-    for p in &mesh.points {
-        p.iter().for_each(|v| out.extend(v.to_be_bytes()));
-    }
-    let k = mesh.dimension + 1;
-    let cells = mesh.simplices.len() / k;
-    out.extend(format!("\nCELLS {cells} {}\n", cells * (k + 1)).bytes());
-    for element in mesh.simplices.chunks(k) {
-        int(&mut out, k);
-        element.iter().for_each(|&v| int(&mut out, v as usize));
-    }
-    out.extend(format!("\nCELL_TYPES {cells}\n").bytes());
-    (0..cells).for_each(|_| int(&mut out, if k == 4 { 10 } else { 5 }));
-    out.push(b'\n');
     out
 }
 
@@ -641,7 +633,7 @@ fn a_legacy_cell_list_longer_than_its_cells_is_refused_in_both_encodings() {
     // Declare one list entry more than the cells use (and, in binary, give it).
     let declared = format!("CELLS {cells} {}", cells * 5);
     let longer = format!("CELLS {cells} {}", cells * 5 + 1);
-    let mut binary = binary_vtk(&mesh);
+    let mut binary = bytes(|w| write_vtk(w, &mesh, FileEncoding::Binary));
     let at = binary
         .windows(declared.len())
         .position(|w| w == declared.as_bytes())
@@ -652,7 +644,7 @@ fn a_legacy_cell_list_longer_than_its_cells_is_refused_in_both_encodings() {
         .position(|w| w == b"\nCELL_TYPES")
         .unwrap();
     binary.splice(types..types, 0i32.to_be_bytes());
-    let ascii = String::from_utf8(bytes(|w| write_vtk(w, &mesh))).unwrap();
+    let ascii = String::from_utf8(bytes(|w| write_vtk(w, &mesh, FileEncoding::Ascii))).unwrap();
     let ascii = ascii
         .replace(&declared, &longer)
         .replace("\nCELL_TYPES", " 0\nCELL_TYPES");

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use common::Rng;
 use piola::deformable::SimplexMesh;
 use piola::io::mesh_file::write_volume_mesh;
-use piola::io::{write_obj, VolumeMesh};
+use piola::io::{write_obj, FileEncoding, VolumeMesh};
 use piola::material::{Lame, LinearIsotropic, MaterialModel, PlaneMode};
 use piola::mesh_gen::{bcc_mesh, mesh_quality, torus, BccOptions};
 use piola::scene::{FrameSchedule, IntegratorChoice, SceneFile};
@@ -180,17 +180,33 @@ fn volume_mesh_files_give_back_the_mesh_they_were_written_from() {
     for p in &mut mesh.positions {
         *p += 1e-3 * rng.vector::<3>();
     }
-    for ext in ["msh", "node", "vtu", "vtk", "mesh"] {
-        let file = format!("meshes/block.{ext}");
-        write_volume_mesh(&dir.join(&file), &VolumeMesh::from_simplex_mesh(&mesh)).unwrap();
+    let every = ["msh", "node", "vtu", "vtk", "mesh"].map(|e| (e, FileEncoding::Ascii));
+    let binary = ["msh", "vtu", "vtk"].map(|e| (e, FileEncoding::Binary));
+    for (ext, encoding) in every.into_iter().chain(binary) {
+        let file = format!("meshes/block-{encoding:?}.{ext}");
+        write_volume_mesh(
+            &dir.join(&file),
+            &VolumeMesh::from_simplex_mesh(&mesh),
+            encoding,
+        )
+        .unwrap();
         let body = format!(r#"{{ "material": "gel", "mesh": {{ "file": "{file}" }} }}"#);
         let read = body_mesh::<3>(&dir, &scene_3d(&body));
-        assert_eq!(read, mesh, "{ext}");
+        assert_eq!(read, mesh, "{ext} {encoding:?}");
     }
+    let refused = write_volume_mesh(
+        &dir.join("meshes/block.mesh"),
+        &VolumeMesh::from_simplex_mesh(&mesh),
+        FileEncoding::Binary,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(refused.contains("written as text only"), "{refused}");
     let square = common::grid2([0.7, 0.3], [2, 3]);
     write_volume_mesh(
         &dir.join("meshes/square.msh"),
         &VolumeMesh::from_simplex_mesh(&square),
+        FileEncoding::Ascii,
     )
     .unwrap();
     let body = r#"{ "material": "gel", "mesh": { "file": "meshes/square.msh" } }"#;

@@ -21,7 +21,7 @@ use std::collections::HashMap;
 use std::io::{self, Write};
 
 use super::text::{clip, error_at, Source, Text};
-use super::volume_mesh::{Orientation, ParsedMesh, VolumeMesh};
+use super::volume_mesh::{FileEncoding, Orientation, ParsedMesh, VolumeMesh};
 use crate::error::Result;
 
 /// Gmsh element types: (type, nodes, dimension, name).
@@ -647,15 +647,34 @@ impl Reader<'_> {
     }
 }
 
-/// Writes an ASCII `.msh` file: one entity holding every node and element.
-pub fn write_msh(w: &mut impl Write, mesh: &VolumeMesh, version: MshVersion) -> io::Result<()> {
+/// Writes a `.msh` file: one entity holding every node and element, in
+/// text or as Gmsh's little-endian binary (`int` and 8-byte `size_t`).
+pub fn write_msh(
+    w: &mut impl Write,
+    mesh: &VolumeMesh,
+    version: MshVersion,
+    encoding: FileEncoding,
+) -> io::Result<()> {
     let d = mesh.dimension;
     let element_type = if d == 3 { 4 } else { 2 };
     let (n, e) = (mesh.points.len(), mesh.element_count());
-    match version {
-        MshVersion::V41 => {
-            writeln!(w, "$MeshFormat\n4.1 0 8\n$EndMeshFormat")?;
-            writeln!(w, "$Nodes\n1 {n} 1 {n}\n{d} 1 0 {n}")?;
+    let binary = encoding == FileEncoding::Binary;
+    let int = |w: &mut dyn Write, v: usize| w.write_all(&(v as i32).to_le_bytes());
+    let size = |w: &mut dyn Write, v: usize| w.write_all(&(v as u64).to_le_bytes());
+    let version_line = match version {
+        MshVersion::V41 => "4.1",
+        MshVersion::V22 => "2.2",
+    };
+    writeln!(w, "$MeshFormat\n{version_line} {} 8", u8::from(binary))?;
+    if binary {
+        // The byte-order check: the int 1.
+        int(w, 1)?;
+        writeln!(w)?;
+    }
+    writeln!(w, "$EndMeshFormat\n$Nodes")?;
+    match (version, binary) {
+        (MshVersion::V41, false) => {
+            writeln!(w, "1 {n} 1 {n}\n{d} 1 0 {n}")?;
             for i in 1..=n {
                 writeln!(w, "{i}")?;
             }
@@ -674,9 +693,32 @@ pub fn write_msh(w: &mut impl Write, mesh: &VolumeMesh, version: MshVersion) -> 
                 writeln!(w)?;
             }
         }
-        MshVersion::V22 => {
-            writeln!(w, "$MeshFormat\n2.2 0 8\n$EndMeshFormat")?;
-            writeln!(w, "$Nodes\n{n}")?;
+        (MshVersion::V41, true) => {
+            // Blocks, count, least and greatest tag; then the block's
+            // entity dimension, tag, parametric flag and count.
+            [1, n, 1, n].into_iter().try_for_each(|v| size(w, v))?;
+            [d, 1, 0].into_iter().try_for_each(|v| int(w, v))?;
+            size(w, n)?;
+            (1..=n).try_for_each(|t| size(w, t))?;
+            for p in &mesh.points {
+                p.iter().try_for_each(|v| w.write_all(&v.to_le_bytes()))?;
+            }
+            writeln!(w, "\n$EndNodes\n$Elements")?;
+            [1, e, 1, e].into_iter().try_for_each(|v| size(w, v))?;
+            [d, 1, element_type]
+                .into_iter()
+                .try_for_each(|v| int(w, v))?;
+            size(w, e)?;
+            for i in 0..e {
+                size(w, i + 1)?;
+                mesh.simplex(i)
+                    .iter()
+                    .try_for_each(|&v| size(w, v as usize + 1))?;
+            }
+            writeln!(w)?;
+        }
+        (MshVersion::V22, false) => {
+            writeln!(w, "{n}")?;
             for (i, p) in mesh.points.iter().enumerate() {
                 writeln!(w, "{} {:e} {:e} {:e}", i + 1, p[0], p[1], p[2])?;
             }
@@ -689,6 +731,26 @@ pub fn write_msh(w: &mut impl Write, mesh: &VolumeMesh, version: MshVersion) -> 
                 }
                 writeln!(w)?;
             }
+        }
+        (MshVersion::V22, true) => {
+            writeln!(w, "{n}")?;
+            for (i, p) in mesh.points.iter().enumerate() {
+                int(w, i + 1)?;
+                p.iter().try_for_each(|v| w.write_all(&v.to_le_bytes()))?;
+            }
+            writeln!(w, "\n$EndNodes\n$Elements\n{e}")?;
+            // One run of (type, count, tags), then per element its number,
+            // tags (no physical group, entity 1) and nodes.
+            [element_type, e, 2]
+                .into_iter()
+                .try_for_each(|v| int(w, v))?;
+            for i in 0..e {
+                [i + 1, 0, 1].into_iter().try_for_each(|v| int(w, v))?;
+                mesh.simplex(i)
+                    .iter()
+                    .try_for_each(|&v| int(w, v as usize + 1))?;
+            }
+            writeln!(w)?;
         }
     }
     writeln!(w, "$EndElements")

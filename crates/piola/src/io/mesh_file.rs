@@ -13,7 +13,7 @@ use super::obj::read_obj_from;
 use super::stl::read_stl_from;
 use super::tetgen::{read_tetgen_from, write_tetgen};
 use super::text::Source;
-use super::volume_mesh::VolumeMesh;
+use super::volume_mesh::{FileEncoding, VolumeMesh};
 use super::vtk::VtuEncoding;
 use super::vtk_legacy::{read_vtk_from, write_vtk};
 use super::vtu::{read_vtu_from, write_vtu_mesh};
@@ -212,8 +212,10 @@ fn create(path: &Path) -> Result<BufWriter<File>> {
 }
 
 /// Writes a volume mesh in the format of the file's extension (`.msh` as
-/// version 4.1; a TetGen path writes both `.node` and `.ele`).
-pub fn write_volume_mesh(path: &Path, mesh: &VolumeMesh) -> Result<()> {
+/// version 4.1; a TetGen path writes both `.node` and `.ele`), in text or
+/// binary (`.msh`, `.vtk`, `.vtu` compressed; TetGen and MEDIT have no
+/// binary form here, an error).
+pub fn write_volume_mesh(path: &Path, mesh: &VolumeMesh, encoding: FileEncoding) -> Result<()> {
     let failed = |p: &Path, e: std::io::Error| {
         PiolaError::InvalidInput(format!("{}: cannot write: {e}", p.display()))
     };
@@ -221,8 +223,20 @@ pub fn write_volume_mesh(path: &Path, mesh: &VolumeMesh) -> Result<()> {
         let mut w = create(p)?;
         f(&mut w).and_then(|_| w.flush()).map_err(|e| failed(p, e))
     };
-    match MeshFormat::of(path)? {
-        MeshFormat::Msh => write_one(path, &|w| write_msh(w, mesh, MshVersion::V41)),
+    let format = MeshFormat::of(path)?;
+    if encoding == FileEncoding::Binary && matches!(format, MeshFormat::TetGen | MeshFormat::Medit)
+    {
+        return Err(PiolaError::InvalidInput(format!(
+            "{}: TetGen and MEDIT files are written as text only; binary is for .msh, .vtk and .vtu",
+            path.display()
+        )));
+    }
+    let vtu = match encoding {
+        FileEncoding::Ascii => VtuEncoding::Ascii,
+        FileEncoding::Binary => VtuEncoding::Compressed,
+    };
+    match format {
+        MeshFormat::Msh => write_one(path, &|w| write_msh(w, mesh, MshVersion::V41, encoding)),
         MeshFormat::TetGen => {
             let (node, ele) = tetgen_pair(path);
             let mut node_w = create(&node)?;
@@ -232,8 +246,8 @@ pub fn write_volume_mesh(path: &Path, mesh: &VolumeMesh) -> Result<()> {
                 .and_then(|_| ele_w.flush())
                 .map_err(|e| failed(&node, e))
         }
-        MeshFormat::Vtu => write_one(path, &|w| write_vtu_mesh(w, mesh, VtuEncoding::Ascii)),
-        MeshFormat::VtkLegacy => write_one(path, &|w| write_vtk(w, mesh)),
+        MeshFormat::Vtu => write_one(path, &|w| write_vtu_mesh(w, mesh, vtu)),
+        MeshFormat::VtkLegacy => write_one(path, &|w| write_vtk(w, mesh, encoding)),
         MeshFormat::Medit => write_one(path, &|w| write_medit(w, mesh)),
         MeshFormat::Obj | MeshFormat::Stl => Err(PiolaError::InvalidInput(format!(
             "{}: cannot write a volume mesh as a surface format",

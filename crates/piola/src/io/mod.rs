@@ -30,6 +30,6 @@ pub use obj::{read_obj, write_obj};
 pub use stl::{read_stl, write_stl_ascii, write_stl_binary};
 pub use tetgen::{read_tetgen, write_tetgen};
 pub use time_text::time_text;
-pub use volume_mesh::VolumeMesh;
+pub use volume_mesh::{FileEncoding, VolumeMesh};
 pub use vtk_legacy::{read_vtk, write_vtk};
 pub use vtu::{read_vtu, write_vtu_mesh};

@@ -8,6 +8,15 @@ use crate::deformable::{MeshSet, SimplexMesh};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 
+/// How a written mesh file stores its numbers: text, or the format's
+/// binary layout (Gmsh `Mesh.Binary = 1`, legacy VTK `BINARY`, VTU zlib).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FileEncoding {
+    #[default]
+    Ascii,
+    Binary,
+}
+
 /// Points (z = 0 in 2D) and `dimension + 1` point indices per simplex,
 /// every simplex positively oriented and of non-zero measure.
 #[derive(Debug, Clone, PartialEq)]

@@ -8,7 +8,7 @@
 use std::io::{self, Write};
 
 use super::text::{clip, error_at, Source, Text};
-use super::volume_mesh::{Orientation, ParsedMesh, VolumeMesh};
+use super::volume_mesh::{FileEncoding, Orientation, ParsedMesh, VolumeMesh};
 use super::vtk_data::{Layout, Scalar};
 use super::vtu::{add_vtk_cell, check_unsupported_2d};
 use crate::error::{PiolaError, Result};
@@ -339,31 +339,55 @@ impl Numbers<'_> {
     }
 }
 
-/// Writes a legacy ASCII `.vtk` unstructured grid (version 3.0 cell list,
-/// readable by every VTK since 3).
-pub fn write_vtk(w: &mut impl Write, mesh: &VolumeMesh) -> io::Result<()> {
+/// Writes a legacy `.vtk` unstructured grid (version 3.0 cell list,
+/// readable by every VTK since 3), in text or `BINARY` (big-endian doubles
+/// and int32 cell lists, as VTK writes them).
+pub fn write_vtk(w: &mut impl Write, mesh: &VolumeMesh, encoding: FileEncoding) -> io::Result<()> {
     let k = mesh.dimension + 1;
     let e = mesh.element_count();
+    let binary = encoding == FileEncoding::Binary;
+    let int = |w: &mut dyn Write, v: usize| w.write_all(&(v as i32).to_be_bytes());
     writeln!(
         w,
-        "# vtk DataFile Version 3.0\nwritten by piola\nASCII\nDATASET UNSTRUCTURED_GRID"
+        "# vtk DataFile Version 3.0\nwritten by piola\n{}\nDATASET UNSTRUCTURED_GRID",
+        if binary { "BINARY" } else { "ASCII" }
     )?;
     writeln!(w, "POINTS {} double", mesh.points.len())?;
     for p in &mesh.points {
-        writeln!(w, "{:e} {:e} {:e}", p[0], p[1], p[2])?;
-    }
-    writeln!(w, "CELLS {e} {}", e * (k + 1))?;
-    for c in 0..e {
-        write!(w, "{k}")?;
-        for v in mesh.simplex(c) {
-            write!(w, " {v}")?;
+        match binary {
+            true => p.iter().try_for_each(|v| w.write_all(&v.to_be_bytes()))?,
+            false => writeln!(w, "{:e} {:e} {:e}", p[0], p[1], p[2])?,
         }
-        writeln!(w)?;
     }
-    writeln!(w, "CELL_TYPES {e}")?;
+    let end = if binary { "\n" } else { "" };
+    writeln!(w, "{end}CELLS {e} {}", e * (k + 1))?;
+    for c in 0..e {
+        match binary {
+            true => {
+                int(w, k)?;
+                mesh.simplex(c)
+                    .iter()
+                    .try_for_each(|&v| int(w, v as usize))?;
+            }
+            false => {
+                write!(w, "{k}")?;
+                for v in mesh.simplex(c) {
+                    write!(w, " {v}")?;
+                }
+                writeln!(w)?;
+            }
+        }
+    }
+    writeln!(w, "{end}CELL_TYPES {e}")?;
     let cell_type = if mesh.dimension == 3 { 10 } else { 5 };
     for _ in 0..e {
-        writeln!(w, "{cell_type}")?;
+        match binary {
+            true => int(w, cell_type)?,
+            false => writeln!(w, "{cell_type}")?,
+        }
+    }
+    if binary {
+        writeln!(w)?;
     }
     Ok(())
 }
