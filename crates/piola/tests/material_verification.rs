@@ -928,3 +928,39 @@ fn neo_hookean_is_continuous_across_the_inversion_threshold() {
     );
     assert!(err < 1e-7, "stress derivative jump {err:.3e}");
 }
+
+fn check_second_piola<const D: usize>(seed: u64)
+where
+    Dim<D>: Spatial<D>,
+{
+    let mut rng = Rng::new(seed);
+    for (name, model) in models::<D>(PlaneMode::PlaneStrain) {
+        let p = point::<D>(&mut rng);
+        for (kind, f) in samples::<D>(&mut rng) {
+            let s = model.second_piola_stress(&f, &p);
+            // P = F S; a near-collapsed F (condition 1e3) loses three digits
+            // of S = F^-1 P to rounding, far inside 1e-10.
+            let err = relative_error(&(f * s), &model.first_piola(&f, &p));
+            assert!(err < 1e-10, "{D}D {name}, {kind} F: F S != P ({err:.3e})");
+            // Frame-indifferent hyperelastic models: S = 2 dpsi/dC is
+            // symmetric. The small-strain models are not frame indifferent.
+            if !name.starts_with("linear") {
+                let asymmetry = relative_error(&s.transpose(), &s);
+                assert!(
+                    asymmetry < 1e-10,
+                    "{D}D {name}, {kind} F: S not symmetric ({asymmetry:.3e})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn second_piola_stress_gives_back_p_and_is_symmetric_2d() {
+    check_second_piola::<2>(41);
+}
+
+#[test]
+fn second_piola_stress_gives_back_p_and_is_symmetric_3d() {
+    check_second_piola::<3>(42);
+}

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, SymmetricEigen};
 
 use super::body::DeformableModel;
-use crate::dim::{inverse, Dim, Matrix, Spatial, Vector};
+use crate::dim::{Dim, Matrix, Spatial, Vector};
 use crate::material::{Material, MaterialPoint, PlaneMode};
 
 /// Stress and strain measures of one element.
@@ -79,9 +79,7 @@ where
                 (false, false) => 0.0,
             });
             let j = Dim::<D>::determinant(&f);
-            let second_piola = inverse(&f).map_or(Matrix::<D>::zeros(), |f_inv| {
-                f_inv * model.material.first_piola(&f, &point)
-            });
+            let second_piola = model.material.second_piola_stress(&f, &point);
             let identity = Matrix::<D>::identity();
             ElementOutput {
                 deformation_gradient: f,

@@ -23,7 +23,7 @@ pub use st_venant_kirchhoff::StVenantKirchhoff;
 pub use stable_neo_hookean::StableNeoHookean;
 
 use crate::deformable::RestGroup;
-use crate::dim::{Dim, Matrix, Spatial, Tangent, Vector};
+use crate::dim::{inverse, Dim, Matrix, Spatial, Tangent, Vector};
 use crate::linalg::lanes::{MatrixLanes, LANES};
 
 /// Per-element data a model may read besides F.
@@ -126,6 +126,15 @@ where
         } else {
             Matrix::<D>::zeros()
         }
+    }
+
+    /// Second Piola–Kirchhoff stress `S = F^-1 P` (zero for a singular F).
+    /// Models defined through S (St. Venant–Kirchhoff) give it directly,
+    /// which holds for a singular F too.
+    fn second_piola_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        inverse(f).map_or(Matrix::<D>::zeros(), |f_inv| {
+            f_inv * self.first_piola(f, point)
+        })
     }
 
     /// 2D only: the out-of-plane Cauchy stress `sigma_zz` of a plane-strain
@@ -292,6 +301,10 @@ where
 
     fn cauchy_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
         self.as_material::<D>().cauchy_stress(f, point)
+    }
+
+    fn second_piola_stress(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Matrix<D> {
+        self.as_material::<D>().second_piola_stress(f, point)
     }
 
     fn plane_strain_stress_zz(&self, f: &Matrix<D>, point: &MaterialPoint<D>) -> Option<f64> {

@@ -45,6 +45,10 @@ where
         f * self.second_piola(&green_strain(f))
     }
 
+    fn second_piola_stress(&self, f: &Matrix<D>, _: &MaterialPoint<D>) -> Matrix<D> {
+        self.second_piola(&green_strain(f))
+    }
+
     fn first_piola_differential(
         &self,
         f: &Matrix<D>,
