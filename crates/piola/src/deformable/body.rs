@@ -116,6 +116,8 @@ pub struct DeformableModel<const D: usize> {
     pub dm_inv: Vec<Matrix<D>>,
     /// Rest measure (volume in 3D, area in 2D) per element.
     pub rest_measure: Vec<f64>,
+    /// The smallest element altitude at rest ([`Self::min_altitude`]).
+    min_altitude: f64,
     /// The same rest data grouped [`LANES`] elements at a time, for the
     /// explicit force loop's vector loads, in its two forms (see
     /// [`super::rest_lanes`]): `Dm^-1` and `-V` ...
@@ -324,6 +326,7 @@ where
             )));
         }
         let (rest_lanes, metric_lanes) = group_rest_lanes(&dm_inv, &rest_measure);
+        let min_altitude = smallest_altitude(&dm_inv);
         Ok(Self {
             name,
             mesh,
@@ -332,6 +335,7 @@ where
             damping,
             dm_inv,
             rest_measure,
+            min_altitude,
             rest_lanes,
             metric_lanes,
             mass,
@@ -423,21 +427,25 @@ where
 
     /// The smallest altitude over all elements (rest configuration), for the CFL estimate.
     pub fn min_altitude(&self) -> f64 {
-        let mut h = f64::INFINITY;
-        for e in 0..self.element_count() {
-            // Altitude of node a = D V / (measure of the opposite facet) = 1 / |row a of Dm^-1|
-            // (the gradient of the barycentric coordinate of node a has length 1/altitude).
-            let inv = self.dm_inv[e];
-            let mut sum = Vector::<D>::zeros();
-            for a in 0..D {
-                let g = inv.row(a).transpose();
-                sum += g;
-                h = h.min(1.0 / g.norm());
-            }
-            h = h.min(1.0 / sum.norm());
-        }
-        h
+        self.min_altitude
     }
+}
+
+/// The smallest altitude of the elements whose `Dm^-1` are `dm_inv`.
+fn smallest_altitude<const D: usize>(dm_inv: &[Matrix<D>]) -> f64 {
+    let mut h = f64::INFINITY;
+    for inv in dm_inv {
+        // Altitude of node a = D V / (measure of the opposite facet) = 1 / |row a of Dm^-1|
+        // (the gradient of the barycentric coordinate of node a has length 1/altitude).
+        let mut sum = Vector::<D>::zeros();
+        for a in 0..D {
+            let g = inv.row(a).transpose();
+            sum += g;
+            h = h.min(1.0 / g.norm());
+        }
+        h = h.min(1.0 / sum.norm());
+    }
+    h
 }
 
 /// `Ds`: columns `x_i - x_0` for the nodes of one element.
