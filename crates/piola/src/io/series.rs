@@ -440,6 +440,32 @@ fn rigid_value(deformation_gradient: bool) -> [f64; 9] {
     v
 }
 
+/// A field stored 9 values per point or cell, as the `.vtu` array of its
+/// component count: a scalar or a vector copied out of the 9, a tensor as is.
+enum Padded<'a> {
+    Scalar(&'static str, Vec<f64>),
+    Vector(&'static str, Vec<[f64; 3]>),
+    Tensor(&'static str, &'a [[f64; 9]]),
+}
+
+impl<'a> Padded<'a> {
+    fn of(name: &'static str, components: usize, values: &'a [[f64; 9]]) -> Self {
+        match components {
+            1 => Padded::Scalar(name, values.iter().map(|v| v[0]).collect()),
+            3 => Padded::Vector(name, values.iter().map(|v| [v[0], v[1], v[2]]).collect()),
+            _ => Padded::Tensor(name, values),
+        }
+    }
+
+    fn field(&self) -> Field<'_> {
+        match self {
+            Padded::Scalar(name, v) => Field::Scalar(name, v),
+            Padded::Vector(name, v) => Field::Vector(name, v),
+            Padded::Tensor(name, v) => Field::Tensor(name, v),
+        }
+    }
+}
+
 /// A written value: a number or a 3-vector.
 trait Written {
     fn is_finite(&self) -> bool;
@@ -741,49 +767,28 @@ where
     }
 
     fn write_vtu(&self, w: &mut impl Write) -> io::Result<()> {
-        let point_vectors: Vec<Vec<[f64; 3]>> = self
+        let point_fields: Vec<Padded<'_>> = self
             .point_extra
             .iter()
-            .map(|(_, values)| values.iter().map(|v| [v[0], v[1], v[2]]).collect())
+            .map(|(f, v)| Padded::of(f.name(), f.quantity.components(), v))
             .collect();
-        let point_scalars: Vec<Vec<f64>> = self
-            .point_extra
+        let cell_fields: Vec<Padded<'_>> = self
+            .extra
             .iter()
-            .map(|(_, values)| values.iter().map(|v| v[0]).collect())
+            .map(|(f, v)| Padded::of(f.name(), f.components(), v))
             .collect();
         let mut points = vec![
             Field::Vector("displacement", &self.displacement),
             Field::Vector("velocity", &self.velocity),
         ];
-        for (((field, values), vector), scalar) in self
-            .point_extra
-            .iter()
-            .zip(&point_vectors)
-            .zip(&point_scalars)
-        {
-            points.push(match field.quantity.components() {
-                1 => Field::Scalar(field.name(), scalar),
-                3 => Field::Vector(field.name(), vector),
-                _ => Field::Tensor(field.name(), values),
-            });
-        }
-        let vectors: Vec<Vec<[f64; 3]>> = self
-            .extra
-            .iter()
-            .map(|(_, values)| values.iter().map(|v| [v[0], v[1], v[2]]).collect())
-            .collect();
+        points.extend(point_fields.iter().map(Padded::field));
         let mut cells = vec![
             Field::Scalar("J", &self.j),
             Field::Scalar("von_mises", &self.von_mises),
             Field::Scalar("activation", &self.activation),
             Field::Index("body", &self.body_index),
         ];
-        for ((field, values), vector) in self.extra.iter().zip(&vectors) {
-            cells.push(match field {
-                CellField::PrincipalStresses => Field::Vector(field.name(), vector),
-                _ => Field::Tensor(field.name(), values),
-            });
-        }
+        cells.extend(cell_fields.iter().map(Padded::field));
         let cell_list = CellList {
             connectivity: &self.elements,
             offsets: &self.offsets,
