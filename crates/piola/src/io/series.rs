@@ -466,7 +466,7 @@ impl<'a> Padded<'a> {
     }
 }
 
-/// A written value: a number or a 3-vector.
+/// A written value: a number, or an array of them (a vector, a padded tensor).
 trait Written {
     fn is_finite(&self) -> bool;
 }
@@ -477,7 +477,7 @@ impl Written for f64 {
     }
 }
 
-impl Written for [f64; 3] {
+impl<const N: usize> Written for [f64; N] {
     fn is_finite(&self) -> bool {
         self.iter().all(|c| c.is_finite())
     }
@@ -540,21 +540,12 @@ where
                     values.push(field.value(out));
                 }
             }
-            for (field, values) in &frame.extra {
-                if let Some(e) = values[first_cell..]
-                    .iter()
-                    .position(|v| !v.iter().all(|c| c.is_finite()))
-                {
-                    return Err(PiolaError::NonFinite {
-                        quantity: field.name(),
-                        location: format!("body '{}' element {e}", body.name),
-                        time,
-                    });
-                }
-            }
-            frame.activation.extend_from_slice(&s.activations);
             let node = |n| format!("body '{}' node {n}", body.name);
             let element = |e| format!("body '{}' element {e}", body.name);
+            for (field, values) in &frame.extra {
+                check(&values[first_cell..], field.name(), element, time)?;
+            }
+            frame.activation.extend_from_slice(&s.activations);
             check(
                 &frame.displacement[first_point..],
                 "displacement",
@@ -571,16 +562,7 @@ where
             let mut nodal = NodalTensors::new(body, &outputs);
             for (field, values) in &mut frame.point_extra {
                 values.extend(nodal.values(*field));
-                if let Some(n) = values[first_point..]
-                    .iter()
-                    .position(|v| !v.iter().all(|c| c.is_finite()))
-                {
-                    return Err(PiolaError::NonFinite {
-                        quantity: field.name(),
-                        location: format!("body '{}' node {n}", body.name),
-                        time,
-                    });
-                }
+                check(&values[first_point..], field.name(), node, time)?;
             }
             for (probe, slot) in model.probes.iter().zip(&mut frame.probes) {
                 if probe.body == b {
