@@ -8,6 +8,7 @@ mod mesh;
 mod progress;
 mod render_command;
 mod run;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::io::Write;
@@ -49,6 +50,9 @@ enum Command {
         /// Output directory of `piola run`.
         dir: std::path::PathBuf,
     },
+    /// Watch a run in the browser: an output directory, or a scene file
+    /// simulated live (a page served on 127.0.0.1 only).
+    View(view::ViewArgs),
     /// Print the JSON Schema of scene files.
     Schema,
     /// Convert a volume mesh, or tetrahedralise a closed surface, and
@@ -71,6 +75,7 @@ fn main() {
         }),
         Command::Info { scene } => info::run(&scene),
         Command::Render { dir } => render_command::run(&dir),
+        Command::View(args) => view::run(&args),
         Command::Schema => Ok(piola::scene::schema_json().trim_end().to_string()),
         Command::Mesh(args) => mesh::run(&args),
     };

@@ -11,3 +11,4 @@ mod output_text;
 mod pictures;
 mod resume;
 mod scenes;
+mod view;

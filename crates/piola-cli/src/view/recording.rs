@@ -1,0 +1,110 @@
+//! `piola view DIR`: the frames of a finished or running output directory,
+//! read from its `frames.bin` on each request (so a running one's new
+//! frames appear), with the Model rebuilt from the scene `run.json` names.
+
+use std::path::{Path, PathBuf};
+
+use piola::dim::{Dim, Spatial};
+use piola::recorder::read_frames;
+use piola::world::{Model, State};
+use serde_json::{json, Value};
+
+use super::drawing::{range_sample, Drawing};
+use super::Source;
+
+pub struct Recording<const D: usize>
+where
+    Dim<D>: Spatial<D>,
+{
+    dir: PathBuf,
+    model: Model<D>,
+    initial: State<D>,
+    drawing: Drawing<D>,
+    frame_rate: f64,
+}
+
+impl<const D: usize> Recording<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    pub fn new(
+        dir: &Path,
+        model: Model<D>,
+        initial: State<D>,
+        frame_rate: f64,
+    ) -> Result<Self, String> {
+        let drawing = Drawing::new(&model)?;
+        let recording = Self {
+            dir: dir.to_path_buf(),
+            model,
+            initial,
+            drawing,
+            frame_rate,
+        };
+        // The record must belong to this scene before the page asks for it.
+        recording.frame_count()?;
+        Ok(recording)
+    }
+
+    fn frame_count(&self) -> Result<usize, String> {
+        let mut count = 0;
+        read_frames(&self.dir, &self.model, |n| {
+            count = n;
+            Vec::new()
+        })?;
+        Ok(count)
+    }
+
+    fn state(&self, k: usize) -> Result<State<D>, String> {
+        read_frames(&self.dir, &self.model, |_| vec![k])?
+            .pop()
+            .ok_or_else(|| format!("no frame {k} recorded"))
+    }
+}
+
+impl<const D: usize> Source for Recording<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    fn scene(&self) -> Value {
+        self.drawing
+            .scene(&self.model, &self.initial, self.frame_rate, false)
+    }
+
+    fn status(&self) -> Result<Value, String> {
+        Ok(json!({ "frames": self.frame_count()?, "running": false }))
+    }
+
+    fn frame(&self, k: usize) -> Result<Vec<u8>, String> {
+        Ok(self.drawing.frame(&self.state(k)?))
+    }
+
+    fn field(&self, k: usize, name: &str) -> Result<Option<Vec<u8>>, String> {
+        Ok(self.drawing.field(&self.model, &self.state(k)?, name))
+    }
+
+    fn range(&self, name: &str) -> Result<Option<[f64; 2]>, String> {
+        let states = read_frames(&self.dir, &self.model, range_sample)?;
+        Ok(self.drawing.range(&self.model, &states, name))
+    }
+
+    fn contacts(&self, _k: usize) -> Result<Value, String> {
+        // Contacts are not part of the frame record.
+        Ok(json!([]))
+    }
+
+    fn stats(&self) -> Result<String, String> {
+        let path = self.dir.join("stats.csv");
+        std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    fn files(&self) -> Option<&Path> {
+        Some(&self.dir)
+    }
+
+    fn control(&self, command: &str, _body: &[u8]) -> Result<Value, String> {
+        Err(format!(
+            "'{command}': a recorded run cannot be controlled (view a scene file for live mode)"
+        ))
+    }
+}
