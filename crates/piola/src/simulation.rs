@@ -184,6 +184,20 @@ where
         self.contact.contacts()
     }
 
+    /// The contacts that detection finds at `state` for a step of `dt`
+    /// (zero impulses), as a step from `state` would start with them. The
+    /// contact memory is replaced: for looking at a recorded state, not
+    /// between the steps of a run.
+    pub fn detect_contacts(
+        &mut self,
+        model: &Model<D>,
+        state: &State<D>,
+        dt: f64,
+    ) -> Vec<ContactPoint<D>> {
+        self.contact.detect(model, state, dt);
+        self.contact.contacts().collect()
+    }
+
     pub fn contact_count(&self) -> usize {
         self.contact.contact_count()
     }

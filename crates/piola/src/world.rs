@@ -555,6 +555,32 @@ where
         crate::ipc::intersection::face_intersections(&mesh, &x, usize::MAX).len()
     }
 
+    /// The barrier's active pairs in `state` (closer than its `dhat`), with
+    /// their points and normals: the primitive pairs of the contact surface
+    /// ([`crate::ipc::barrier_contacts`]), then each surface vertex near a
+    /// static half-space (normal: the half-space's); none without barrier
+    /// contact.
+    pub fn barrier_contacts(&self, state: &State<D>) -> Vec<crate::ipc::BarrierContact<D>> {
+        let Some(soft) = &self.soft_contact else {
+            return Vec::new();
+        };
+        let (mesh, x) = self.contact_surface(state);
+        let mut contacts = crate::ipc::barrier_contacts(&mesh, &x, soft.dhat);
+        for (normal, offset, _) in crate::integrator::implicit::barrier_obstacles(self) {
+            for p in &x[..mesh.fixed_start] {
+                let distance = normal.dot(p) - offset;
+                if distance > 0.0 && distance < soft.dhat {
+                    contacts.push(crate::ipc::BarrierContact {
+                        point: *p,
+                        normal,
+                        distance,
+                    });
+                }
+            }
+        }
+        contacts
+    }
+
     /// The surfaces of the deformable bodies with a contact material (vertex
     /// `(b, n)`: node n of `deformables[b]`) and, with barrier contact, the
     /// rigid bodies' ([`Self::barrier_rigid_surfaces`]) and the obstacle

@@ -732,3 +732,122 @@ fn a_rod_twisted_four_turns_each_way_coils_without_passing_through_itself() {
     let reach = x.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
     assert!(reach > 3.0 * 0.01 * 2f64.sqrt(), "reach {reach} m");
 }
+
+#[test]
+fn barrier_contacts_of_a_cube_held_above_the_ground_are_its_bottom_nodes_pushed_up() {
+    // The ground as a half-space, and as the top face of a static box (its
+    // two triangles: point–face and edge–edge pairs of the contact surface).
+    for scene in ["soft-cube-on-ground.json", "soft-cube-on-box.json"] {
+        cube_above_the_ground_has_its_bottom_nodes_in_contact(run(scene));
+    }
+}
+
+fn cube_above_the_ground_has_its_bottom_nodes_in_contact(mut run: Run<3>) {
+    // The cube's bottom face placed at half the barrier's reach above y = 0.
+    let dhat = run.model.soft_contact.as_ref().unwrap().dhat;
+    let gap = 0.5 * dhat;
+    let positions = &mut run.state.deformables[0].positions;
+    let bottom = positions.iter().map(|p| p[1]).fold(f64::MAX, f64::min);
+    for p in positions.iter_mut() {
+        // The bottom face exactly at the gap, the rest shifted with it.
+        p[1] = if p[1] == bottom {
+            gap
+        } else {
+            p[1] + gap - bottom
+        };
+    }
+    let bottom_nodes: Vec<Vector<3>> = positions.iter().filter(|p| p[1] == gap).copied().collect();
+    assert_eq!(bottom_nodes.len(), 25);
+    let contacts = run.model.barrier_contacts(&run.state);
+    // Every active pair is within reach, and no nearer than the gap (the
+    // ground is at y = 0). Its point lies on its first primitive, on the
+    // cube's bottom face (pushed up) or on the ground (pushed down), under
+    // the cube.
+    for c in &contacts {
+        assert!(
+            c.distance < dhat && c.distance >= gap * (1.0 - 1e-12),
+            "{c:?}"
+        );
+        assert!((c.normal.norm() - 1.0).abs() < 1e-12, "{c:?}");
+        let on_cube = (c.point[1] - gap).abs() < 1e-12 * gap && c.normal[1] > 0.0;
+        let on_ground = c.point[1].abs() < 1e-12 * gap && c.normal[1] < 0.0;
+        assert!(on_cube || on_ground, "{c:?}");
+        assert!(
+            c.point[0].abs() <= 0.05 + dhat && c.point[2].abs() <= 0.05 + dhat,
+            "{c:?}"
+        );
+    }
+    // Each bottom node is pushed straight up from the ground, at the gap.
+    for node in &bottom_nodes {
+        assert!(
+            contacts.iter().any(|c| c.point == *node
+                && (c.distance - gap).abs() < 1e-12 * gap
+                && (c.normal - Vector::<3>::y()).norm() < 1e-12),
+            "node {node:?} has no contact"
+        );
+    }
+    // Lifted beyond dhat, nothing is active.
+    for p in run.state.deformables[0].positions.iter_mut() {
+        p[1] += dhat;
+    }
+    assert!(run.model.barrier_contacts(&run.state).is_empty());
+}
+
+#[test]
+fn barrier_contacts_between_two_cubes_lie_on_their_facing_faces_and_push_them_apart() {
+    // Left cube's right face at x = -gap/2, the right cube's left face at
+    // x = +gap/2: turned 45 degrees about x, so the facing squares cross
+    // (line–line edge pairs), and shifted half a cell along y, so its
+    // nodes sit above the left cube's edges (an edge's end point nearest
+    // the other edge, the second primitive's).
+    for (angle, shift) in [(std::f64::consts::FRAC_PI_4, 0.0), (0.0, 0.0125)] {
+        cubes_facing_at_a_gap_touch_on_their_faces(angle, shift);
+    }
+}
+
+fn cubes_facing_at_a_gap_touch_on_their_faces(angle: f64, shift: f64) {
+    const AT: [f64; 2] = [0.3, 0.2];
+    let mut run = run("soft-cubes-head-on.json");
+    let dhat = run.model.soft_contact.as_ref().unwrap().dhat;
+    let half = 0.25 * dhat;
+    let place = |positions: &mut [Vector<3>], face_x: f64, right: bool| {
+        let centre: Vector<3> = positions.iter().sum::<Vector<3>>() / positions.len() as f64;
+        let face = if right {
+            positions.iter().map(|p| p[0]).fold(f64::MAX, f64::min)
+        } else {
+            positions.iter().map(|p| p[0]).fold(f64::MIN, f64::max)
+        };
+        let (c, s) = if right {
+            (angle.cos(), angle.sin())
+        } else {
+            (1.0, 0.0)
+        };
+        let dy = if right { shift } else { 0.0 };
+        for p in positions.iter_mut() {
+            let x = if p[0] == face {
+                face_x
+            } else {
+                p[0] - face + face_x
+            };
+            let (y, z) = (p[1] - centre[1], p[2] - centre[2]);
+            // Centred at (y, z) = AT, away from the origin.
+            *p = Vector::<3>::new(x, AT[0] + c * y - s * z + dy, AT[1] + s * y + c * z);
+        }
+    };
+    place(&mut run.state.deformables[0].positions, -half, false);
+    place(&mut run.state.deformables[1].positions, half, true);
+    let contacts = run.model.barrier_contacts(&run.state);
+    assert!(contacts.len() > 25, "{} contacts", contacts.len());
+    for c in &contacts {
+        assert!((c.distance - 2.0 * half).abs() < 1e-9 * half, "{c:?}");
+        let on_left =
+            (c.point[0] + half).abs() < 1e-12 && (c.normal + Vector::<3>::x()).norm() < 1e-9;
+        let on_right =
+            (c.point[0] - half).abs() < 1e-12 && (c.normal - Vector::<3>::x()).norm() < 1e-9;
+        assert!(on_left || on_right, "angle {angle}, shift {shift}: {c:?}");
+        let (dy, dz) = (c.point[1] - AT[0], c.point[2] - AT[1]);
+        assert!(dy.abs() <= 0.075 && dz.abs() <= 0.075, "{c:?}");
+    }
+    // Both orders occur: points on the left face and on the right face.
+    assert!(contacts.iter().any(|c| c.point[0] < 0.0) && contacts.iter().any(|c| c.point[0] > 0.0));
+}

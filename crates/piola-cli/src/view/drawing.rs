@@ -8,6 +8,7 @@
 //! (3) and the rotation row by row (9; 2D padded with z = z). A field is
 //! little-endian f32, one value per element, the bodies one after another.
 
+use piola::contact::ContactPoint;
 use piola::deformable::element_outputs;
 use piola::dim::{Dim, Spatial, Vector};
 use piola::io::series::CellField;
@@ -267,6 +268,31 @@ where
         }
         Some(out)
     }
+}
+
+/// Contacts as the page draws them, `[x, y, z, nx, ny, nz]`: the points and
+/// normals of the impulse contacts given, then of the barrier's active pairs
+/// at `state` ([`Model::barrier_contacts`]).
+pub fn contact_rows<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    impulse_contacts: impl Iterator<Item = ContactPoint<D>>,
+) -> Vec<[f64; 6]>
+where
+    Dim<D>: Spatial<D>,
+{
+    let row = |point: &Vector<D>, normal: &Vector<D>| {
+        let mut row = [0.0; 6];
+        for i in 0..D {
+            (row[i], row[3 + i]) = (point[i], normal[i]);
+        }
+        row
+    };
+    let barrier = model.barrier_contacts(state);
+    impulse_contacts
+        .map(|c| row(&c.point, &c.normal))
+        .chain(barrier.iter().map(|c| row(&c.point, &c.normal)))
+        .collect()
 }
 
 /// At most `RANGE_SAMPLES` frames of `count`, evenly spread, the first and

@@ -20,13 +20,14 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
+use piola::contact::ContactPoint;
 use piola::dim::{Dim, Spatial, Vector};
 use piola::scene::{equal_steps, BuiltScene, Run};
 use piola::world::{Model, State};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
-use super::drawing::{range_sample, Drawing};
+use super::drawing::{contact_rows, range_sample, Drawing};
 use super::Source;
 
 /// The history keeps the newest frames whose States fit in this many bytes.
@@ -74,8 +75,8 @@ where
     Dim<D>: Spatial<D>,
 {
     state: State<D>,
-    /// Point and outward normal of each contact of the frame's last step.
-    contacts: Vec<[f64; 6]>,
+    /// The impulse contacts of the frame's last step.
+    contacts: Vec<ContactPoint<D>>,
     /// The frame's `stats.csv` row ([`STATS_HEADER`]).
     stats: [f64; 5],
 }
@@ -304,7 +305,12 @@ where
     }
 
     fn contacts(&self, k: usize) -> Result<Value, String> {
-        self.with_frame(k, |f| json!(f.contacts))
+        let (state, contacts) = self.with_frame(k, |f| (f.state.clone(), f.contacts.clone()))?;
+        Ok(json!(contact_rows(
+            &self.model,
+            &state,
+            contacts.into_iter()
+        )))
     }
 
     fn stats(&self) -> Result<String, String> {
@@ -435,17 +441,7 @@ fn simulate<const D: usize>(
             }
             max_penetration = max_penetration.max(run.world().max_penetration());
         }
-        let contacts = run
-            .world()
-            .contacts()
-            .map(|c| {
-                let mut v = [0.0; 6];
-                for i in 0..D {
-                    (v[i], v[3 + i]) = (c.point[i], c.normal[i]);
-                }
-                v
-            })
-            .collect();
+        let contacts = run.world().contacts().collect();
         let mut g = guard();
         g.pending = g.pending.saturating_sub(1);
         match failed {

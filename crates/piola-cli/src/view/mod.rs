@@ -82,15 +82,7 @@ where
 {
     let built = file.build::<D>().map_err(|e| e.to_string())?;
     Ok(match dir {
-        Some(dir) => {
-            let rate = built.schedule.frame_rate;
-            Arc::new(recording::Recording::new(
-                dir,
-                built.model,
-                built.state,
-                rate,
-            )?)
-        }
+        Some(dir) => Arc::new(recording::Recording::new(dir, built)?),
         None => Arc::new(live::Live::start(built, running)?),
     })
 }

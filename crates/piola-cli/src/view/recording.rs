@@ -1,15 +1,20 @@
 //! `piola view DIR`: the frames of a finished or running output directory,
 //! read from its `frames.bin` on each request (so a running one's new
 //! frames appear), with the Model rebuilt from the scene `run.json` names.
+//! Contacts are not recorded: a frame's are found again by the scene's
+//! contact detection at its positions (velocities are not recorded either,
+//! so the speculative margin of moving bodies is missing).
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use piola::dim::{Dim, Spatial};
 use piola::recorder::read_frames;
+use piola::scene::{BuiltScene, Run};
 use piola::world::{Model, State};
 use serde_json::{json, Value};
 
-use super::drawing::{range_sample, Drawing};
+use super::drawing::{contact_rows, range_sample, Drawing};
 use super::Source;
 
 pub struct Recording<const D: usize>
@@ -18,6 +23,8 @@ where
 {
     dir: PathBuf,
     model: Model<D>,
+    /// The scene's world stepper, for its contact detection.
+    run: Mutex<Run<D>>,
     initial: State<D>,
     drawing: Drawing<D>,
     frame_rate: f64,
@@ -27,16 +34,15 @@ impl<const D: usize> Recording<D>
 where
     Dim<D>: Spatial<D>,
 {
-    pub fn new(
-        dir: &Path,
-        model: Model<D>,
-        initial: State<D>,
-        frame_rate: f64,
-    ) -> Result<Self, String> {
-        let drawing = Drawing::new(&model)?;
+    pub fn new(dir: &Path, scene: BuiltScene<D>) -> Result<Self, String> {
+        let drawing = Drawing::new(&scene.model)?;
+        let model = scene.model.clone();
+        let initial = scene.state.clone();
+        let frame_rate = scene.schedule.frame_rate;
         let recording = Self {
             dir: dir.to_path_buf(),
             model,
+            run: Mutex::new(Run::new(scene).map_err(|e| e.to_string())?),
             initial,
             drawing,
             frame_rate,
@@ -88,9 +94,15 @@ where
         Ok(self.drawing.range(&self.model, &states, name))
     }
 
-    fn contacts(&self, _k: usize) -> Result<Value, String> {
-        // Contacts are not part of the frame record.
-        Ok(json!([]))
+    fn contacts(&self, k: usize) -> Result<Value, String> {
+        let state = self.state(k)?;
+        let mut run = self.run.lock().unwrap_or_else(|p| p.into_inner());
+        let impulse = run.detect_contacts(&state);
+        Ok(json!(contact_rows(
+            &self.model,
+            &state,
+            impulse.into_iter()
+        )))
     }
 
     fn stats(&self) -> Result<String, String> {

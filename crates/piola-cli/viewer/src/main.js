@@ -30,6 +30,12 @@ async function post(command, body) {
   return response.json();
 }
 
+// Replaces an object's points (setFromPoints cannot grow an existing attribute).
+function setPoints(object, points) {
+  object.geometry.dispose();
+  object.geometry = new THREE.BufferGeometry().setFromPoints(points);
+}
+
 function showError(e) {
   console.error(e);
   $('message').textContent = String(e.message || e);
@@ -238,8 +244,8 @@ class Viewer {
       const b = new THREE.Vector3(...j.anchor_b).applyMatrix4(f.poses[j.b]);
       points.push(a, b);
     }
-    this.joints.geometry.setFromPoints(points);
-    this.jointPoints.geometry.setFromPoints(points);
+    setPoints(this.joints, points);
+    setPoints(this.jointPoints, points);
     this.joints.visible = this.jointPoints.visible = on;
   }
 
@@ -252,8 +258,8 @@ class Viewer {
       points.push(p);
       segments.push(p, p.clone().addScaledVector(new THREE.Vector3(c[3], c[4], c[5]), length));
     }
-    this.contacts.geometry.setFromPoints(segments);
-    this.contactPoints.geometry.setFromPoints(points);
+    setPoints(this.contacts, segments);
+    setPoints(this.contactPoints, points);
     this.contacts.visible = this.contactPoints.visible = $('show-contacts').checked;
   }
 
@@ -351,7 +357,7 @@ function enableDrag(viewer) {
     ray.setFromCamera(pointer(e), viewer.camera);
     const target = ray.ray.intersectPlane(drag.plane, new THREE.Vector3());
     if (!target) return;
-    viewer.spring.geometry.setFromPoints([drag.from, target]);
+    setPoints(viewer.spring, [drag.from, target]);
     viewer.spring.visible = true;
     viewer.render();
     send({ target: target.toArray() });

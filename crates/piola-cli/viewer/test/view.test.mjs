@@ -6,10 +6,11 @@
 // Recording: the page draws the bodies (pixels differ from the empty scene
 // inside the bodies' screen box, and barely outside it), two frames differ,
 // a scrub request returns the frame's positions bitwise as frames.bin holds
-// them, and the page logs no error. Live: paused at frame 0, one step adds
-// exactly one frame 1/frame_rate later, a drag with the mouse lifts a
-// rigid body above where it is without the drag, reset returns frame 0
-// bitwise. PIOLA_VIEW_SHOTS=DIR keeps the screenshots (docs/images).
+// them, contacts come with unit normals and are drawn, and the page logs no
+// error. Live: running, frames arrive until Pause, after which none does;
+// reset returns frame 0 bitwise; one step adds exactly one frame
+// 1/frame_rate later; a drag with the mouse lifts a rigid body above where
+// it is without the drag. PIOLA_VIEW_SHOTS=DIR keeps the screenshots.
 
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
@@ -152,6 +153,16 @@ async function recording(browser) {
       const shown = await page.evaluate(async (k) => Array.from(new Uint8Array((await window.piola.show(k)).bytes)), k);
       assert.ok(Buffer.from(shown).equals(served), `the page shows frame ${k} as served`);
     }
+    // Contacts at the end (the ball at rest in the bowl): unit normals,
+    // drawn when asked.
+    const contacts = await (await fetch(`${url}api/contacts/${last}`)).json();
+    assert.ok(contacts.length > 0, 'contacts at the last frame');
+    for (const c of contacts) assert.ok(Math.abs(Math.hypot(c[3], c[4], c[5]) - 1) < 1e-9, `normal ${c}`);
+    await page.check('#show-contacts');
+    await page.waitForFunction((n) => window.piola.contactPoints.geometry.attributes.position?.count === n, contacts.length);
+    await shot(page, 'viewer-contacts');
+    await page.uncheck('#show-contacts');
+
     if (SHOTS) {
       await page.evaluate((k) => window.piola.show(k), Math.floor(last / 2));
       await page.screenshot({ path: path.join(SHOTS, 'viewer-page.png') });
@@ -164,15 +175,26 @@ async function recording(browser) {
 }
 
 async function live(browser) {
-  const { child, url } = await startViewer([SCENE, '--paused']);
+  const { child, url } = await startViewer([SCENE]);
   try {
     const { page, errors } = await openPage(browser, url);
     const scene = await (await fetch(`${url}api/scene`)).json();
+    const frame0 = await fetchFrame(url, 0);
+    // Running: frames arrive and the page follows them; the Pause button stops it.
+    await page.waitForFunction(() => window.piola.current >= 3, null, { timeout: 60000 });
+    await page.click('#simulation-run');
+    await page.waitForFunction(() => window.piola.status && !window.piola.status.running);
+    const paused = (await (await fetch(`${url}api/status`)).json()).frames;
+    await new Promise((r) => setTimeout(r, 1000));
     let status = await (await fetch(`${url}api/status`)).json();
     assert.equal(status.running, false);
-    assert.equal(status.frames, 1);
-    const frame0 = await fetchFrame(url, 0);
-    await shot(page, 'viewer-live-start');
+    assert.equal(status.frames, paused, 'no frame after the pause');
+    await shot(page, 'viewer-live-paused');
+
+    // Reset: back to frame 0, bitwise, paused.
+    await page.click('#simulation-reset');
+    await page.waitForFunction(() => window.piola.frameCount === 1 && window.piola.current === 0);
+    assert.ok((await fetchFrame(url, 0)).equals(frame0), 'reset returns frame 0');
 
     await page.click('#simulation-step');
     await page.waitForFunction(() => window.piola.current === 1);
@@ -193,15 +215,13 @@ async function live(browser) {
     }, n);
 
     // Without a drag: where the body is after `steps` more frames.
-    await stepFrames(steps);
+    await stepFrames(steps - 1);
     const free = await height();
 
-    // Reset: frame 0 again, bitwise.
+    // Reset again, and the same frames with the mouse: shift + drag the
+    // body 100 pixels up the screen after the first.
     await page.click('#simulation-reset');
     await page.waitForFunction(() => window.piola.frameCount === 1 && window.piola.current === 0);
-    assert.ok((await fetchFrame(url, 0)).equals(frame0), 'reset returns frame 0');
-
-    // With the mouse: shift + drag the body 100 pixels up the screen.
     await stepFrames(1);
     const start = await height();
     const [x, y] = await page.evaluate((r) => window.piola.screenPoint(window.piola.rigidCentre(r)), r);

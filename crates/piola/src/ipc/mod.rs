@@ -2,6 +2,7 @@
 //! primitive distances with their derivatives, the barrier, continuous
 //! collision detection (see `docs/contact.md`, "Deformable contact (IPC)").
 
+pub mod active_pairs;
 pub mod barrier;
 pub mod candidates;
 pub mod ccd;
@@ -12,6 +13,7 @@ pub mod intersection;
 pub mod local;
 pub mod potential;
 
+pub use active_pairs::{barrier_contacts, BarrierContact};
 pub use candidates::{count_nearest_in_patches, find_candidates, Candidate, ObstacleTrees};
 pub use collision_mesh::{CollisionMesh, RigidSurface, SurfaceOwner, NO_PATCH};
 pub use distance::{DistanceForm, PairKind};

@@ -3,7 +3,7 @@
 
 use super::build::{BuiltScene, IntegratorChoice};
 use super::work::Work;
-use crate::contact::ContactCarry;
+use crate::contact::{ContactCarry, ContactPoint};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::error::{PiolaError, Result};
 use crate::integrator::stable_time_step;
@@ -239,6 +239,14 @@ where
     /// The world stepper (contacts of the last step, rigid-body loads).
     pub fn world(&self) -> &Simulation<D> {
         &self.world
+    }
+
+    /// The contacts detection finds at `state` for a step of
+    /// [`Self::max_step`] ([`Simulation::detect_contacts`]; the contact
+    /// memory is replaced).
+    pub fn detect_contacts(&mut self, state: &State<D>) -> Vec<ContactPoint<D>> {
+        let dt = self.max_step();
+        self.world.detect_contacts(&self.model, state, dt)
     }
 
     /// The longest step the scene allows: implicit, its `dt`; explicit, the
