@@ -66,6 +66,7 @@ class Viewer {
     this.colours = new ColourMap(scene.colour_map);
     this.frames = new Map();
     this.frameCount = 1;
+    this.firstFrame = 0; // live: the oldest frame the history keeps
     this.current = -1;
     this.playing = false;
     this.field = 'von_mises';
@@ -191,7 +192,7 @@ class Viewer {
 
   // Draws frame k (fetched, with its field and contacts, before anything changes).
   async show(k) {
-    k = Math.max(0, Math.min(k, this.frameCount - 1));
+    k = Math.max(this.firstFrame, Math.min(k, this.frameCount - 1));
     const [f, values, contacts] = await Promise.all([
       this.frame(k),
       this.scene.bodies.length > 0 ? get(`/api/field/${k}/${this.field}`).then((b) => new Float32Array(b)) : null,
@@ -387,7 +388,9 @@ async function main() {
   const refreshStatus = async () => {
     const status = await get('/api/status', 'json');
     viewer.frameCount = status.frames;
+    viewer.firstFrame = status.first || 0;
     viewer.status = status;
+    $('scrub').min = String(viewer.firstFrame);
     $('scrub').max = String(status.frames - 1);
     if (scene.live) {
       $('simulation-run').textContent = status.running ? 'Pause' : 'Run';
