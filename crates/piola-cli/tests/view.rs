@@ -145,10 +145,9 @@ fn view_binds_loopback_only_and_refuses_paths_outside_the_directory() {
     assert_eq!(frame.len(), 8 * (1 + 3 * drawn + 12 * rigid));
     let (status, field) = get(port, "/api/field/3/von_mises");
     assert_eq!(status, 200);
-    assert_eq!(
-        field.len(),
-        4 * scene["bodies"][0]["elements"].as_u64().unwrap() as usize
-    );
+    // One f32 per drawn triangle.
+    let triangles = scene["bodies"][0]["triangles"].as_array().unwrap().len() / 3;
+    assert_eq!(field.len(), 4 * triangles);
     let (status, body) = get(port, "/api/frame/1000");
     assert_eq!(status, 400, "{}", String::from_utf8_lossy(&body));
     assert_eq!(get(port, "/api/field/0/no_such_field").0, 404);

@@ -9,11 +9,12 @@
 //! little-endian f32, one value per element, the bodies one after another.
 
 use piola::contact::ContactPoint;
-use piola::deformable::element_outputs;
+use piola::deformable::element_output;
 use piola::dim::{Dim, Spatial, Vector};
 use piola::io::series::CellField;
 use piola::rigid::{tessellate, Tessellation};
 use piola::world::{Model, State};
+use rayon::prelude::*;
 use serde_json::{json, Value};
 
 /// Symmetric tensor components, by their (row, column) in 3 x 3.
@@ -38,6 +39,10 @@ struct DrawnBody {
     triangles: Vec<u32>,
     /// The element each triangle belongs to.
     triangle_elements: Vec<u32>,
+    /// The elements with a triangle, ascending, ...
+    elements: Vec<u32>,
+    /// ... and each triangle's index among them.
+    triangle_slots: Vec<u32>,
 }
 
 /// A field the page can colour deformables by: a scalar of each element's outputs.
@@ -86,9 +91,19 @@ where
                 for (k, &n) in nodes.iter().enumerate() {
                     index[n as usize] = k as u32;
                 }
+                let triangle_elements: Vec<u32> =
+                    triangle_elements.into_iter().step_by(3).collect();
+                let mut elements = triangle_elements.clone();
+                elements.sort_unstable();
+                elements.dedup();
                 DrawnBody {
                     triangles: corners.iter().map(|&n| index[n as usize]).collect(),
-                    triangle_elements: triangle_elements.into_iter().step_by(3).collect(),
+                    triangle_slots: triangle_elements
+                        .iter()
+                        .map(|e| elements.binary_search(e).expect("an element of the list") as u32)
+                        .collect(),
+                    triangle_elements,
+                    elements,
                     nodes,
                 }
             })
@@ -217,28 +232,29 @@ where
         out
     }
 
-    /// The bytes of cell field `name` at `state`, or `None` for an unknown name.
+    /// The bytes of cell field `name` at `state` (one f32 per drawn
+    /// triangle, its element's value), or `None` for an unknown name.
     pub fn field(&self, model: &Model<D>, state: &State<D>, name: &str) -> Option<Vec<u8>> {
         let values = self.values(model, state, name)?;
-        Some(
-            values
-                .iter()
-                .flat_map(|&v| (v as f32).to_le_bytes())
-                .collect(),
-        )
+        let mut out = Vec::new();
+        for (drawn, v) in self.bodies.iter().zip(&values) {
+            for &slot in &drawn.triangle_slots {
+                out.extend_from_slice(&(v[slot as usize] as f32).to_le_bytes());
+            }
+        }
+        Some(out)
     }
 
-    /// The smallest and largest finite value of field `name` over `states`
-    /// (`[0, 0]` if none is finite), or `None` for an unknown name.
+    /// The smallest and largest finite value of field `name` over the drawn
+    /// elements of `states` (`[0, 0]` if none is finite), or `None` for an
+    /// unknown name.
     pub fn range(&self, model: &Model<D>, states: &[State<D>], name: &str) -> Option<[f64; 2]> {
         let mut range = [f64::INFINITY, f64::NEG_INFINITY];
         for state in states {
-            for v in self
-                .values(model, state, name)?
-                .into_iter()
-                .filter(|v| v.is_finite())
-            {
-                range = [range[0].min(v), range[1].max(v)];
+            for v in self.values(model, state, name)?.into_iter().flatten() {
+                if v.is_finite() {
+                    range = [range[0].min(v), range[1].max(v)];
+                }
             }
         }
         Some(if range[0] <= range[1] {
@@ -248,25 +264,34 @@ where
         })
     }
 
-    /// Field `name` per element, the bodies one after another.
-    fn values(&self, model: &Model<D>, state: &State<D>, name: &str) -> Option<Vec<f64>> {
+    /// Field `name` at each body's drawn elements (only those are seen), in parallel.
+    fn values(&self, model: &Model<D>, state: &State<D>, name: &str) -> Option<Vec<Vec<f64>>> {
         let scalar = self.fields.iter().find(|(n, _)| n == name)?.1;
-        let mut out = Vec::new();
-        for (body, s) in model.deformables.iter().zip(&state.deformables) {
-            let outputs = element_outputs(body, &s.positions, &s.activations);
-            out.extend(
-                outputs
-                    .iter()
-                    .zip(&s.activations)
-                    .map(|(o, &activation)| match scalar {
-                        Scalar::VonMises => o.von_mises,
-                        Scalar::VolumeRatio => o.volume_ratio,
-                        Scalar::Activation => activation,
-                        Scalar::Component(field, k) => field.value(o)[k],
-                    }),
-            );
-        }
-        Some(out)
+        let bodies = model
+            .deformables
+            .iter()
+            .zip(&state.deformables)
+            .zip(&self.bodies);
+        Some(
+            bodies
+                .map(|((body, s), drawn)| {
+                    drawn
+                        .elements
+                        .par_iter()
+                        .map(|&e| {
+                            let e = e as usize;
+                            let o = element_output(body, &s.positions, &s.activations, e);
+                            match scalar {
+                                Scalar::VonMises => o.von_mises,
+                                Scalar::VolumeRatio => o.volume_ratio,
+                                Scalar::Activation => s.activations[e],
+                                Scalar::Component(field, k) => field.value(&o)[k],
+                            }
+                        })
+                        .collect()
+                })
+                .collect(),
+        )
     }
 }
 

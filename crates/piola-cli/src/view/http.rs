@@ -8,11 +8,12 @@
 
 use std::fs;
 use std::io::Write;
-use std::net::{Ipv4Addr, SocketAddr};
+use std::net::{Ipv4Addr, SocketAddr, TcpListener};
 use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
 use percent_encoding::percent_decode_str;
+use socket2::{Domain, Protocol, Socket, Type};
 use tiny_http::{Header, Method, Request, Response, Server};
 
 use super::assets;
@@ -53,8 +54,8 @@ impl Reply {
 /// Binds 127.0.0.1:`port` (0: a free port), prints the address to `out`,
 /// and serves `source` until the process ends.
 pub fn serve(source: Arc<dyn Source>, port: u16, out: &mut dyn Write) -> Result<(), String> {
-    let server = Server::http(SocketAddr::from((Ipv4Addr::LOCALHOST, port)))
-        .map_err(|e| format!("binding 127.0.0.1:{port}: {e}"))?;
+    let server = Server::from_listener(listener(port)?, None)
+        .map_err(|e| format!("serving 127.0.0.1:{port}: {e}"))?;
     let port = server
         .server_addr()
         .to_ip()
@@ -80,6 +81,24 @@ pub fn serve(source: Arc<dyn Source>, port: u16, out: &mut dyn Write) -> Result<
     Ok(())
 }
 
+/// A TCP listener on 127.0.0.1:`port` with TCP_NODELAY, which the
+/// accepted connections inherit: without it, a reply's last segment waits
+/// for the browser's delayed ACK of the one before (40 ms stalls measured
+/// on kept-alive connections, `docs/viewer.md`).
+fn listener(port: u16) -> Result<TcpListener, String> {
+    let fail = |e: std::io::Error| format!("binding 127.0.0.1:{port}: {e}");
+    let socket = Socket::new(Domain::IPV4, Type::STREAM, Some(Protocol::TCP)).map_err(fail)?;
+    socket.set_tcp_nodelay(true).map_err(fail)?;
+    // As std binds on Unix: a restarted viewer may take its port back at once.
+    #[cfg(unix)]
+    socket.set_reuse_address(true).map_err(fail)?;
+    socket
+        .bind(&SocketAddr::from((Ipv4Addr::LOCALHOST, port)).into())
+        .map_err(fail)?;
+    socket.listen(128).map_err(fail)?;
+    Ok(socket.into())
+}
+
 fn respond(mut request: Request, source: &dyn Source, port: u16) {
     let mut body = Vec::new();
     let reply = match request.as_reader().read_to_end(&mut body) {
@@ -88,7 +107,11 @@ fn respond(mut request: Request, source: &dyn Source, port: u16) {
     };
     let header =
         |k: &str, v: &str| Header::from_bytes(k.as_bytes(), v.as_bytes()).expect("ASCII header");
+    // With its length known, one body: tiny_http would send replies from
+    // 32 KiB on in chunks, which Chromium took 12x longer to read (96 ms
+    // for a 110 KB frame, `docs/viewer.md`).
     let response = Response::from_data(reply.body)
+        .with_chunked_threshold(usize::MAX)
         .with_status_code(reply.status)
         .with_header(header("Content-Type", reply.content_type))
         .with_header(header("Cache-Control", "no-store"))

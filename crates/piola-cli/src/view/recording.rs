@@ -6,10 +6,10 @@
 //! so the speculative margin of moving bodies is missing).
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use piola::dim::{Dim, Spatial};
-use piola::recorder::read_frames;
+use piola::recorder::FrameReader;
 use piola::scene::{BuiltScene, Run};
 use piola::world::{Model, State};
 use serde_json::{json, Value};
@@ -25,6 +25,9 @@ where
     model: Model<D>,
     /// The scene's world stepper, for its contact detection.
     run: Mutex<Run<D>>,
+    reader: Mutex<FrameReader>,
+    /// The frame read last (a frame's positions and field come in two requests).
+    last: Mutex<Option<(usize, Arc<State<D>>)>>,
     initial: State<D>,
     drawing: Drawing<D>,
     frame_rate: f64,
@@ -42,6 +45,8 @@ where
         let recording = Self {
             dir: dir.to_path_buf(),
             model,
+            reader: Mutex::new(FrameReader::open(dir, &scene.model)?),
+            last: Mutex::new(None),
             run: Mutex::new(Run::new(scene).map_err(|e| e.to_string())?),
             initial,
             drawing,
@@ -53,19 +58,24 @@ where
     }
 
     fn frame_count(&self) -> Result<usize, String> {
-        let mut count = 0;
-        read_frames(&self.dir, &self.model, |n| {
-            count = n;
-            Vec::new()
-        })?;
-        Ok(count)
+        lock(&self.reader).frame_count()
     }
 
-    fn state(&self, k: usize) -> Result<State<D>, String> {
-        read_frames(&self.dir, &self.model, |_| vec![k])?
-            .pop()
-            .ok_or_else(|| format!("no frame {k} recorded"))
+    fn state(&self, k: usize) -> Result<Arc<State<D>>, String> {
+        if let Some((j, state)) = &*lock(&self.last) {
+            if *j == k {
+                return Ok(state.clone());
+            }
+        }
+        let state = Arc::new(lock(&self.reader).read(&self.model, k)?);
+        *lock(&self.last) = Some((k, state.clone()));
+        Ok(state)
     }
+}
+
+/// A lock whose holder may have panicked (the data is only read or replaced whole).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 impl<const D: usize> Source for Recording<D>
@@ -82,21 +92,28 @@ where
     }
 
     fn frame(&self, k: usize) -> Result<Vec<u8>, String> {
-        Ok(self.drawing.frame(&self.state(k)?))
+        Ok(self.drawing.frame(&*self.state(k)?))
     }
 
     fn field(&self, k: usize, name: &str) -> Result<Option<Vec<u8>>, String> {
-        Ok(self.drawing.field(&self.model, &self.state(k)?, name))
+        Ok(self.drawing.field(&self.model, &*self.state(k)?, name))
     }
 
     fn range(&self, name: &str) -> Result<Option<[f64; 2]>, String> {
-        let states = read_frames(&self.dir, &self.model, range_sample)?;
+        let states = {
+            let mut reader = lock(&self.reader);
+            let frames = reader.frame_count()?;
+            range_sample(frames)
+                .into_iter()
+                .map(|k| reader.read(&self.model, k))
+                .collect::<Result<Vec<_>, _>>()?
+        };
         Ok(self.drawing.range(&self.model, &states, name))
     }
 
     fn contacts(&self, k: usize) -> Result<Value, String> {
         let state = self.state(k)?;
-        let mut run = self.run.lock().unwrap_or_else(|p| p.into_inner());
+        let mut run = lock(&self.run);
         let impulse = run.detect_contacts(&state);
         Ok(json!(contact_rows(
             &self.model,

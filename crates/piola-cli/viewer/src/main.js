@@ -10,7 +10,9 @@ import { ColourMap, label, range } from './colour.js';
 import { Plot } from './plot.js';
 
 const $ = (id) => document.getElementById(id);
-const FRAME_CACHE = 64; // frames kept in memory (oldest dropped first)
+const CACHE = 64; // frames (and fields) kept in memory, the oldest dropped first
+const PREFETCH = 8; // frames fetched ahead while playing
+const COLOUR_STEPS = 256; // colours of the map a value is rounded to
 const POLL_MS = 250; // live mode: how often the frame count is refreshed
 const RANGE_MS = 2000; // live mode: how often the colour range is refreshed
 
@@ -41,6 +43,17 @@ function showError(e) {
   $('message').textContent = String(e.message || e);
 }
 
+// The value of `key` in `cache`, made by `make` (a promise) the first time.
+function cached(cache, key, make) {
+  if (!cache.has(key)) {
+    const promise = make();
+    cache.set(key, promise);
+    promise.catch(() => cache.delete(key));
+    if (cache.size > CACHE) cache.delete(cache.keys().next().value);
+  }
+  return cache.get(key);
+}
+
 // A frame's bytes split into time, per-body positions and rigid poses.
 function parseFrame(scene, buffer) {
   const a = new Float64Array(buffer);
@@ -64,7 +77,11 @@ class Viewer {
   constructor(scene) {
     this.scene = scene;
     this.colours = new ColourMap(scene.colour_map);
+    // The colour map sampled at COLOUR_STEPS points, linear RGB.
+    this.table = new Float32Array(3 * COLOUR_STEPS);
+    for (let i = 0; i < COLOUR_STEPS; i++) this.table.set(this.colours.linearAt(i / (COLOUR_STEPS - 1)), 3 * i);
     this.frames = new Map();
+    this.fields = new Map();
     this.frameCount = 1;
     this.firstFrame = 0; // live: the oldest frame the history keeps
     this.current = -1;
@@ -107,6 +124,7 @@ class Viewer {
       const geometry = new THREE.BufferGeometry();
       geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3 * b.triangles.length), 3));
       geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * b.triangles.length), 3));
+      geometry.setAttribute('normal', new THREE.BufferAttribute(new Float32Array(3 * b.triangles.length), 3));
       const material = new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.DoubleSide });
       const mesh = new THREE.Mesh(geometry, material);
       mesh.frustumCulled = false;
@@ -176,13 +194,24 @@ class Viewer {
     this.renderer.render(this.world, this.camera);
   }
 
-  async frame(k) {
-    if (!this.frames.has(k)) {
-      const f = parseFrame(this.scene, await get(`/api/frame/${k}`));
-      this.frames.set(k, f);
-      if (this.frames.size > FRAME_CACHE) this.frames.delete(this.frames.keys().next().value);
+  // Frame k, fetched once and cached.
+  frame(k) {
+    return cached(this.frames, k, async () => parseFrame(this.scene, await get(`/api/frame/${k}`)));
+  }
+
+  // The shown field's values per drawn triangle at frame k, fetched once and cached.
+  fieldValues(k) {
+    if (this.scene.bodies.length === 0) return Promise.resolve(null);
+    const field = this.field;
+    return cached(this.fields, `${k}/${field}`, async () => new Float32Array(await get(`/api/field/${k}/${field}`)));
+  }
+
+  // Starts fetching frames k .. k + n - 1 (and their field) ahead of showing them.
+  prefetch(k, n) {
+    for (let j = k; j < Math.min(k + n, this.frameCount); j++) {
+      this.frame(j).catch(() => {});
+      this.fieldValues(j).catch(() => {});
     }
-    return this.frames.get(k);
   }
 
   // The colour range of the field over the run (or, live, the frames so far).
@@ -195,27 +224,51 @@ class Viewer {
     k = Math.max(this.firstFrame, Math.min(k, this.frameCount - 1));
     const [f, values, contacts] = await Promise.all([
       this.frame(k),
-      this.scene.bodies.length > 0 ? get(`/api/field/${k}/${this.field}`).then((b) => new Float32Array(b)) : null,
+      this.fieldValues(k),
       $('show-contacts').checked ? get(`/api/contacts/${k}`, 'json') : [],
     ]);
     this.current = k;
     this.shown = f;
     const [min, max] = !values ? [0, 0] : $('range-mode').value === 'frame' ? range(values) : this.range;
-    let first = 0;
+    let first = 0; // this body's first triangle among all bodies'
     this.scene.bodies.forEach((b, i) => {
       const mesh = this.bodyMeshes[i];
       const position = mesh.geometry.attributes.position.array;
       const colour = mesh.geometry.attributes.color.array;
+      const normal = mesh.geometry.attributes.normal.array;
       const p = f.bodies[i];
-      b.triangles.forEach((n, c) => {
-        position.set([p[3 * n], p[3 * n + 1], p[3 * n + 2]], 3 * c);
-        const v = values[first + b.triangle_elements[Math.floor(c / 3)]];
-        colour.set(this.colours.linearAt(max > min ? (v - min) / (max - min) : 0), 3 * c);
-      });
-      first += b.elements;
+      const t = b.triangles;
+      const scale = max > min ? (COLOUR_STEPS - 1) / (max - min) : 0;
+      for (let c = 0; c < t.length; c += 3) {
+        // Three corners, then the face's normal and colour for all of them (flat shading).
+        for (let a = 0; a < 3; a++) {
+          const n = 3 * t[c + a];
+          position[3 * (c + a)] = p[n];
+          position[3 * (c + a) + 1] = p[n + 1];
+          position[3 * (c + a) + 2] = p[n + 2];
+        }
+        const q = 3 * c;
+        const [ux, uy, uz] = [position[q + 3] - position[q], position[q + 4] - position[q + 1], position[q + 5] - position[q + 2]];
+        const [vx, vy, vz] = [position[q + 6] - position[q], position[q + 7] - position[q + 1], position[q + 8] - position[q + 2]];
+        let [nx, ny, nz] = [uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx];
+        const length = Math.hypot(nx, ny, nz) || 1;
+        [nx, ny, nz] = [nx / length, ny / length, nz / length];
+        const v = values[first + c / 3];
+        const step = Number.isNaN(v) ? 0 : Math.min(COLOUR_STEPS - 1, Math.max(0, Math.round((v - min) * scale)));
+        for (let a = 0; a < 3; a++) {
+          const r = q + 3 * a;
+          normal[r] = nx;
+          normal[r + 1] = ny;
+          normal[r + 2] = nz;
+          colour[r] = this.table[3 * step];
+          colour[r + 1] = this.table[3 * step + 1];
+          colour[r + 2] = this.table[3 * step + 2];
+        }
+      }
+      first += t.length / 3;
       mesh.geometry.attributes.position.needsUpdate = true;
       mesh.geometry.attributes.color.needsUpdate = true;
-      mesh.geometry.computeVertexNormals();
+      mesh.geometry.attributes.normal.needsUpdate = true;
     });
     this.rigidMeshes.forEach((m, r) => m && m.matrix.copy(f.poses[r]));
     this.axes.forEach((a, r) => {
@@ -436,8 +489,8 @@ async function main() {
       if (viewer.current >= last && !follow) { play(); break; }
       if (viewer.current < last) {
         await viewer.show(viewer.current + 1).catch((e) => { showError(e); viewer.playing = false; });
-        // Prefetch the next frames while this one is on screen.
-        for (let k = viewer.current + 1; k <= Math.min(last, viewer.current + 4); k++) viewer.frame(k).catch(() => {});
+        // Fetch the next frames while this one is on screen.
+        viewer.prefetch(viewer.current + 1, PREFETCH);
       }
       const wait = 1000 / scene.frame_rate - (performance.now() - started);
       await new Promise((r) => setTimeout(r, Math.max(0, wait)));
@@ -461,6 +514,7 @@ async function main() {
     $('simulation-reset').addEventListener('click', async () => {
       await post('reset').catch(showError);
       viewer.frames.clear();
+      viewer.fields.clear();
       await viewer.fetchRange().catch(showError);
       await refreshStatus();
       await viewer.show(0).catch(showError);

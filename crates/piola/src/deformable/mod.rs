@@ -19,7 +19,7 @@ pub use boundary::{Constraint, Motion, Region};
 pub use loads::Load;
 pub use mesh::{facet_area_normal_at, BoundaryFacet, MeshSet, SimplexMesh};
 pub use nodal_values::{nodal_values, NodalMethod};
-pub use outputs::{element_outputs, principal_stresses, von_mises, ElementOutput};
+pub use outputs::{element_output, element_outputs, principal_stresses, von_mises, ElementOutput};
 pub use reaction::{reactions, Reaction};
 pub use rest_lanes::{group_rest_lanes, MetricLanes, RestGroup, RestLanes};
 pub use rigid_modes::free_rigid_modes;

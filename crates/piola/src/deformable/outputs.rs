@@ -59,39 +59,50 @@ where
     Dim<D>: Spatial<D>,
 {
     (0..model.element_count())
-        .map(|e| {
-            let f = model.deformation_gradient(e, x);
-            let point = MaterialPoint {
-                fiber: model.fibers[e],
-                activation: activations[e],
-            };
-            let cauchy = model.material.cauchy_stress(&f, &point);
-            let zz = match (D, model.plane_mode) {
-                (2, PlaneMode::PlaneStrain) => model
-                    .material
-                    .plane_strain_stress_zz(&f, &point)
-                    .unwrap_or(0.0),
-                _ => 0.0,
-            };
-            let cauchy_3d = Matrix3::from_fn(|i, j| match (i < D && j < D, i == 2 && j == 2) {
-                (true, _) => cauchy[(i, j)],
-                (false, true) => zz,
-                (false, false) => 0.0,
-            });
-            let j = Dim::<D>::determinant(&f);
-            let second_piola = model.material.second_piola_stress(&f, &point);
-            let identity = Matrix::<D>::identity();
-            ElementOutput {
-                deformation_gradient: f,
-                volume_ratio: j,
-                cauchy_stress: cauchy,
-                cauchy_stress_3d: cauchy_3d,
-                second_piola_stress: second_piola,
-                green_strain: 0.5 * (f.transpose() * f - identity),
-                small_strain: 0.5 * (f + f.transpose()) - identity,
-                principal_stresses: principal_stresses(&cauchy_3d),
-                von_mises: von_mises(&cauchy_3d),
-            }
-        })
+        .map(|e| element_output(model, x, activations, e))
         .collect()
+}
+
+/// The outputs of element `e` at positions x.
+pub fn element_output<const D: usize>(
+    model: &DeformableModel<D>,
+    x: &[Vector<D>],
+    activations: &[f64],
+    e: usize,
+) -> ElementOutput<D>
+where
+    Dim<D>: Spatial<D>,
+{
+    let f = model.deformation_gradient(e, x);
+    let point = MaterialPoint {
+        fiber: model.fibers[e],
+        activation: activations[e],
+    };
+    let cauchy = model.material.cauchy_stress(&f, &point);
+    let zz = match (D, model.plane_mode) {
+        (2, PlaneMode::PlaneStrain) => model
+            .material
+            .plane_strain_stress_zz(&f, &point)
+            .unwrap_or(0.0),
+        _ => 0.0,
+    };
+    let cauchy_3d = Matrix3::from_fn(|i, j| match (i < D && j < D, i == 2 && j == 2) {
+        (true, _) => cauchy[(i, j)],
+        (false, true) => zz,
+        (false, false) => 0.0,
+    });
+    let j = Dim::<D>::determinant(&f);
+    let second_piola = model.material.second_piola_stress(&f, &point);
+    let identity = Matrix::<D>::identity();
+    ElementOutput {
+        deformation_gradient: f,
+        volume_ratio: j,
+        cauchy_stress: cauchy,
+        cauchy_stress_3d: cauchy_3d,
+        second_piola_stress: second_piola,
+        green_strain: 0.5 * (f.transpose() * f - identity),
+        small_strain: 0.5 * (f + f.transpose()) - identity,
+        principal_stresses: principal_stresses(&cauchy_3d),
+        von_mises: von_mises(&cauchy_3d),
+    }
 }

@@ -13,7 +13,7 @@
 //! size, so a resumed run truncates the record to the frames it keeps.
 
 use std::fs::{self, File};
-use std::io::{self, BufReader, Seek, SeekFrom};
+use std::io::{self, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use crate::deformable::DeformableState;
@@ -133,83 +133,156 @@ pub fn read_frames<const D: usize>(
 where
     Dim<D>: Spatial<D>,
 {
-    let path = dir.join(FILE_NAME);
-    let fail = |e: io::Error| format!("{}: {e}", path.display());
-    let file = File::open(&path).map_err(fail)?;
-    let len = file.metadata().map_err(fail)?.len();
-    let mut r = BufReader::new(file);
-    expect_tag(&mut r, TAG, "piola frame record").map_err(fail)?;
-    let dimension = read_u64(&mut r).map_err(fail)?;
-    let bodies = read_u64(&mut r).map_err(fail)? as usize;
-    let mut counts = Vec::new();
-    for _ in 0..bodies.min(model.deformables.len() + 1) {
-        counts.push((
-            read_u64(&mut r).map_err(fail)? as usize,
-            read_u64(&mut r).map_err(fail)? as usize,
-        ));
-    }
-    let rigid_count = if counts.len() == bodies {
-        read_u64(&mut r).map_err(fail)? as usize
-    } else {
-        usize::MAX
-    };
-    let expected: Vec<(usize, usize)> = model
-        .deformables
-        .iter()
-        .map(|b| (b.node_count(), b.element_count()))
-        .collect();
-    if dimension != D as u64 || counts != expected || rigid_count != model.rigid_bodies.len() {
-        return Err(format!(
-            "{}: recorded for another scene (dimension {dimension}, {bodies} bodies); rerun the scene",
-            path.display()
-        ));
-    }
-    // A frame cut short by a crash while appending is left out.
-    let frames = len.saturating_sub(header_len(model)) / frame_len(model);
-    // Frame times increase from 0 (zero padding or a foreign tail fails here).
-    let mut previous = f64::NEG_INFINITY;
-    for i in 0..frames {
-        r.seek(SeekFrom::Start(header_len(model) + i * frame_len(model)))
-            .map_err(fail)?;
-        let time = read_f64(&mut r).map_err(fail)?;
-        if !(time.is_finite() && time >= 0.0 && time > previous) {
+    let mut reader = FrameReader::open(dir, model)?;
+    let frames = reader.frame_count()?;
+    pick(frames)
+        .into_iter()
+        .filter(|&i| i < frames)
+        .map(|i| reader.read(model, i))
+        .collect()
+}
+
+/// A frame record opened for reading frames one at a time, as the viewer
+/// asks for them while a run may still be appending: the header is checked
+/// once, each frame's time when the frame first counts.
+pub struct FrameReader {
+    path: std::path::PathBuf,
+    file: File,
+    /// Bytes of the header and of one frame.
+    header: u64,
+    frame: u64,
+    /// Frames whose times were checked, and the last of those times.
+    checked: u64,
+    last_time: f64,
+    /// One frame's bytes.
+    buffer: Vec<u8>,
+}
+
+impl FrameReader {
+    /// Opens `dir/frames.bin`, refusing a record of another scene than `model`'s.
+    pub fn open<const D: usize>(dir: &Path, model: &Model<D>) -> Result<Self, String>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        let path = dir.join(FILE_NAME);
+        let fail = |e: io::Error| format!("{}: {e}", path.display());
+        let file = File::open(&path).map_err(fail)?;
+        let mut r = BufReader::new(&file);
+        expect_tag(&mut r, TAG, "piola frame record").map_err(fail)?;
+        let dimension = read_u64(&mut r).map_err(fail)?;
+        let bodies = read_u64(&mut r).map_err(fail)? as usize;
+        let mut counts = Vec::new();
+        for _ in 0..bodies.min(model.deformables.len() + 1) {
+            counts.push((
+                read_u64(&mut r).map_err(fail)? as usize,
+                read_u64(&mut r).map_err(fail)? as usize,
+            ));
+        }
+        let rigid_count = if counts.len() == bodies {
+            read_u64(&mut r).map_err(fail)? as usize
+        } else {
+            usize::MAX
+        };
+        let expected: Vec<(usize, usize)> = model
+            .deformables
+            .iter()
+            .map(|b| (b.node_count(), b.element_count()))
+            .collect();
+        if dimension != D as u64 || counts != expected || rigid_count != model.rigid_bodies.len() {
             return Err(format!(
-                "{}: frame {i} has time {time}, not a finite time after the previous frame's {previous}",
+                "{}: recorded for another scene (dimension {dimension}, {bodies} bodies); rerun the scene",
                 path.display()
             ));
         }
-        previous = time;
+        drop(r);
+        Ok(Self {
+            path,
+            file,
+            header: header_len(model),
+            frame: frame_len(model),
+            checked: 0,
+            last_time: f64::NEG_INFINITY,
+            buffer: vec![0; frame_len(model) as usize],
+        })
     }
-    let picked = pick(frames as usize);
-    let mut states = Vec::with_capacity(picked.len());
-    for i in picked.into_iter().filter(|&i| (i as u64) < frames) {
-        r.seek(SeekFrom::Start(
-            header_len(model) + i as u64 * frame_len(model),
-        ))
-        .map_err(fail)?;
-        let time = read_f64(&mut r).map_err(fail)?;
-        let mut deformables = Vec::with_capacity(bodies);
-        for &(nodes, elements) in &counts {
-            let positions = read_vectors::<D>(&mut r, nodes).map_err(fail)?;
-            deformables.push(DeformableState {
-                velocities: vec![Vector::<D>::zeros(); nodes],
-                positions,
-                activations: read_f64s(&mut r, elements).map_err(fail)?,
-            });
+
+    /// The whole frames recorded now; each new one's time is checked to
+    /// follow the previous frame's (zero padding or a foreign tail fails).
+    pub fn frame_count(&mut self) -> Result<usize, String> {
+        let path = self.path.display().to_string();
+        let fail = |e: io::Error| format!("{path}: {e}");
+        let len = self.file.metadata().map_err(fail)?.len();
+        // A frame cut short by a crash while appending is left out.
+        let frames = len.saturating_sub(self.header) / self.frame;
+        if frames < self.checked {
+            // Cut back (a resumed run): check again from the start.
+            (self.checked, self.last_time) = (0, f64::NEG_INFINITY);
         }
-        let rigid = (0..rigid_count)
-            .map(|_| read_rigid_state::<D>(&mut r))
-            .collect::<io::Result<Vec<_>>>()
-            .map_err(fail)?;
-        let state = State {
-            time,
-            deformables,
-            rigid,
-        };
+        let mut time = [0u8; 8];
+        for i in self.checked..frames {
+            self.read_at(i, &mut time).map_err(fail)?;
+            let t = f64::from_le_bytes(time);
+            if !(t.is_finite() && t >= 0.0 && t > self.last_time) {
+                return Err(format!(
+                    "{path}: frame {i} has time {t}, not a finite time after the previous frame's {}",
+                    self.last_time
+                ));
+            }
+            (self.checked, self.last_time) = (i + 1, t);
+        }
+        Ok(frames as usize)
+    }
+
+    /// Frame `i` (of [`Self::frame_count`]'s) as a State of `model` (the
+    /// one the reader was opened for), velocities zero.
+    pub fn read<const D: usize>(&mut self, model: &Model<D>, i: usize) -> Result<State<D>, String>
+    where
+        Dim<D>: Spatial<D>,
+    {
+        if i as u64 >= self.checked {
+            self.frame_count()?;
+        }
+        if i as u64 >= self.checked {
+            return Err(format!("{}: no frame {i} recorded", self.path.display()));
+        }
+        let path = self.path.display().to_string();
+        let fail = |e: io::Error| format!("{path}: {e}");
+        let mut buffer = std::mem::take(&mut self.buffer);
+        let read = self.read_at(i as u64, &mut buffer);
+        let mut r = &buffer[..];
+        let state = read.and_then(|()| {
+            let time = read_f64(&mut r)?;
+            let mut deformables = Vec::with_capacity(model.deformables.len());
+            for b in &model.deformables {
+                let (nodes, elements) = (b.node_count(), b.element_count());
+                let positions = read_vectors::<D>(&mut r, nodes)?;
+                deformables.push(DeformableState {
+                    velocities: vec![Vector::<D>::zeros(); nodes],
+                    positions,
+                    activations: read_f64s(&mut r, elements)?,
+                });
+            }
+            let rigid = (0..model.rigid_bodies.len())
+                .map(|_| read_rigid_state::<D>(&mut r))
+                .collect::<io::Result<Vec<_>>>()?;
+            Ok(State {
+                time,
+                deformables,
+                rigid,
+            })
+        });
+        self.buffer = buffer;
+        let state = state.map_err(fail)?;
         model
             .check_finite(&state)
-            .map_err(|e| format!("{}: frame {i}: {e}", path.display()))?;
-        states.push(state);
+            .map_err(|e| format!("{path}: frame {i}: {e}"))?;
+        Ok(state)
     }
-    Ok(states)
+
+    /// Fills `out` from the start of frame `i`.
+    fn read_at(&mut self, i: u64, out: &mut [u8]) -> io::Result<()> {
+        let at = self.header + i * self.frame;
+        self.file.seek(SeekFrom::Start(at))?;
+        self.file.read_exact(out)
+    }
 }

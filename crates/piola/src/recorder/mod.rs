@@ -20,7 +20,7 @@ use crate::io::series::{Frame, FrameMeasures, FrameSeries, STATICS};
 use crate::world::{Model, State};
 use frame_record::FrameRecord;
 
-pub use frame_record::{read_frames, FILE_NAME as FRAME_RECORD};
+pub use frame_record::{read_frames, FrameReader, FILE_NAME as FRAME_RECORD};
 pub use output_lock::OutputLock;
 pub use preview::write as write_pictures;
 
