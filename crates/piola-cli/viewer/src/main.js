@@ -229,7 +229,12 @@ class Viewer {
     ]);
     this.current = k;
     this.shown = f;
-    const [min, max] = !values ? [0, 0] : $('range-mode').value === 'frame' ? range(values) : this.range;
+    let [min, max] = !values ? [0, 0] : $('range-mode').value === 'frame' ? range(values) : this.range;
+    if (values && this.scene.live && $('range-mode').value === 'run') {
+      // Live, the run's range grows with the frames shown between refreshes.
+      const [low, high] = range(values);
+      this.range = [min, max] = [Math.min(min, low), Math.max(max, high)];
+    }
     let first = 0; // this body's first triangle among all bodies'
     this.scene.bodies.forEach((b, i) => {
       const mesh = this.bodyMeshes[i];
@@ -522,6 +527,7 @@ async function main() {
     enableDrag(viewer);
     let polling = false;
     let ranged = performance.now();
+    let rangedFrames = viewer.frameCount;
     setInterval(async () => {
       if (polling) return;
       polling = true;
@@ -529,7 +535,8 @@ async function main() {
         await refreshStatus();
         await refreshStats();
         // The range over the frames so far, every RANGE_MS while they grow.
-        if (viewer.status.running && performance.now() - ranged > RANGE_MS) {
+        if (viewer.frameCount !== rangedFrames && performance.now() - ranged > RANGE_MS) {
+          rangedFrames = viewer.frameCount;
           ranged = performance.now();
           await viewer.fetchRange();
         }
