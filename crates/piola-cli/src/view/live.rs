@@ -28,7 +28,7 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use super::drawing::{contact_rows, range_sample, Drawing};
-use super::Source;
+use super::{lock, Source};
 
 /// The history keeps the newest frames whose States fit in this many bytes.
 const HISTORY_BYTES: usize = 1 << 30;
@@ -168,8 +168,7 @@ where
     }
 
     fn lock(&self) -> MutexGuard<'_, Shared<D>> {
-        // A panic of the simulation thread poisons the lock; its history stays readable.
-        self.shared.0.lock().unwrap_or_else(|p| p.into_inner())
+        lock(&self.shared.0)
     }
 
     fn with_frame<T>(&self, k: usize, f: impl FnOnce(&Frame<D>) -> T) -> Result<T, String> {
@@ -383,8 +382,8 @@ fn simulate<const D: usize>(
 ) where
     Dim<D>: Spatial<D>,
 {
-    let (lock, wake) = &*shared;
-    let guard = || lock.lock().unwrap_or_else(|p| p.into_inner());
+    let (mutex, wake) = &*shared;
+    let guard = || lock(mutex);
     let frame_bytes = {
         let nodes: usize = initial.deformables.iter().map(|s| s.positions.len()).sum();
         let elements: usize = initial

@@ -10,7 +10,7 @@ mod live;
 mod recording;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use clap::Args;
 use piola::dim::{Dim, Spatial};
@@ -53,6 +53,12 @@ pub trait Source: Send + Sync {
     fn files(&self) -> Option<&Path>;
     /// A live command (pause, resume, step, reset, drag, release).
     fn control(&self, command: &str, body: &[u8]) -> Result<Value, String>;
+}
+
+/// A mutex's data even if a thread panicked holding it (a failed live
+/// step, say): the viewer's shared data is only read or replaced whole.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 pub fn run(args: &ViewArgs) -> Result<String, String> {

@@ -15,7 +15,7 @@ use piola::world::{Model, State};
 use serde_json::{json, Value};
 
 use super::drawing::{contact_rows, range_sample, Drawing};
-use super::Source;
+use super::{lock, Source};
 
 pub struct Recording<const D: usize>
 where
@@ -71,11 +71,6 @@ where
         *lock(&self.last) = Some((k, state.clone()));
         Ok(state)
     }
-}
-
-/// A lock whose holder may have panicked (the data is only read or replaced whole).
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 impl<const D: usize> Source for Recording<D>
