@@ -203,3 +203,50 @@ fn view_refuses_a_directory_without_a_run() {
     assert!(stderr.contains("run.json"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The world point of object-space `p` at rigid body r's pose in a frame
+/// (12 f64 each after the time and the 3 per drawn node: centre, then the
+/// rotation row by row).
+fn world_point(frame: &[f64], drawn: usize, r: usize, p: &[f64]) -> [f64; 3] {
+    let pose = &frame[1 + 3 * drawn + 12 * r..][..12];
+    std::array::from_fn(|i| pose[i] + (0..3).map(|j| pose[3 + 3 * i + j] * p[j]).sum::<f64>())
+}
+
+#[test]
+fn view_serves_joint_anchors_that_meet_at_the_hinge() {
+    let scene_path = scene("muscle-lifts-bone.json");
+    let viewer = view(&scene_path);
+    let port = viewer.port;
+    let host = format!("127.0.0.1:{port}");
+    let (_, body) = get(port, "/api/scene");
+    let scene: serde_json::Value = serde_json::from_slice(&body).unwrap();
+    let joint = &scene["joints"][0];
+    let anchor = |k: &str| -> Vec<f64> {
+        joint[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (a, b) = (
+        joint["a"].as_u64().unwrap() as usize,
+        joint["b"].as_u64().unwrap() as usize,
+    );
+    assert_eq!(scene["rigid"].as_array().unwrap().len(), 2);
+    for _ in 0..3 {
+        assert_eq!(request(port, "POST", "/api/live/step", &host).0, 200);
+    }
+    let (_, bytes) = get(port, "/api/frame/3");
+    let frame: Vec<f64> = bytes
+        .chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    let drawn = scene["bodies"][0]["nodes"].as_array().unwrap().len();
+    let pa = world_point(&frame, drawn, a, &anchor("anchor_a"));
+    let pb = world_point(&frame, drawn, b, &anchor("anchor_b"));
+    let gap: f64 = (0..3).map(|i| (pa[i] - pb[i]).powi(2)).sum::<f64>().sqrt();
+    // The joint solver corrects the hinge's drift every step, to rounding
+    // (measured 3.6e-17 m, poses of 0.1 m): 1e-12 m leaves rounding room.
+    assert!(gap < 1e-12, "anchors {pa:?} and {pb:?} are {gap} m apart");
+}

@@ -108,6 +108,8 @@ where
     running: bool,
     /// Frames asked for by `step` and not yet simulated.
     pending: usize,
+    /// The simulation thread is integrating a frame.
+    busy: bool,
     reset: bool,
     drag: Option<Drag<D>>,
     /// Why the simulation stopped, if a step failed.
@@ -146,6 +148,7 @@ where
                 first: 0,
                 running,
                 pending: 0,
+                busy: false,
                 reset: false,
                 drag: None,
                 error: None,
@@ -192,7 +195,8 @@ where
             "frames": g.first + g.history.len(),
             "first": g.first,
             "time": last.state.time,
-            "running": g.running,
+            // Paused but finishing a frame still counts as running.
+            "running": g.running || g.busy,
             "dragging": g.drag.is_some(),
             "error": g.error,
         })
@@ -331,8 +335,9 @@ where
         let mut g = self.lock();
         let result = match command {
             "pause" => {
+                // Answered once the frame under way (if any) is in the history.
                 g.running = false;
-                Ok(())
+                return self.wait(g, |s| !s.busy);
             }
             "resume" => {
                 g.running = true;
@@ -404,6 +409,7 @@ fn simulate<const D: usize>(
             while !(g.reset || g.running || g.pending > 0) {
                 g = wake.wait(g).unwrap_or_else(|p| p.into_inner());
             }
+            g.busy = !g.reset;
             g.reset
         };
         if reset {
@@ -462,6 +468,7 @@ fn simulate<const D: usize>(
             }
         }
         let running = g.running;
+        g.busy = false;
         wake.notify_all();
         drop(g);
         // Running, a frame takes at least its simulated time.

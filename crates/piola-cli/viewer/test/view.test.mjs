@@ -6,7 +6,8 @@
 // Recording: the page draws the bodies (pixels differ from the empty scene
 // inside the bodies' screen box, and barely outside it), two frames differ,
 // a scrub request returns the frame's positions bitwise as frames.bin holds
-// them, contacts come with unit normals and are drawn, and the page logs no
+// them, contacts come with unit normals and are drawn, rigid frames are
+// drawn for every moving body, and the page logs no
 // error. Live: running, frames arrive until Pause, after which none does;
 // reset returns frame 0 bitwise; one step adds exactly one frame
 // 1/frame_rate later; a drag with the mouse lifts a rigid body above where
@@ -162,6 +163,14 @@ async function recording(browser) {
     await page.waitForFunction((n) => window.piola.contactPoints.geometry.attributes.position?.count === n, contacts.length);
     await shot(page, 'viewer-contacts');
     await page.uncheck('#show-contacts');
+
+    // Rigid frames: the axes of every moving rigid body, drawn over the same frame.
+    await page.check('#show-frames');
+    const axes = await page.evaluate(() => window.piola.axes.filter((a) => a && a.visible).length);
+    assert.equal(axes, scene.rigid.filter((r) => r.motion !== 'static').length, 'one set of axes per moving body');
+    const framed = difference(end, await shot(page, 'viewer-rigid-frames'));
+    assert.ok(framed.changed > 100, `the axes cover ${framed.changed} pixels`);
+    await page.uncheck('#show-frames');
 
     if (SHOTS) {
       await page.evaluate((k) => window.piola.show(k), Math.floor(last / 2));
