@@ -39,6 +39,7 @@ const BONE_HEIGHT: f64 = 0.04;
 const NEWTON: NewtonSettings = NewtonSettings {
     tolerance: 1e-8,
     max_iterations: 50,
+    linear_solver: piola::integrator::LinearSolver::Auto,
 };
 
 /// A Neo-Hookean bar `[0, WIDTH]^(D-1) x [0, LENGTH]` (up the last axis),

@@ -60,6 +60,7 @@ fn hydrostatic_pressure_gives_the_bulk_strain() {
         &NewtonSettings {
             tolerance: 1e-10,
             max_iterations: 5,
+            linear_solver: piola::integrator::LinearSolver::Auto,
         },
         1,
     )
@@ -328,6 +329,7 @@ fn a_failed_implicit_step_leaves_the_state_unchanged() {
         NewtonSettings {
             tolerance: 1e-12,
             max_iterations: 1,
+            linear_solver: piola::integrator::LinearSolver::Auto,
         },
     )
     .unwrap();

@@ -1,6 +1,6 @@
 //! The same scene gives bitwise the same result whatever the thread count.
 
-use piola::integrator::{ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
+use piola::integrator::{ExplicitIntegrator, ImplicitIntegrator, LinearSolver, NewtonSettings};
 use piola::material::{Lame, MaterialModel, NeoHookean};
 use piola::scenarios::beam;
 use piola::world::State;
@@ -31,12 +31,16 @@ fn run_explicit(threads: usize) -> State<3> {
     })
 }
 
-fn run_implicit(threads: usize) -> State<3> {
+fn run_implicit(threads: usize, linear_solver: LinearSolver) -> State<3> {
     with_threads(threads, || {
         // 6,000 tets: three force blocks and several sum chunks.
         let model = beam(neo_hookean(), [20, 5, 10]).unwrap();
         let mut state = model.initial_state();
-        let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default()).unwrap();
+        let settings = NewtonSettings {
+            linear_solver,
+            ..NewtonSettings::default()
+        };
+        let mut integrator = ImplicitIntegrator::new(&model, settings).unwrap();
         for _ in 0..3 {
             integrator.step(&model, &mut state, 1.0 / 60.0).unwrap();
         }
@@ -57,8 +61,16 @@ fn explicit_steps_are_bitwise_identical_for_1_2_and_4_threads() {
 
 #[test]
 fn implicit_steps_are_bitwise_identical_for_1_and_3_threads() {
-    let one = run_implicit(1);
-    assert_eq!(one, run_implicit(3));
+    let one = run_implicit(1, LinearSolver::Direct);
+    assert_eq!(one, run_implicit(3, LinearSolver::Direct));
+}
+
+#[test]
+fn multigrid_implicit_steps_are_bitwise_identical_for_1_and_3_threads() {
+    // The multigrid setup and CG: products over fixed chunks of rows, dot
+    // products over fixed chunks added in order.
+    let one = run_implicit(1, LinearSolver::Iterative);
+    assert_eq!(one, run_implicit(3, LinearSolver::Iterative));
 }
 
 #[test]

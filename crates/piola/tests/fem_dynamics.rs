@@ -173,6 +173,7 @@ where
             NewtonSettings {
                 tolerance: 1e-6,
                 max_iterations: 100,
+                linear_solver: piola::integrator::LinearSolver::Auto,
             },
         )
         .unwrap();
@@ -275,6 +276,7 @@ fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
     let settings = NewtonSettings {
         tolerance: 1e-6,
         max_iterations: 20,
+        linear_solver: piola::integrator::LinearSolver::Auto,
     };
     let mut integrator = ImplicitIntegrator::new(&model, settings).unwrap();
     let mut worst_iterations = 0;
@@ -293,6 +295,7 @@ fn implicit_standard_beam_is_stable_at_a_frame_step_and_settles_near_static() {
         &NewtonSettings {
             tolerance: 1e-8,
             max_iterations: 30,
+            linear_solver: piola::integrator::LinearSolver::Auto,
         },
         1,
     )

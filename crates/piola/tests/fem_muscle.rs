@@ -49,6 +49,7 @@ fn static_tip_displacement(load: f64, activation: f64) -> f64 {
         &NewtonSettings {
             tolerance: 1e-9,
             max_iterations: 40,
+            linear_solver: piola::integrator::LinearSolver::Auto,
         },
         4,
     )

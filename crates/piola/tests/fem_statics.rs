@@ -149,6 +149,7 @@ where
         &NewtonSettings {
             tolerance: 1e-10,
             max_iterations: 5,
+            linear_solver: piola::integrator::LinearSolver::Auto,
         },
         1,
     )
@@ -255,6 +256,7 @@ fn cantilever_tip(refinement: usize, e: f64, nu: f64, load: f64) -> f64 {
         &NewtonSettings {
             tolerance: 1e-8,
             max_iterations: 5,
+            linear_solver: piola::integrator::LinearSolver::Auto,
         },
         1,
     )

@@ -14,6 +14,7 @@ mod fem_determinism;
 mod fem_dynamics;
 mod fem_elements;
 mod fem_forces;
+mod fem_linear_solvers;
 mod fem_muscle;
 mod fem_statics;
 mod geometry_surface;

@@ -3,7 +3,9 @@
 
 use std::time::Instant;
 
-use piola::integrator::{stable_time_step, ExplicitIntegrator, ImplicitIntegrator, NewtonSettings};
+use piola::integrator::{
+    stable_time_step, ExplicitIntegrator, ImplicitIntegrator, LinearSolver, NewtonSettings,
+};
 use piola::scenarios::{beam, beam_tip_nodes, mean_y_displacement, STANDARD_BEAM_CELLS};
 
 use super::{checked_steps, peak_rss_bytes, BenchArgs, JsonLine};
@@ -60,21 +62,40 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         (None, None) if implicit => 6,
         (None, None) => 1000,
     };
+    let linear_solver = match args.linear_solver.as_str() {
+        "auto" => LinearSolver::Auto,
+        "direct" => LinearSolver::Direct,
+        "iterative" => LinearSolver::Iterative,
+        other => {
+            return Err(format!(
+                "--linear-solver {other}: expected auto, direct or iterative"
+            ))
+        }
+    };
     let mut state = model.initial_state();
     let mut newton_iterations = 0usize;
     let mut newton_max = 0usize;
     let mut factorisations = 0usize;
+    let mut cg_iterations = 0usize;
+    let mut step_seconds = Vec::with_capacity(steps);
     let start = Instant::now();
     if implicit {
-        let mut integrator = ImplicitIntegrator::new(&model, NewtonSettings::default())
-            .map_err(|e| e.to_string())?;
+        let settings = NewtonSettings {
+            linear_solver,
+            ..NewtonSettings::default()
+        };
+        let mut integrator =
+            ImplicitIntegrator::new(&model, settings).map_err(|e| e.to_string())?;
         for _ in 0..steps {
+            let step_start = Instant::now();
             let reports = integrator
                 .step(&model, &mut state, dt)
                 .map_err(|e| e.to_string())?;
             newton_iterations += reports[0].iterations;
             newton_max = newton_max.max(reports[0].iterations);
             factorisations += reports[0].factorisations;
+            cg_iterations += reports[0].cg_iterations;
+            step_seconds.push(step_start.elapsed().as_secs_f64());
         }
     } else {
         let mut integrator = ExplicitIntegrator::new(&model);
@@ -110,7 +131,24 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         line = line
             .integer("newton_iterations", newton_iterations as i64)
             .integer("newton_iterations_max", newton_max as i64)
-            .integer("factorisations", factorisations as i64);
+            .integer("factorisations", factorisations as i64)
+            .integer("cg_iterations", cg_iterations as i64)
+            .number(
+                "cg_iterations_per_newton",
+                cg_iterations as f64 / newton_iterations.max(1) as f64,
+            )
+            .number(
+                "seconds_per_step_max",
+                step_seconds.iter().copied().fold(0.0, f64::max),
+            )
+            .text(
+                "linear_solver",
+                if linear_solver.iterative(3 * nodes) {
+                    "iterative"
+                } else {
+                    "direct"
+                },
+            );
     }
     Ok(line.integer("peak_rss_bytes", peak_rss_bytes().map_or(-1, |b| b as i64)))
 }

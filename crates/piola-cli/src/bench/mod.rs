@@ -47,6 +47,9 @@ pub struct BenchArgs {
     /// fem-beam: the beam's box cells along x, y and z (default 40 10 10).
     #[arg(long, num_args = 3, value_names = ["NX", "NY", "NZ"])]
     pub cells: Option<Vec<usize>>,
+    /// fem-beam, implicit: the Newton systems' solver, auto | direct | iterative.
+    #[arg(long, default_value = "auto")]
+    pub linear_solver: String,
     /// Print one JSON line.
     #[arg(long)]
     pub json: bool,

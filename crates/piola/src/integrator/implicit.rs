@@ -211,7 +211,7 @@ where
                         .iter()
                         .map(|&i| model.deformable_contact[i].map_or(0.0, |m| m.friction))
                         .collect(),
-                    solver: NewtonSolver::new(&models, mesh.as_ref())?,
+                    solver: NewtonSolver::new(&models, mesh.as_ref(), settings.linear_solver)?,
                     bodies,
                     mesh,
                     x: vec![Vector::<D>::zeros(); nodes],
@@ -534,6 +534,7 @@ fn sum_reports(total: Option<NewtonReport>, report: NewtonReport) -> NewtonRepor
     total.map_or(report, |t| NewtonReport {
         iterations: t.iterations + report.iterations,
         factorisations: t.factorisations + report.factorisations,
+        cg_iterations: t.cg_iterations + report.cg_iterations,
         friction_updates: t.friction_updates + report.friction_updates,
         times: t.times.plus(&report.times),
         ..report

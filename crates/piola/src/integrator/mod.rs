@@ -5,6 +5,7 @@ mod affine_body;
 mod contact_term;
 pub mod explicit;
 pub mod implicit;
+mod multigrid;
 pub(crate) mod newton;
 pub mod quasistatic;
 mod sparse;
@@ -13,6 +14,7 @@ pub use explicit::{stable_time_step, ExplicitIntegrator};
 pub use implicit::ImplicitIntegrator;
 pub use newton::{NewtonReport, NewtonSettings, NewtonTimes};
 pub use quasistatic::{solve_static, StaticIntegrator};
+pub use sparse::{LinearSolver, ITERATIVE_FROM_DOFS};
 
 /// A time step must be a positive finite number of seconds.
 fn check_time_step(dt: f64) -> crate::Result<()> {

@@ -8,13 +8,15 @@
 //! Prescribed degrees of freedom are eliminated. The same minimiser serves
 //! backward Euler (with the inertia term) and quasistatics (without).
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::affine_body::AffinePotential;
 use super::contact_term::{ContactScratch, ContactTerm};
-use super::sparse::{Pattern, SparseSpd};
+use super::multigrid::NearNull;
+use super::sparse::{LinearSolver, Pattern, SparseSpd};
 use crate::deformable::forces::{accumulate_forces, per_element, ForceScratch};
 use crate::deformable::DeformableModel;
 use crate::dim::{Dim, EigenFilter, Matrix, Spatial, Tangent, Vector};
@@ -34,6 +36,8 @@ pub struct NewtonSettings {
     /// alone would ask for a residual below the rounding of those forces.
     pub tolerance: f64,
     pub max_iterations: usize,
+    /// The solver of the Newton systems.
+    pub linear_solver: LinearSolver,
 }
 
 impl Default for NewtonSettings {
@@ -41,6 +45,7 @@ impl Default for NewtonSettings {
         Self {
             tolerance: 1e-6,
             max_iterations: 50,
+            linear_solver: LinearSolver::Auto,
         }
     }
 }
@@ -58,9 +63,12 @@ pub struct NewtonReport {
     /// longer tell points apart.
     pub round_off: bool,
     /// Numeric Cholesky factorisations computed (the reference factor's
-    /// included); the other linear solves were conjugate gradients
-    /// preconditioned by a factor already held.
+    /// included; the other linear solves were conjugate gradients
+    /// preconditioned by a factor already held), or with the iterative
+    /// solver its multigrid setups (one per Newton iteration).
     pub factorisations: usize,
+    /// Conjugate-gradient iterations of the linear solves, either solver.
+    pub cg_iterations: usize,
     /// Surface pairs within the barrier's reach at the end (0 without
     /// barrier contact).
     pub contact_pairs: usize,
@@ -304,6 +312,11 @@ const ENERGY_FLOOR: f64 = 1e-12;
 /// Items per parallel work item of the sums and element loops here.
 const CHUNK: usize = 1024;
 
+/// Elements whose Hessians are held at once during assembly (19 MB in
+/// 3D): they are computed in parallel, then added in element order, so
+/// the matrix is the same as if all were held.
+const ASSEMBLY_BLOCK: usize = 16 * CHUNK;
+
 /// Sum of `f(i)` for i in 0..n in fixed chunks of `CHUNK`, partial
 /// sums added in chunk order: deterministic for any thread count.
 pub(crate) fn chunked_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
@@ -354,13 +367,15 @@ struct LinearSystem {
     /// Whether the pattern grew in a minimisation (its ordering is then
     /// that of an earlier pattern, which a minimisation must not inherit).
     pattern_grown: bool,
-    /// For each element Hessian entry, its index into the matrix values
-    /// (`u32::MAX` as in `element_slots`).
-    entries: Vec<u32>,
+    /// The index into the matrix values of each entry of `element_pattern`
+    /// once barrier couplings have been merged in (`None`: the same index).
+    moved: Option<Vec<u32>>,
+    /// The Hessians of up to [`ASSEMBLY_BLOCK`] elements, computed in
+    /// parallel, then added to the matrix in element order.
     element_hessians: Vec<f64>,
     /// The matrix values of the potentials alone (without the barrier).
     elastic_values: Vec<f64>,
-    /// Start of each body's elements in `element_hessians`, in elements.
+    /// Start of each body's elements in `element_slots`, in elements.
     element_offsets: Vec<usize>,
     rhs: Vec<f64>,
     /// Absolute force below which the residual counts as converged:
@@ -375,8 +390,13 @@ struct LinearSystem {
     /// potential the matrix's reference factor was computed for; `None`
     /// before the first minimisation without contact.
     reference_key: Option<Vec<[Option<u64>; 3]>>,
-    /// Factorisations of the matrices that pattern changes replaced.
+    /// Factorisations (or multigrid setups) and CG iterations of the
+    /// matrices that pattern changes replaced.
     retired_factorisations: usize,
+    retired_cg_iterations: usize,
+    /// The rigid-body modes at the free DOFs, when the iterative solver
+    /// solves this system.
+    near_null: Option<Arc<NearNull>>,
 }
 
 /// Per-node scratch of the minimisation (node arrays over all bodies).
@@ -407,7 +427,12 @@ where
     /// when barrier contact joins them (vertex `(b, n)` is node n of
     /// `bodies[b]`), with the affine bodies of the mesh's dynamic rigid
     /// surfaces (D + 1 nodes each, after the bodies' nodes).
-    pub fn new(bodies: &[&DeformableModel<D>], contact: Option<&CollisionMesh<D>>) -> Result<Self> {
+    /// `linear_solver` chooses how its Newton systems are solved.
+    pub fn new(
+        bodies: &[&DeformableModel<D>],
+        contact: Option<&CollisionMesh<D>>,
+        linear_solver: LinearSolver,
+    ) -> Result<Self> {
         let mut node_offsets = vec![0];
         for body in bodies {
             node_offsets.push(node_offsets.last().unwrap() + body.node_count());
@@ -467,13 +492,19 @@ where
                 _ => u32::MAX,
             })
             .collect();
-        let matrix = SparseSpd::new(element_pattern.clone())?;
+        let near_null = linear_solver
+            .iterative(free)
+            .then(|| Arc::new(rigid_modes(bodies, &node_offsets, &dof)));
+        let matrix = SparseSpd::new(element_pattern.clone(), near_null.clone())?;
         let local2 = ((D + 1) * D).pow(2);
         let system = LinearSystem {
             dof,
-            element_hessians: vec![0.0; element_offsets.last().unwrap() * local2],
+            element_hessians: vec![
+                0.0;
+                (*element_offsets.last().unwrap()).min(ASSEMBLY_BLOCK) * local2
+            ],
             elastic_values: Vec::new(),
-            entries: element_slots.clone(),
+            moved: None,
             element_slots,
             element_offsets,
             matrix,
@@ -501,6 +532,8 @@ where
                 .sum(),
             reference_key: None,
             retired_factorisations: 0,
+            retired_cg_iterations: 0,
+            near_null,
         };
         Ok(Self {
             system,
@@ -649,6 +682,70 @@ where
 /// Every (row, column) free-DOF pair of every element Hessian of `body`
 /// (nodes from `offset` on), in the element-Hessian layout; `None` where
 /// either DOF is prescribed.
+/// The rigid motions at the free DOFs (`dof`: node-major, each node's
+/// free axes consecutive), the multigrid near-null space: D translations
+/// and a rotation in each coordinate plane about the centroid of the
+/// bodies' rest nodes. The affine bodies' nodes (after the bodies') are
+/// taken at the identity pose, `t = 0` and `a_k = e_k`, on which a
+/// rotation acts as on points and a translation moves `t` alone.
+fn rigid_modes<const D: usize>(
+    bodies: &[&DeformableModel<D>],
+    node_offsets: &[usize],
+    dof: &[u32],
+) -> NearNull
+where
+    Dim<D>: Spatial<D>,
+{
+    let rest: Vec<Vector<D>> = bodies
+        .iter()
+        .flat_map(|b| b.mesh.positions.iter().copied())
+        .collect();
+    let centroid = rest.iter().sum::<Vector<D>>() / rest.len().max(1) as f64;
+    let body_nodes = *node_offsets.last().unwrap();
+    let planes: Vec<(usize, usize)> = (0..D)
+        .flat_map(|a| (a + 1..D).map(move |b| (a, b)))
+        .collect();
+    let modes = D + planes.len();
+    let (mut block_ptr, mut rows) = (vec![0], Vec::new());
+    for n in 0..dof.len() / D {
+        let (point, translates) = if n < body_nodes {
+            (rest[n] - centroid, true)
+        } else {
+            let k = (n - body_nodes) % (D + 1);
+            let mut p = Vector::<D>::zeros();
+            if k > 0 {
+                p[k - 1] = 1.0;
+            }
+            (p, k == 0)
+        };
+        let mut free = 0;
+        for axis in 0..D {
+            if dof[n * D + axis] == u32::MAX {
+                continue;
+            }
+            free += 1;
+            rows.extend((0..D).map(|t| f64::from(u8::from(translates && t == axis))));
+            rows.extend(planes.iter().map(|&(a, b)| {
+                if axis == a {
+                    -point[b]
+                } else if axis == b {
+                    point[a]
+                } else {
+                    0.0
+                }
+            }));
+        }
+        if free > 0 {
+            block_ptr.push(block_ptr.last().unwrap() + free);
+        }
+    }
+    NearNull {
+        block_ptr,
+        modes,
+        rows,
+    }
+}
+
 fn element_pairs<'a, const D: usize>(
     body: &'a DeformableModel<D>,
     dof: &'a [u32],
@@ -700,6 +797,11 @@ impl LinearSystem {
     /// Numeric factorisations so far, of this matrix and those it replaced.
     fn factorisations(&self) -> usize {
         self.retired_factorisations + self.matrix.factorisations()
+    }
+
+    /// CG iterations so far, of this matrix and those it replaced.
+    fn cg_iterations(&self) -> usize {
+        self.retired_cg_iterations + self.matrix.cg_iterations()
     }
 
     /// Makes the matrix pattern hold every coupling the barrier needs at
@@ -760,18 +862,15 @@ impl LinearSystem {
         let (pattern, moved) = self.element_pattern.merged(&extra);
         if start {
             self.retired_factorisations += self.matrix.factorisations();
-            self.matrix = SparseSpd::new(pattern)?;
+            self.retired_cg_iterations += self.matrix.cg_iterations();
+            self.matrix = SparseSpd::new(pattern, self.near_null.clone())?;
         } else {
             self.matrix.grow_pattern(pattern)?;
         }
         self.pattern_grown = !start;
         self.couplings = couplings;
         self.reference_key = None;
-        for (entry, &slot) in self.entries.iter_mut().zip(&self.element_slots) {
-            if slot != u32::MAX {
-                *entry = moved[slot as usize] as u32;
-            }
-        }
+        self.moved = Some(moved.into_iter().map(|m| m as u32).collect());
         Ok(())
     }
 
@@ -849,26 +948,43 @@ impl LinearSystem {
     {
         let potentials = terms.potentials;
         let local2 = ((D + 1) * D).pow(2);
+        self.matrix.values.fill(0.0);
         let mut offset = 0;
         for (b, potential) in potentials.iter().enumerate() {
-            let range = self.element_offsets[b] * local2..self.element_offsets[b + 1] * local2;
             let xb = &x[offset..offset + potential.body.node_count()];
-            self.element_hessians[range]
-                .par_chunks_mut(local2 * CHUNK)
-                .enumerate()
-                .for_each(|(chunk, out)| {
-                    for (i, h) in out.chunks_exact_mut(local2).enumerate() {
-                        potential.element_hessian(chunk * CHUNK + i, xb, h, filter);
+            let elements = potential.body.element_count();
+            for first in (0..elements).step_by(ASSEMBLY_BLOCK) {
+                let count = ASSEMBLY_BLOCK.min(elements - first);
+                self.element_hessians[..count * local2]
+                    .par_chunks_mut(local2 * CHUNK)
+                    .enumerate()
+                    .for_each(|(chunk, out)| {
+                        for (i, h) in out.chunks_exact_mut(local2).enumerate() {
+                            potential.element_hessian(first + chunk * CHUNK + i, xb, h, filter);
+                        }
+                    });
+                let slots = &self.element_slots[(self.element_offsets[b] + first) * local2..]
+                    [..count * local2];
+                let values = &mut self.matrix.values;
+                let hessians = &self.element_hessians[..count * local2];
+                match &self.moved {
+                    None => {
+                        for (&slot, &h) in slots.iter().zip(hessians) {
+                            if slot != u32::MAX {
+                                values[slot as usize] += h;
+                            }
+                        }
                     }
-                });
-            offset += potential.body.node_count();
-        }
-        let values = &mut self.matrix.values;
-        values.fill(0.0);
-        for (&slot, &h) in self.entries.iter().zip(&self.element_hessians) {
-            if slot != u32::MAX {
-                values[slot as usize] += h;
+                    Some(moved) => {
+                        for (&slot, &h) in slots.iter().zip(hessians) {
+                            if slot != u32::MAX {
+                                values[moved[slot as usize] as usize] += h;
+                            }
+                        }
+                    }
+                }
             }
+            offset += potential.body.node_count();
         }
         let mut offset = 0;
         for potential in potentials {
@@ -1033,6 +1149,7 @@ impl LinearSystem {
         };
         let began = Instant::now();
         let factorisations_before = self.factorisations();
+        let cg_before = self.cg_iterations();
         self.matrix.forget_factor();
         let (term, mut contact) = match contact {
             Some((term, scratch)) => (Some(term), Some(scratch)),
@@ -1136,6 +1253,7 @@ impl LinearSystem {
             converged: converged(g_start),
             round_off: round_off(g_start),
             factorisations: 0,
+            cg_iterations: 0,
             contact_pairs: active,
             barrier_stiffness: contact.as_ref().map_or(0.0, |c| c.barrier.stiffness),
             friction_updates: usize::from(frictional),
@@ -1146,7 +1264,7 @@ impl LinearSystem {
             report.times = report.times.finish(began, contact.as_deref());
             return Ok(report);
         }
-        if contact.is_none() {
+        if contact.is_none() && self.matrix.uses_reference() {
             self.update_reference(potentials, rest_activations, rest_deformation);
         }
         let mut energy = Self::energy(terms, &mut contact, x);
@@ -1303,6 +1421,7 @@ impl LinearSystem {
         }
         report.barrier_stiffness = contact.as_ref().map_or(0.0, |c| c.barrier.stiffness);
         report.factorisations = self.factorisations() - factorisations_before;
+        report.cg_iterations = self.cg_iterations() - cg_before;
         report.times = report.times.finish(began, contact.as_deref());
         Ok(report)
     }

@@ -85,7 +85,7 @@ where
                     load.accumulate(rest, rest, &body.mass, &mut full);
                 }
                 Ok(StaticBody {
-                    solver: NewtonSolver::new(&[body], None)?,
+                    solver: NewtonSolver::new(&[body], None, settings.linear_solver)?,
                     external: full.clone(),
                     full,
                     reactions: Vec::new(),

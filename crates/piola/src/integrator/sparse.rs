@@ -24,6 +24,11 @@
 //!
 //! faer runs sequentially here (`Par::Seq`) and CG sums in a fixed order, so
 //! a solve is bitwise reproducible whatever the thread count.
+//!
+//! Large systems are solved instead by conjugate gradients preconditioned
+//! with smoothed-aggregation multigrid (`multigrid.rs`), set up afresh for
+//! every matrix: no factor, memory and time linear in the matrix
+//! ([`LinearSolver`] chooses).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
@@ -33,9 +38,47 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
+use super::multigrid::{self, CgFailure, CgVectors, Csr, Multigrid, NearNull};
 use crate::error::{PiolaError, Result};
 
-/// Lower triangle (row >= column) in compressed-column form.
+/// Which linear solver the Newton systems of an implicit or static solve
+/// use.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearSolver {
+    /// Direct below 60,000 free DOFs (`ITERATIVE_FROM_DOFS`), iterative
+    /// from there.
+    #[default]
+    Auto,
+    /// Sparse Cholesky (with CG on a held factor where that converges).
+    Direct,
+    /// CG preconditioned by smoothed-aggregation algebraic multigrid.
+    Iterative,
+}
+
+/// The free DOFs from which [`LinearSolver::Auto`] solves iteratively.
+pub const ITERATIVE_FROM_DOFS: usize = 60_000;
+
+impl LinearSolver {
+    /// Whether a system of `dofs` free DOFs is solved iteratively.
+    pub fn iterative(self, dofs: usize) -> bool {
+        match self {
+            Self::Auto => dofs >= ITERATIVE_FROM_DOFS,
+            Self::Direct => false,
+            Self::Iterative => true,
+        }
+    }
+}
+
+/// Relative residual at which multigrid-preconditioned CG stops: as the
+/// direct path's CG, far below the Newton tolerance.
+const MULTIGRID_TOLERANCE: f64 = 1e-10;
+
+/// Multigrid-preconditioned CG iterations before a solve counts as failed.
+const MULTIGRID_ITERATIONS: usize = 500;
+
+/// Lower triangle (row >= column) in compressed-column form, with the
+/// solver of its systems.
 pub(crate) struct SparseSpd {
     n: usize,
     col_ptr: Vec<usize>,
@@ -43,6 +86,19 @@ pub(crate) struct SparseSpd {
     pub values: Vec<f64>,
     /// Index into `values` of each diagonal entry.
     pub diagonal: Vec<usize>,
+    method: Method,
+    /// Conjugate-gradient iterations so far, of either method.
+    cg_iterations: usize,
+}
+
+enum Method {
+    Direct(Box<Cholesky>),
+    Multigrid(Box<MultigridSolver>),
+}
+
+/// The sparse Cholesky solver: the symbolic factorisation of the pattern,
+/// the held factors and CG's scratch.
+struct Cholesky {
     symbolic: SymbolicCholesky<usize>,
     /// The latest factor of this minimisation, valid when `factored`.
     factor_values: Vec<f64>,
@@ -61,6 +117,26 @@ pub(crate) struct SparseSpd {
     /// Conjugate-gradient vectors: iterate, residual, preconditioned
     /// residual, search direction, matrix times search direction.
     cg: [Vec<f64>; 5],
+}
+
+/// The multigrid solver: the matrix with both triangles, the fine level's
+/// near-null space, CG's scratch.
+struct MultigridSolver {
+    near_null: std::sync::Arc<NearNull>,
+    full: Csr,
+    cursor: Vec<usize>,
+    vectors: CgVectors,
+    /// Hierarchy setups so far.
+    setups: usize,
+}
+
+/// A view of the lower triangle the solvers read.
+struct Lower<'a> {
+    n: usize,
+    col_ptr: &'a [usize],
+    row_idx: &'a [usize],
+    values: &'a [f64],
+    diagonal: &'a [usize],
 }
 
 /// Which held factor preconditions a solve.
@@ -161,24 +237,31 @@ impl Pattern {
 }
 
 impl SparseSpd {
-    /// A matrix of `pattern`, zero, ordered by approximate minimum degree.
-    pub fn new(pattern: Pattern) -> Result<Self> {
+    /// A matrix of `pattern`, zero, solved by sparse Cholesky (ordered by
+    /// approximate minimum degree), or by multigrid-preconditioned CG with
+    /// the near-null space `multigrid` when given.
+    pub fn new(pattern: Pattern, multigrid: Option<std::sync::Arc<NearNull>>) -> Result<Self> {
+        let method = match multigrid {
+            None => Method::Direct(Box::new(Cholesky::new(symbolic_cholesky(
+                &pattern,
+                SymmetricOrdering::Amd,
+            )?))),
+            Some(near_null) => Method::Multigrid(Box::new(MultigridSolver {
+                near_null,
+                full: Csr::default(),
+                cursor: Vec::new(),
+                vectors: CgVectors::default(),
+                setups: 0,
+            })),
+        };
         let mut matrix = Self {
             n: 0,
             col_ptr: Vec::new(),
             row_idx: Vec::new(),
             values: Vec::new(),
             diagonal: Vec::new(),
-            symbolic: symbolic_cholesky(&pattern, SymmetricOrdering::Amd)?,
-            factor_values: Vec::new(),
-            factored: false,
-            reference_values: Vec::new(),
-            has_reference: false,
-            factorisations: 0,
-            cg_failures: 0,
-            shifted: Vec::new(),
-            scratch: MemBuffer::new(StackReq::EMPTY),
-            cg: Default::default(),
+            method,
+            cg_iterations: 0,
         };
         matrix.take_pattern(pattern);
         Ok(matrix)
@@ -190,21 +273,23 @@ impl SparseSpd {
     /// entries change little what a good order is). The values become zero
     /// and the held factors are dropped.
     pub fn grow_pattern(&mut self, pattern: Pattern) -> Result<()> {
-        let (forward, inverse) = match self.symbolic.perm() {
-            Some(perm) => {
-                let (f, i) = perm.arrays();
-                (f.to_vec(), i.to_vec())
-            }
-            None => ((0..self.n).collect(), (0..self.n).collect()),
-        };
-        let perm = PermRef::new_checked(&forward, &inverse, self.n);
-        self.symbolic = symbolic_cholesky(&pattern, SymmetricOrdering::Custom(perm))?;
+        if let Method::Direct(cholesky) = &mut self.method {
+            let (forward, inverse) = match cholesky.symbolic.perm() {
+                Some(perm) => {
+                    let (f, i) = perm.arrays();
+                    (f.to_vec(), i.to_vec())
+                }
+                None => ((0..self.n).collect(), (0..self.n).collect()),
+            };
+            let perm = PermRef::new_checked(&forward, &inverse, self.n);
+            cholesky.symbolic = symbolic_cholesky(&pattern, SymmetricOrdering::Custom(perm))?;
+        }
         self.take_pattern(pattern);
         Ok(())
     }
 
-    /// Sizes the storage for `pattern` (of which `symbolic` is the analysis),
-    /// reusing the allocations.
+    /// Sizes the storage for `pattern` (of which a direct solver's
+    /// symbolic factorisation is the analysis), reusing the allocations.
     fn take_pattern(&mut self, pattern: Pattern) {
         let Pattern { col_ptr, row_idx } = pattern;
         let n = col_ptr.len() - 1;
@@ -212,9 +297,254 @@ impl SparseSpd {
         self.n = n;
         self.diagonal.clear();
         self.diagonal.extend_from_slice(&col_ptr[..n]);
-        (self.col_ptr, self.row_idx) = (col_ptr, row_idx);
         self.values.clear();
         self.values.resize(nnz, 0.0);
+        match &mut self.method {
+            Method::Direct(cholesky) => cholesky.take_pattern(n, nnz),
+            Method::Multigrid(solver) => {
+                solver.full = Csr::from_lower(&col_ptr, &row_idx, &self.values);
+            }
+        }
+        (self.col_ptr, self.row_idx) = (col_ptr, row_idx);
+    }
+
+    #[cfg(test)]
+    fn lower(&self) -> Lower<'_> {
+        Lower {
+            n: self.n,
+            col_ptr: &self.col_ptr,
+            row_idx: &self.row_idx,
+            values: &self.values,
+            diagonal: &self.diagonal,
+        }
+    }
+
+    /// Drops the latest factor: the next solve tries the reference factor,
+    /// or factors anew. Called at the start of every minimisation, so that
+    /// a time step's result depends on the state it starts from alone (a
+    /// run resumed from a checkpoint then continues bit for bit as the
+    /// uninterrupted run would).
+    pub fn forget_factor(&mut self) {
+        if let Method::Direct(cholesky) = &mut self.method {
+            cholesky.factored = false;
+            cholesky.cg_failures = 0;
+        }
+    }
+
+    /// Whether solves use a reference factor ([`Self::set_reference`]):
+    /// the direct method's; multigrid sets up for each matrix.
+    pub fn uses_reference(&self) -> bool {
+        matches!(self.method, Method::Direct(_))
+    }
+
+    /// Factors the current `values` as the reference factor, which
+    /// preconditions every later solve that holds no latest factor, until
+    /// the next call. Returns whether the matrix was positive definite; if
+    /// not, there is no reference factor.
+    pub fn set_reference(&mut self) -> bool {
+        let lower = Lower {
+            n: self.n,
+            col_ptr: &self.col_ptr,
+            row_idx: &self.row_idx,
+            values: &self.values,
+            diagonal: &self.diagonal,
+        };
+        match &mut self.method {
+            Method::Direct(cholesky) => {
+                cholesky
+                    .reference_values
+                    .resize(cholesky.symbolic.len_val(), 0.0);
+                cholesky.has_reference = cholesky.factorize(&lower, Factor::Reference, 0.0);
+                cholesky.has_reference
+            }
+            Method::Multigrid(_) => false,
+        }
+    }
+
+    /// Numeric factorisations (direct) or multigrid setups computed so far.
+    pub fn factorisations(&self) -> usize {
+        match &self.method {
+            Method::Direct(cholesky) => cholesky.factorisations,
+            Method::Multigrid(solver) => solver.setups,
+        }
+    }
+
+    /// Conjugate-gradient iterations so far.
+    pub fn cg_iterations(&self) -> usize {
+        self.cg_iterations
+    }
+
+    pub fn dimension(&self) -> usize {
+        self.n
+    }
+
+    /// Index into `values` of entry (row, col) with row >= col.
+    pub fn entry(&self, row: usize, col: usize) -> usize {
+        let start = self.col_ptr[col];
+        let rows = &self.row_idx[start..self.col_ptr[col + 1]];
+        start
+            + rows
+                .binary_search(&row)
+                .expect("entry is in the sparsity pattern")
+    }
+
+    /// Solves `A x = rhs` in place by a new factorisation (or multigrid
+    /// setup) if `A` is positive definite; returns false (and leaves
+    /// `rhs`) if it is not.
+    pub fn solve_if_definite(&mut self, rhs: &mut [f64]) -> bool {
+        let lower = Lower {
+            n: self.n,
+            col_ptr: &self.col_ptr,
+            row_idx: &self.row_idx,
+            values: &self.values,
+            diagonal: &self.diagonal,
+        };
+        match &mut self.method {
+            Method::Direct(cholesky) => {
+                cholesky.factored = cholesky.factorize(&lower, Factor::Latest, 0.0);
+                if cholesky.factored {
+                    cholesky.precondition(lower.n, Factor::Latest, rhs);
+                }
+                cholesky.factored
+            }
+            Method::Multigrid(solver) => match solver.solve(&lower, 0.0, rhs) {
+                Ok(iterations) => {
+                    self.cg_iterations += iterations;
+                    true
+                }
+                Err(_) => false,
+            },
+        }
+    }
+
+    /// Solves `A x = rhs` in place. Direct: by conjugate gradients
+    /// preconditioned with a held factor (the latest one if any, else the
+    /// reference) when they converge quickly, by a new factorisation
+    /// otherwise. Multigrid: by CG preconditioned with a hierarchy set up
+    /// for this matrix. If the matrix proves not positive definite (a
+    /// non-positive pivot, or curvature in CG: a matrix that is only
+    /// semi-definite up to rounding), retries with the diagonal scaled by
+    /// `1 + shift` for a growing shift, a Levenberg–Marquardt step that
+    /// keeps the descent direction; returns the shift used (0 when none
+    /// was needed).
+    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<f64> {
+        let lower = Lower {
+            n: self.n,
+            col_ptr: &self.col_ptr,
+            row_idx: &self.row_idx,
+            values: &self.values,
+            diagonal: &self.diagonal,
+        };
+        let mut shift = 0.0;
+        match &mut self.method {
+            Method::Direct(cholesky) => {
+                let (solved, iterations) = cholesky.solve_held(&lower, rhs);
+                self.cg_iterations += iterations;
+                if solved {
+                    return Ok(0.0);
+                }
+                for _ in 0..SHIFTS {
+                    cholesky.factored = cholesky.factorize(&lower, Factor::Latest, shift);
+                    if cholesky.factored {
+                        cholesky.precondition(lower.n, Factor::Latest, rhs);
+                        return Ok(shift);
+                    }
+                    shift = next_shift(shift);
+                }
+                Err(PiolaError::NotConverged {
+                    solver: "sparse Cholesky",
+                    detail: INDEFINITE.into(),
+                })
+            }
+            Method::Multigrid(solver) => {
+                for _ in 0..SHIFTS {
+                    match solver.solve(&lower, shift, rhs) {
+                        Ok(iterations) => {
+                            self.cg_iterations += iterations;
+                            return Ok(shift);
+                        }
+                        Err(CgFailure::NotConverged) => {
+                            self.cg_iterations += MULTIGRID_ITERATIONS;
+                            return Err(PiolaError::NotConverged {
+                                solver: "multigrid-preconditioned CG",
+                                detail: format!(
+                                    "the relative residual stayed above {MULTIGRID_TOLERANCE:e} after {MULTIGRID_ITERATIONS} iterations (set settings.integrator.implicit.linear_solver to \"direct\")"
+                                ),
+                            });
+                        }
+                        Err(CgFailure::Indefinite) => shift = next_shift(shift),
+                    }
+                }
+                Err(PiolaError::NotConverged {
+                    solver: "multigrid-preconditioned CG",
+                    detail: INDEFINITE.into(),
+                })
+            }
+        }
+    }
+}
+
+/// Diagonal shifts tried on a matrix that is not positive definite.
+const SHIFTS: usize = 12;
+
+const INDEFINITE: &str = "the Hessian stayed indefinite after diagonal shifts up to 1e10 (is the body constrained against rigid motion?)";
+
+/// The diagonal shift after `shift`: 1e-10, then a hundred times more.
+fn next_shift(shift: f64) -> f64 {
+    if shift == 0.0 {
+        1e-10
+    } else {
+        shift * 100.0
+    }
+}
+
+impl MultigridSolver {
+    /// CG on `a` (the diagonal scaled by `1 + shift`) with a hierarchy set
+    /// up for it; the iterations, x in `rhs`. On failure `rhs` is kept.
+    fn solve(
+        &mut self,
+        a: &Lower<'_>,
+        shift: f64,
+        rhs: &mut [f64],
+    ) -> std::result::Result<usize, CgFailure> {
+        self.full
+            .refill_from_lower(a.col_ptr, a.row_idx, a.values, &mut self.cursor);
+        if shift > 0.0 {
+            self.full.scale_diagonal(1.0 + shift);
+        }
+        self.setups += 1;
+        let mut hierarchy =
+            Multigrid::new(&self.full, &self.near_null).map_err(|_| CgFailure::Indefinite)?;
+        multigrid::solve(
+            &self.full,
+            &mut hierarchy,
+            rhs,
+            MULTIGRID_TOLERANCE,
+            MULTIGRID_ITERATIONS,
+            &mut self.vectors,
+        )
+    }
+}
+
+impl Cholesky {
+    fn new(symbolic: SymbolicCholesky<usize>) -> Self {
+        Self {
+            symbolic,
+            factor_values: Vec::new(),
+            factored: false,
+            reference_values: Vec::new(),
+            has_reference: false,
+            factorisations: 0,
+            cg_failures: 0,
+            shifted: Vec::new(),
+            scratch: MemBuffer::new(StackReq::EMPTY),
+            cg: Default::default(),
+        }
+    }
+
+    /// Sizes the storage for a matrix of order n with nnz entries (the
+    /// symbolic factorisation already that of its pattern).
+    fn take_pattern(&mut self, n: usize, nnz: usize) {
         self.shifted.resize(nnz, 0.0);
         self.factor_values.resize(self.symbolic.len_val(), 0.0);
         (self.factored, self.has_reference) = (false, false);
@@ -228,48 +558,17 @@ impl SparseSpd {
         }
     }
 
-    /// Drops the latest factor: the next solve tries the reference factor,
-    /// or factors anew. Called at the start of every minimisation, so that
-    /// a time step's result depends on the state it starts from alone (a
-    /// run resumed from a checkpoint then continues bit for bit as the
-    /// uninterrupted run would).
-    pub fn forget_factor(&mut self) {
-        self.factored = false;
-        self.cg_failures = 0;
-    }
-
-    /// Factors the current `values` as the reference factor, which
-    /// preconditions every later solve that holds no latest factor, until
-    /// the next call. Returns whether the matrix was positive definite; if
-    /// not, there is no reference factor.
-    pub fn set_reference(&mut self) -> bool {
-        self.reference_values.resize(self.symbolic.len_val(), 0.0);
-        self.has_reference = self.factorize(Factor::Reference, 0.0);
-        self.has_reference
-    }
-
-    /// Numeric factorisations computed so far.
-    pub fn factorisations(&self) -> usize {
-        self.factorisations
-    }
-
-    /// Factors `values`, with the diagonal scaled by `1 + shift`, into the
+    /// Factors `a`, with the diagonal scaled by `1 + shift`, into the
     /// storage of `target`; false at a non-positive pivot.
-    fn factorize(&mut self, target: Factor, shift: f64) -> bool {
+    fn factorize(&mut self, a: &Lower<'_>, target: Factor, shift: f64) -> bool {
         self.factorisations += 1;
-        self.shifted.copy_from_slice(&self.values);
+        self.shifted.copy_from_slice(a.values);
         if shift > 0.0 {
-            for &d in &self.diagonal {
+            for &d in a.diagonal {
                 self.shifted[d] *= 1.0 + shift;
             }
         }
-        let pattern = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
+        let pattern = SymbolicSparseColMatRef::new_checked(a.n, a.n, a.col_ptr, None, a.row_idx);
         let matrix = SparseColMatRef::new(pattern, &self.shifted);
         let out = match target {
             Factor::Latest => &mut self.factor_values,
@@ -288,24 +587,8 @@ impl SparseSpd {
             .is_ok()
     }
 
-    /// `y = A x` from the stored lower triangle, summed in a fixed order.
-    fn multiply(&self, x: &[f64], y: &mut [f64]) {
-        y.fill(0.0);
-        for j in 0..self.n {
-            let range = self.col_ptr[j]..self.col_ptr[j + 1];
-            let mut column_dot = 0.0;
-            for (&i, &a) in self.row_idx[range.clone()].iter().zip(&self.values[range]) {
-                y[i] += a * x[j];
-                if i != j {
-                    column_dot += a * x[i];
-                }
-            }
-            y[j] += column_dot;
-        }
-    }
-
-    /// Applies the inverse of the factor `with` to `v` in place.
-    fn precondition(&mut self, with: Factor, v: &mut [f64]) {
+    /// Applies the inverse of the factor `with` to `v` (of length n) in place.
+    fn precondition(&mut self, n: usize, with: Factor, v: &mut [f64]) {
         let values = match with {
             Factor::Latest => &self.factor_values,
             Factor::Reference => &self.reference_values,
@@ -313,39 +596,72 @@ impl SparseSpd {
         let llt = LltRef::new(&self.symbolic, values);
         llt.solve_in_place_with_conj(
             Conj::No,
-            MatMut::from_column_major_slice_mut(v, self.n, 1),
+            MatMut::from_column_major_slice_mut(v, n, 1),
             Par::Seq,
             MemStack::new(&mut self.scratch),
         );
     }
 
+    /// CG preconditioned with a held factor (the latest if any, else the
+    /// reference), unless such solves keep failing: whether it solved
+    /// (x in `rhs`), and the iterations it took.
+    fn solve_held(&mut self, a: &Lower<'_>, rhs: &mut [f64]) -> (bool, usize) {
+        let held = if self.factored {
+            Some(Factor::Latest)
+        } else {
+            self.has_reference.then_some(Factor::Reference)
+        };
+        if self.cg_failures >= CG_FAILURES {
+            return (false, 0);
+        }
+        let Some(with) = held else {
+            return (false, 0);
+        };
+        let (solved, iterations) = self.solve_preconditioned(a, with, rhs);
+        if solved {
+            self.cg_failures = 0;
+        } else {
+            self.cg_failures += 1;
+        }
+        (solved, iterations)
+    }
+
     /// Preconditioned conjugate gradients for `A x = rhs` from `x = 0` with
     /// the factor `with`; on success writes x into `rhs`. Fails (leaving
     /// `rhs` as it was) without convergence within [`CG_ITERATIONS`] or when
-    /// a search direction meets non-positive curvature.
-    fn solve_preconditioned(&mut self, with: Factor, rhs: &mut [f64]) -> bool {
+    /// a search direction meets non-positive curvature. Returns whether it
+    /// converged and the iterations done.
+    fn solve_preconditioned(
+        &mut self,
+        a: &Lower<'_>,
+        with: Factor,
+        rhs: &mut [f64],
+    ) -> (bool, usize) {
+        let n = a.n;
         let b_norm = dot(rhs, rhs).sqrt();
         if b_norm == 0.0 {
             // x = 0, which `rhs` already holds.
-            return true;
+            return (true, 0);
         }
         let [mut x, mut r, mut z, mut p, mut q] = std::mem::take(&mut self.cg);
         x.fill(0.0);
         r.copy_from_slice(rhs);
         z.copy_from_slice(rhs);
-        self.precondition(with, &mut z);
+        self.precondition(n, with, &mut z);
         p.copy_from_slice(&z);
         let mut rz = dot(&r, &z);
         let mut converged = false;
         let mut first_residual = 0.0;
+        let mut iterations = 0;
         for k in 0..CG_ITERATIONS {
-            self.multiply(&p, &mut q);
+            a.multiply(&p, &mut q);
             let curvature = dot(&p, &q);
             if !(curvature > 0.0 && rz.is_finite()) {
                 break;
             }
+            iterations += 1;
             let alpha = rz / curvature;
-            for i in 0..self.n {
+            for i in 0..n {
                 x[i] += alpha * p[i];
                 r[i] -= alpha * q[i];
             }
@@ -368,11 +684,11 @@ impl SparseSpd {
                 }
             }
             z.copy_from_slice(&r);
-            self.precondition(with, &mut z);
+            self.precondition(n, with, &mut z);
             let rz_next = dot(&r, &z);
             let beta = rz_next / rz;
             rz = rz_next;
-            for i in 0..self.n {
+            for i in 0..n {
                 p[i] = z[i] + beta * p[i];
             }
         }
@@ -380,69 +696,25 @@ impl SparseSpd {
             rhs.copy_from_slice(&x);
         }
         self.cg = [x, r, z, p, q];
-        converged
+        (converged, iterations)
     }
+}
 
-    pub fn dimension(&self) -> usize {
-        self.n
-    }
-
-    /// Index into `values` of entry (row, col) with row >= col.
-    pub fn entry(&self, row: usize, col: usize) -> usize {
-        let start = self.col_ptr[col];
-        let rows = &self.row_idx[start..self.col_ptr[col + 1]];
-        start
-            + rows
-                .binary_search(&row)
-                .expect("entry is in the sparsity pattern")
-    }
-
-    /// Solves `A x = rhs` in place by a new factorisation if `A` is
-    /// positive definite; returns false (and leaves `rhs`) if it is not.
-    pub fn solve_if_definite(&mut self, rhs: &mut [f64]) -> bool {
-        self.factored = self.factorize(Factor::Latest, 0.0);
-        if self.factored {
-            self.precondition(Factor::Latest, rhs);
-        }
-        self.factored
-    }
-
-    /// Solves `A x = rhs` in place: by conjugate gradients preconditioned
-    /// with a held factor (the latest one if any, else the reference) when
-    /// they converge quickly, by a new factorisation otherwise. If the
-    /// numeric factorisation meets a non-positive pivot (a matrix that is
-    /// only semi-definite up to rounding), retries with the diagonal scaled
-    /// by `1 + shift` for a growing shift, a Levenberg–Marquardt step that
-    /// keeps the descent direction; returns the shift used (0 when none was
-    /// needed).
-    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<f64> {
-        let held = if self.factored {
-            Some(Factor::Latest)
-        } else {
-            self.has_reference.then_some(Factor::Reference)
-        };
-        if self.cg_failures < CG_FAILURES {
-            if let Some(with) = held {
-                if self.solve_preconditioned(with, rhs) {
-                    self.cg_failures = 0;
-                    return Ok(0.0);
+impl Lower<'_> {
+    /// `y = A x` from the stored lower triangle, summed in a fixed order.
+    fn multiply(&self, x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        for j in 0..self.n {
+            let range = self.col_ptr[j]..self.col_ptr[j + 1];
+            let mut column_dot = 0.0;
+            for (&i, &a) in self.row_idx[range.clone()].iter().zip(&self.values[range]) {
+                y[i] += a * x[j];
+                if i != j {
+                    column_dot += a * x[i];
                 }
-                self.cg_failures += 1;
             }
+            y[j] += column_dot;
         }
-        let mut shift = 0.0;
-        for _ in 0..12 {
-            self.factored = self.factorize(Factor::Latest, shift);
-            if self.factored {
-                self.precondition(Factor::Latest, rhs);
-                return Ok(shift);
-            }
-            shift = if shift == 0.0 { 1e-10 } else { shift * 100.0 };
-        }
-        Err(PiolaError::NotConverged {
-            solver: "sparse Cholesky",
-            detail: "the Hessian stayed indefinite after diagonal shifts up to 1e10 (is the body constrained against rigid motion?)".into(),
-        })
     }
 }
 
@@ -472,7 +744,25 @@ mod tests {
         let n = 60;
         let columns = (0..n).map(|j| (j..(j + 2).min(n)).collect()).collect();
         let b = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
-        (SparseSpd::new(Pattern::from_columns(columns)).unwrap(), b)
+        (
+            SparseSpd::new(Pattern::from_columns(columns), None).unwrap(),
+            b,
+        )
+    }
+
+    fn cholesky(m: &SparseSpd) -> &Cholesky {
+        match &m.method {
+            Method::Direct(c) => c,
+            Method::Multigrid(_) => panic!("a direct solver"),
+        }
+    }
+
+    /// The fill-reducing ordering of the direct solver.
+    fn ordering(m: &SparseSpd) -> Vec<usize> {
+        cholesky(m)
+            .symbolic
+            .perm()
+            .map_or(Vec::new(), |p| p.arrays().0.to_vec())
     }
 
     /// `A^-1 b`, asserting that no diagonal shift was needed.
@@ -496,7 +786,7 @@ mod tests {
 
     fn residual(m: &SparseSpd, x: &[f64], b: &[f64]) -> f64 {
         let mut ax = vec![0.0; m.n];
-        m.multiply(x, &mut ax);
+        m.lower().multiply(x, &mut ax);
         let r: f64 = ax.iter().zip(b).map(|(a, b)| (a - b).powi(2)).sum();
         r.sqrt() / dot(b, b).sqrt()
     }
@@ -528,10 +818,7 @@ mod tests {
     #[test]
     fn a_grown_pattern_keeps_the_ordering_and_solves_exactly() {
         let (mut m, b) = tridiagonal_system();
-        let order: Vec<usize> = m
-            .symbolic
-            .perm()
-            .map_or(Vec::new(), |p| p.arrays().0.to_vec());
+        let order = ordering(&m);
         // The tridiagonal matrix plus a coupling of the two ends, filled as
         // the SPD matrix 2.5 on the diagonal, -1 beside it and at the ends.
         let grown = Pattern::from_columns(
@@ -546,10 +833,7 @@ mod tests {
                 .collect(),
         );
         m.grow_pattern(grown.clone()).unwrap();
-        let order_after: Vec<usize> = m
-            .symbolic
-            .perm()
-            .map_or(Vec::new(), |p| p.arrays().0.to_vec());
+        let order_after = ordering(&m);
         assert_eq!(order_after, order);
         fill(&mut m, |_| 2.5);
         let corner = grown.find(m.n - 1, 0).unwrap();
@@ -568,18 +852,26 @@ mod tests {
         fill(&mut m, |j| 2.5 + 0.01 * j as f64);
         let x = solve(&mut m);
         assert!(residual(&m, &x, &b) < 1e-13);
-        let factor = m.factor_values.clone();
+        let factor = cholesky(&m).factor_values.clone();
         // A 0.1% change: CG with the old factor converges, no refactoring;
         // the residual meets CG's stopping tolerance.
         fill(&mut m, |j| (2.5 + 0.01 * j as f64) * 1.001);
         let x = solve(&mut m);
         assert!(residual(&m, &x, &b) <= CG_TOLERANCE);
-        assert_eq!(m.factor_values, factor, "the old factor was kept");
+        assert_eq!(
+            cholesky(&m).factor_values,
+            factor,
+            "the old factor was kept"
+        );
         // A change CG cannot absorb in CG_ITERATIONS: refactored, exact again.
         fill(&mut m, |j| 2.0 + 3.0 * ((j * 7) % 5) as f64);
         let x = solve(&mut m);
         assert!(residual(&m, &x, &b) < 1e-13);
-        assert_ne!(m.factor_values, factor, "a new factor was computed");
+        assert_ne!(
+            cholesky(&m).factor_values,
+            factor,
+            "a new factor was computed"
+        );
     }
 
     #[test]

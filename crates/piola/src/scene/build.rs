@@ -13,7 +13,9 @@ use super::{SceneError, SceneFile};
 use crate::contact::ContactMaterial;
 use crate::contact::MAX_ITERATIONS;
 use crate::dim::{Dim, Spatial, Vector};
-use crate::integrator::{explicit::prescribe_positions, stable_time_step, NewtonSettings};
+use crate::integrator::{
+    explicit::prescribe_positions, stable_time_step, LinearSolver, NewtonSettings,
+};
 use crate::ipc::SoftContact;
 use crate::world::{Model, State};
 
@@ -53,6 +55,7 @@ fn newton_settings(
     kind: &str,
     tolerance: f64,
     max_iterations: usize,
+    linear_solver: LinearSolver,
 ) -> LocatedResult<NewtonSettings> {
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(at(
@@ -69,6 +72,7 @@ fn newton_settings(
     Ok(NewtonSettings {
         tolerance,
         max_iterations,
+        linear_solver,
     })
 }
 
@@ -259,7 +263,8 @@ impl SceneFile {
                 }
             }
             IntegratorSpec::Implicit(i) => {
-                let newton = newton_settings("implicit", i.tolerance, i.max_iterations)?;
+                let newton =
+                    newton_settings("implicit", i.tolerance, i.max_iterations, i.linear_solver)?;
                 let spec = match &i.soft_contact {
                     Some(spec) => Some(spec.clone()),
                     None => (!contact_bodies.is_empty()).then(SoftContactSpec::default),
@@ -279,7 +284,8 @@ impl SceneFile {
                 }
             }
             IntegratorSpec::Static(st) => {
-                let newton = newton_settings("static", st.tolerance, st.max_iterations)?;
+                let newton =
+                    newton_settings("static", st.tolerance, st.max_iterations, st.linear_solver)?;
                 if !scene.rigid_bodies.is_empty() {
                     return Err(at(
                         "rigid_bodies[0]",

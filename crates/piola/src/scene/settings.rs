@@ -62,6 +62,12 @@ pub struct StaticSpec {
     #[serde(default = "default_max_iterations")]
     #[schemars(range(min = 1, max = 10000))]
     pub max_iterations: usize,
+    /// The solver of the Newton systems: "direct" (sparse Cholesky),
+    /// "iterative" (conjugate gradients preconditioned by algebraic
+    /// multigrid: memory and time linear in the mesh), or "auto" (the
+    /// default: direct below 60,000 free degrees of freedom).
+    #[serde(default)]
+    pub linear_solver: crate::integrator::LinearSolver,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, JsonSchema)]
@@ -84,6 +90,12 @@ pub struct ImplicitSpec {
     #[serde(default = "default_max_iterations")]
     #[schemars(range(min = 1, max = 10000))]
     pub max_iterations: usize,
+    /// The solver of the Newton systems: "direct" (sparse Cholesky),
+    /// "iterative" (conjugate gradients preconditioned by algebraic
+    /// multigrid: memory and time linear in the mesh), or "auto" (the
+    /// default: direct below 60,000 free degrees of freedom).
+    #[serde(default)]
+    pub linear_solver: crate::integrator::LinearSolver,
     /// Barrier contact (IPC) between and within the deformable bodies that
     /// have a `contact` material, and with the rigid bodies they touch: on
     /// whenever a body has one (the implicit integrator's only soft

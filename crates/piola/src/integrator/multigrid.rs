@@ -1,0 +1,928 @@
+//! Conjugate gradients preconditioned by smoothed-aggregation algebraic
+//! multigrid (Vaněk, Mandel & Brezina, "Algebraic multigrid by smoothed
+//! aggregation for second and fourth order elliptic problems", Computing
+//! 56, 1996): the iterative solver of large Newton systems, whose cost and
+//! memory grow linearly with the mesh where a sparse Cholesky factor's
+//! grow as n^(4/3) and more (docs/ARCHITECTURE.md, "Linear solvers").
+//!
+//! Setup, level by level until the operator is small enough to factor:
+//! - aggregates of the level's blocks (a node's DOFs on the finest level,
+//!   an aggregate's coarse DOFs above it) over the matrix graph;
+//! - the tentative prolongator `T`: the near-null space `B` (the rigid-body
+//!   modes of elasticity) restricted to each aggregate and orthonormalised,
+//!   `B_a = Q_a R_a`, `T = diag(Q_a)`; the next level's near-null space is
+//!   `R`, so `T` reproduces every rigid motion exactly;
+//! - the smoothed prolongator `P = (I - 4/(3 rho) D^-1 A) T`, `rho` the
+//!   largest eigenvalue of `D^-1 A` (power iteration), D the diagonal;
+//! - the Galerkin operator `P^T A P` of the next level.
+//!
+//! Solve: CG with one V-cycle as the preconditioner, Chebyshev smoothing
+//! (Adams, Brezina, Hu & Tuminaro, J. Comput. Phys. 188, 2003) before and
+//! after each coarse correction (the same polynomial, so the cycle is
+//! symmetric), a dense Cholesky solve on the coarsest level.
+//!
+//! Every product runs in parallel over fixed chunks of rows, each row
+//! summed in a fixed order, and every dot product adds fixed chunks in
+//! order: a solve is bitwise the same for any thread count.
+
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+use super::newton::chunked_sum;
+
+/// Rows per parallel task of the products.
+const ROWS_PER_TASK: usize = 256;
+
+/// A level with at most this many DOFs is solved by a dense Cholesky
+/// factor (800^3 / 3 flops: a few ms); coarsening stops there.
+const COARSEST_DOFS: usize = 800;
+
+/// Coarsening stops when a level keeps more than this share of the DOFs
+/// of the one below (aggregation has stalled).
+const MIN_COARSENING: f64 = 0.75;
+
+const MAX_LEVELS: usize = 12;
+
+/// Power iterations for the largest eigenvalue of `D^-1 A`.
+const POWER_ITERATIONS: usize = 12;
+
+/// The estimate's margin: power iteration approaches the largest
+/// eigenvalue from below.
+const SPECTRAL_MARGIN: f64 = 1.1;
+
+/// Chebyshev smoothing targets the eigenvalues of `D^-1 A` in
+/// `[lambda_max / 30, lambda_max]` (the high end of the spectrum, which
+/// the coarse levels do not correct; the ratio of Adams et al.).
+const CHEBYSHEV_RATIO: f64 = 30.0;
+
+/// Degree of the Chebyshev smoothing polynomial, before and after.
+const CHEBYSHEV_DEGREE: usize = 2;
+
+/// A column of an aggregate's near-null space whose part orthogonal to the
+/// earlier ones is below this fraction of its norm adds no coarse DOF.
+const RANK_TOLERANCE: f64 = 1e-10;
+
+/// A sparse matrix in compressed-row form, the columns of each row sorted.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Csr {
+    pub rows: usize,
+    pub cols: usize,
+    pub row_ptr: Vec<usize>,
+    pub col: Vec<u32>,
+    pub val: Vec<f64>,
+}
+
+impl Csr {
+    fn row(&self, i: usize) -> (&[u32], &[f64]) {
+        let r = self.row_ptr[i]..self.row_ptr[i + 1];
+        (&self.col[r.clone()], &self.val[r])
+    }
+
+    /// The symmetric matrix whose lower triangle is given in compressed
+    /// columns (`col_ptr`, `row_idx`, `values`; row >= column, the
+    /// diagonal first in each column): both triangles, rows sorted.
+    pub fn from_lower(col_ptr: &[usize], row_idx: &[usize], values: &[f64]) -> Self {
+        let n = col_ptr.len() - 1;
+        let mut count = vec![0usize; n + 1];
+        for j in 0..n {
+            for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+                count[i + 1] += 1;
+                if i != j {
+                    count[j + 1] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut m = Self {
+            rows: n,
+            cols: n,
+            row_ptr: count.clone(),
+            col: vec![0; count[n]],
+            val: vec![0.0; count[n]],
+        };
+        m.fill_from_lower(col_ptr, row_idx, values, &mut count);
+        m
+    }
+
+    /// New values from the lower triangle this matrix was made from.
+    /// `cursor`: scratch of n + 1 entries.
+    pub fn refill_from_lower(
+        &mut self,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        values: &[f64],
+        cursor: &mut Vec<usize>,
+    ) {
+        cursor.clone_from(&self.row_ptr);
+        self.fill_from_lower(col_ptr, row_idx, values, cursor);
+    }
+
+    /// Rows i receive, in column order, the entries (i, j) with j < i
+    /// (column j of the lower triangle, visited in order j = 0, 1, ..)
+    /// and then (i, j >= i) (column i): sorted without a sort.
+    fn fill_from_lower(
+        &mut self,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        values: &[f64],
+        cursor: &mut [usize],
+    ) {
+        let n = self.rows;
+        for j in 0..n {
+            // The diagonal and below of column j are row j's entries j.. ;
+            // the entries (i, j), i > j, are row i's entry j.
+            for k in col_ptr[j]..col_ptr[j + 1] {
+                let i = row_idx[k];
+                if i != j {
+                    let slot = cursor[i];
+                    (self.col[slot], self.val[slot]) = (j as u32, values[k]);
+                    cursor[i] += 1;
+                }
+            }
+            for k in col_ptr[j]..col_ptr[j + 1] {
+                let slot = cursor[j];
+                (self.col[slot], self.val[slot]) = (row_idx[k] as u32, values[k]);
+                cursor[j] += 1;
+            }
+        }
+    }
+
+    /// `y = A x`.
+    pub fn multiply(&self, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(c, ys)| {
+                for (k, y) in ys.iter_mut().enumerate() {
+                    let (cols, vals) = self.row(c * ROWS_PER_TASK + k);
+                    *y = cols.iter().zip(vals).map(|(&j, a)| a * x[j as usize]).sum();
+                }
+            });
+    }
+
+    /// `y += A x`.
+    fn multiply_add(&self, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(c, ys)| {
+                for (k, y) in ys.iter_mut().enumerate() {
+                    let (cols, vals) = self.row(c * ROWS_PER_TASK + k);
+                    *y += cols
+                        .iter()
+                        .zip(vals)
+                        .map(|(&j, a)| a * x[j as usize])
+                        .sum::<f64>();
+                }
+            });
+    }
+
+    /// Scales the diagonal entries by `factor`.
+    pub fn scale_diagonal(&mut self, factor: f64) {
+        for i in 0..self.rows {
+            let range = self.row_ptr[i]..self.row_ptr[i + 1];
+            if let Ok(k) = self.col[range.clone()].binary_search(&(i as u32)) {
+                self.val[range.start + k] *= factor;
+            }
+        }
+    }
+
+    fn diagonal(&self) -> Vec<f64> {
+        (0..self.rows)
+            .map(|i| {
+                let (cols, vals) = self.row(i);
+                cols.binary_search(&(i as u32)).map_or(0.0, |k| vals[k])
+            })
+            .collect()
+    }
+
+    fn transpose(&self) -> Self {
+        let mut count = vec![0usize; self.cols + 1];
+        for &j in &self.col {
+            count[j as usize + 1] += 1;
+        }
+        for j in 0..self.cols {
+            count[j + 1] += count[j];
+        }
+        let mut t = Self {
+            rows: self.cols,
+            cols: self.rows,
+            row_ptr: count.clone(),
+            col: vec![0; self.col.len()],
+            val: vec![0.0; self.col.len()],
+        };
+        for i in 0..self.rows {
+            let (cols, vals) = self.row(i);
+            for (&j, &a) in cols.iter().zip(vals) {
+                let slot = &mut count[j as usize];
+                (t.col[*slot], t.val[*slot]) = (i as u32, a);
+                *slot += 1;
+            }
+        }
+        t
+    }
+
+    /// `self * b` (Gustavson's row-by-row product): each entry sums its
+    /// terms in the order of self's row, then b's rows.
+    fn product(&self, b: &Csr) -> Csr {
+        let tasks = self.rows.div_ceil(ROWS_PER_TASK);
+        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = (0..tasks)
+            .into_par_iter()
+            .map_init(
+                || (vec![usize::MAX; b.cols], vec![0.0; b.cols]),
+                |(marker, sum), task| {
+                    let (mut lengths, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+                    let rows = task * ROWS_PER_TASK..((task + 1) * ROWS_PER_TASK).min(self.rows);
+                    for i in rows {
+                        let start = cols.len();
+                        let (a_cols, a_vals) = self.row(i);
+                        for (&k, &a) in a_cols.iter().zip(a_vals) {
+                            let (b_cols, b_vals) = b.row(k as usize);
+                            for (&j, &bv) in b_cols.iter().zip(b_vals) {
+                                let j = j as usize;
+                                if marker[j] == i {
+                                    sum[j] += a * bv;
+                                } else {
+                                    (marker[j], sum[j]) = (i, a * bv);
+                                    cols.push(j as u32);
+                                }
+                            }
+                        }
+                        cols[start..].sort_unstable();
+                        vals.extend(cols[start..].iter().map(|&j| sum[j as usize]));
+                        lengths.push(cols.len() - start);
+                    }
+                    (lengths, cols, vals)
+                },
+            )
+            .collect();
+        let mut out = Csr {
+            rows: self.rows,
+            cols: b.cols,
+            row_ptr: Vec::with_capacity(self.rows + 1),
+            col: Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum()),
+            val: Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum()),
+        };
+        out.row_ptr.push(0);
+        for (lengths, cols, vals) in parts {
+            for l in lengths {
+                out.row_ptr.push(out.row_ptr.last().unwrap() + l);
+            }
+            out.col.extend(cols);
+            out.val.extend(vals);
+        }
+        out
+    }
+}
+
+/// The fine level's blocks and near-null space.
+#[derive(Debug, Clone)]
+pub(crate) struct NearNull {
+    /// `block_ptr[b]..block_ptr[b + 1]`: the DOFs of block b (a node's
+    /// free DOFs), consecutive.
+    pub block_ptr: Vec<usize>,
+    /// Modes per DOF (the rigid motions: D translations and D(D-1)/2
+    /// rotations).
+    pub modes: usize,
+    /// `rows[i * modes + m]`: mode m at DOF i.
+    pub rows: Vec<f64>,
+}
+
+/// One level of the hierarchy: its operator, the diagonal's inverse, the
+/// spectral estimate, and the prolongator from the next level.
+#[derive(Debug)]
+struct Level {
+    a: Csr,
+    inverse_diagonal: Vec<f64>,
+    /// Largest eigenvalue of `D^-1 A` (with its margin).
+    lambda_max: f64,
+    prolongator: Csr,
+    restriction: Csr,
+    /// Right-hand side, correction, residual and two scratch vectors.
+    b: Vec<f64>,
+    x: Vec<f64>,
+    r: Vec<f64>,
+    d: Vec<f64>,
+    t: Vec<f64>,
+}
+
+/// The coarsest level: its Cholesky factor (dense) and the vector its
+/// solves work in.
+#[derive(Debug)]
+struct Coarsest {
+    factor: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    x: DVector<f64>,
+}
+
+/// A multigrid hierarchy below the fine matrix it was set up for.
+#[derive(Debug)]
+pub(crate) struct Multigrid {
+    levels: Vec<Level>,
+    coarsest: Coarsest,
+}
+
+/// What a multigrid setup found wrong: the coarsest operator is not
+/// positive definite (nor the fine one, then).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct NotDefinite;
+
+impl Multigrid {
+    /// The hierarchy for `a` (symmetric, both triangles) with the
+    /// near-null space `near_null`.
+    pub fn new(a: &Csr, near_null: &NearNull) -> Result<Self, NotDefinite> {
+        let mut levels = Vec::new();
+        let mut operator = a.clone();
+        let mut blocks = near_null.block_ptr.clone();
+        let mut modes = near_null.rows.clone();
+        let m = near_null.modes;
+        while operator.rows > COARSEST_DOFS && levels.len() < MAX_LEVELS {
+            let inverse_diagonal: Vec<f64> = operator
+                .diagonal()
+                .iter()
+                .map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 })
+                .collect();
+            if inverse_diagonal.contains(&0.0) {
+                return Err(NotDefinite);
+            }
+            let lambda_max = spectral_radius(&operator, &inverse_diagonal) * SPECTRAL_MARGIN;
+            let aggregates = aggregate(&operator, &blocks);
+            let (tentative, coarse_blocks, coarse_modes) =
+                tentative_prolongator(&blocks, &aggregates, &modes, m);
+            if tentative.cols as f64 > MIN_COARSENING * operator.rows as f64 {
+                break;
+            }
+            let prolongator = smooth(&operator, &tentative, &inverse_diagonal, lambda_max);
+            let restriction = prolongator.transpose();
+            let coarse = restriction.product(&operator.product(&prolongator));
+            let n = operator.rows;
+            levels.push(Level {
+                a: std::mem::replace(&mut operator, coarse),
+                inverse_diagonal,
+                lambda_max,
+                prolongator,
+                restriction,
+                b: vec![0.0; n],
+                x: vec![0.0; n],
+                r: vec![0.0; n],
+                d: vec![0.0; n],
+                t: vec![0.0; n],
+            });
+            (blocks, modes) = (coarse_blocks, coarse_modes);
+        }
+        let n = operator.rows;
+        let mut dense = DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            let (cols, vals) = operator.row(i);
+            for (&j, &a) in cols.iter().zip(vals) {
+                dense[(i, j as usize)] = a;
+            }
+        }
+        let factor = nalgebra::Cholesky::new(dense).ok_or(NotDefinite)?;
+        Ok(Self {
+            levels,
+            coarsest: Coarsest {
+                factor,
+                x: DVector::zeros(n),
+            },
+        })
+    }
+
+    /// The DOFs of each level, finest first.
+    #[cfg(test)]
+    pub fn level_sizes(&self) -> Vec<usize> {
+        self.levels
+            .iter()
+            .map(|l| l.a.rows)
+            .chain([self.coarsest.x.len()])
+            .collect()
+    }
+
+    /// `z = M^-1 r`: one V-cycle from zero.
+    fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
+        if self.levels.is_empty() {
+            self.coarsest.x.as_mut_slice().copy_from_slice(r);
+            self.coarsest.factor.solve_mut(&mut self.coarsest.x);
+            z.copy_from_slice(self.coarsest.x.as_slice());
+            return;
+        }
+        self.levels[0].b.copy_from_slice(r);
+        self.cycle(0);
+        z.copy_from_slice(&self.levels[0].x);
+    }
+
+    /// `levels[l].x` from `levels[l].b`: smooth, correct from the next
+    /// level, smooth.
+    fn cycle(&mut self, l: usize) {
+        let level = &mut self.levels[l];
+        level.x.fill(0.0);
+        level.smooth();
+        level.a.multiply(&level.x, &mut level.r);
+        for (r, b) in level.r.iter_mut().zip(&level.b) {
+            *r = b - *r;
+        }
+        if l + 1 < self.levels.len() {
+            let (this, coarser) = self.levels.split_at_mut(l + 1);
+            this[l].restriction.multiply(&this[l].r, &mut coarser[0].b);
+            self.cycle(l + 1);
+            let (this, coarser) = self.levels.split_at_mut(l + 1);
+            this[l]
+                .prolongator
+                .multiply_add(&coarser[0].x, &mut this[l].x);
+        } else {
+            let level = &mut self.levels[l];
+            let coarse = self.coarsest.x.as_mut_slice();
+            level.restriction.multiply(&level.r, coarse);
+            self.coarsest.factor.solve_mut(&mut self.coarsest.x);
+            level
+                .prolongator
+                .multiply_add(self.coarsest.x.as_slice(), &mut level.x);
+        }
+        self.levels[l].smooth();
+    }
+}
+
+impl Level {
+    /// Chebyshev iteration on `A x = b` from the current x, over
+    /// `[lambda_max / CHEBYSHEV_RATIO, lambda_max]` of `D^-1 A` (Saad,
+    /// "Iterative Methods for Sparse Linear Systems", Algorithm 12.1).
+    fn smooth(&mut self) {
+        let upper = self.lambda_max;
+        let lower = upper / CHEBYSHEV_RATIO;
+        let (theta, delta) = ((upper + lower) / 2.0, (upper - lower) / 2.0);
+        let sigma = theta / delta;
+        let mut rho = 1.0 / sigma;
+        // d = D^-1 (b - A x) / theta
+        self.a.multiply(&self.x, &mut self.t);
+        for i in 0..self.x.len() {
+            self.d[i] = (self.b[i] - self.t[i]) * self.inverse_diagonal[i] / theta;
+        }
+        for k in 0..CHEBYSHEV_DEGREE {
+            for (x, d) in self.x.iter_mut().zip(&self.d) {
+                *x += d;
+            }
+            if k + 1 == CHEBYSHEV_DEGREE {
+                break;
+            }
+            let rho_next = 1.0 / (2.0 * sigma - rho);
+            self.a.multiply(&self.x, &mut self.t);
+            for i in 0..self.x.len() {
+                let r = (self.b[i] - self.t[i]) * self.inverse_diagonal[i];
+                self.d[i] = rho_next * rho * self.d[i] + 2.0 * rho_next / delta * r;
+            }
+            rho = rho_next;
+        }
+    }
+}
+
+/// The largest eigenvalue of `D^-1 A` (`inverse_diagonal` = D^-1), by
+/// power iteration from a fixed start: the Rayleigh quotient
+/// `x^T A x / x^T D x` of the last iterate (a lower bound).
+fn spectral_radius(a: &Csr, inverse_diagonal: &[f64]) -> f64 {
+    let n = a.rows;
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| 1.0 + (i as f64 * 0.618_033_988_749_895).fract())
+        .collect();
+    let mut y = vec![0.0; n];
+    let mut estimate = 0.0;
+    for _ in 0..POWER_ITERATIONS {
+        a.multiply(&x, &mut y);
+        let ax = chunked_sum(n, |i| x[i] * y[i]);
+        let dx = chunked_sum(n, |i| x[i] * x[i] / inverse_diagonal[i]);
+        estimate = ax / dx;
+        for i in 0..n {
+            y[i] *= inverse_diagonal[i];
+        }
+        let norm = chunked_sum(n, |i| y[i] * y[i]).sqrt();
+        if norm.is_nan() || norm <= 0.0 {
+            break;
+        }
+        for i in 0..n {
+            x[i] = y[i] / norm;
+        }
+    }
+    estimate
+}
+
+/// Aggregates of the blocks (`blocks[b]..blocks[b + 1]`: block b's DOFs)
+/// over the graph of nonzero couplings of `a` (Vaněk et al.'s three
+/// passes, over the blocks in order): a block whose neighbours are all
+/// free founds an aggregate with them; a block left joins the aggregate
+/// it is most strongly coupled to (Frobenius norm of the coupling); any
+/// block still left founds one with its free neighbours. Returns each
+/// block's aggregate.
+fn aggregate(a: &Csr, blocks: &[usize]) -> Vec<u32> {
+    let nb = blocks.len() - 1;
+    let mut block_of = vec![0u32; a.rows];
+    for b in 0..nb {
+        block_of[blocks[b]..blocks[b + 1]].fill(b as u32);
+    }
+    // The block graph: neighbours of each block with coupling strength.
+    let graph: Vec<Vec<(u32, f64)>> = (0..nb)
+        .into_par_iter()
+        .map_init(
+            || vec![usize::MAX; nb],
+            |slot, b| {
+                let mut neighbours: Vec<(u32, f64)> = Vec::new();
+                for i in blocks[b]..blocks[b + 1] {
+                    let (cols, vals) = a.row(i);
+                    for (&j, &v) in cols.iter().zip(vals) {
+                        let c = block_of[j as usize];
+                        if c as usize == b || v == 0.0 {
+                            continue;
+                        }
+                        let s = slot[c as usize];
+                        if s < neighbours.len() && neighbours[s].0 == c {
+                            neighbours[s].1 += v * v;
+                        } else {
+                            slot[c as usize] = neighbours.len();
+                            neighbours.push((c, v * v));
+                        }
+                    }
+                }
+                neighbours.sort_unstable_by_key(|n| n.0);
+                neighbours
+            },
+        )
+        .collect();
+    const FREE: u32 = u32::MAX;
+    let mut aggregate_of = vec![FREE; nb];
+    let mut count = 0u32;
+    for b in 0..nb {
+        if aggregate_of[b] == FREE
+            && graph[b]
+                .iter()
+                .all(|&(c, _)| aggregate_of[c as usize] == FREE)
+        {
+            aggregate_of[b] = count;
+            for &(c, _) in &graph[b] {
+                aggregate_of[c as usize] = count;
+            }
+            count += 1;
+        }
+    }
+    let first_pass = aggregate_of.clone();
+    for b in 0..nb {
+        if aggregate_of[b] == FREE {
+            let strongest = graph[b]
+                .iter()
+                .filter(|&&(c, _)| first_pass[c as usize] != FREE)
+                .fold(None, |best: Option<(u32, f64)>, &(c, s)| match best {
+                    Some((_, t)) if t >= s => best,
+                    _ => Some((c, s)),
+                });
+            if let Some((c, _)) = strongest {
+                aggregate_of[b] = first_pass[c as usize];
+            }
+        }
+    }
+    for b in 0..nb {
+        if aggregate_of[b] == FREE {
+            aggregate_of[b] = count;
+            for &(c, _) in &graph[b] {
+                if aggregate_of[c as usize] == FREE {
+                    aggregate_of[c as usize] = count;
+                }
+            }
+            count += 1;
+        }
+    }
+    aggregate_of
+}
+
+/// The tentative prolongator of `aggregates` (each block's aggregate) for
+/// the near-null space `modes` (m per DOF), with the next level's blocks
+/// (an aggregate's coarse DOFs) and near-null space: per aggregate, its
+/// DOFs' rows of B orthonormalised by modified Gram–Schmidt (twice, for
+/// orthogonality to rounding), dropping columns dependent on the earlier
+/// ones; T holds Q, the coarse near-null space is `R = Q^T B`.
+fn tentative_prolongator(
+    blocks: &[usize],
+    aggregates: &[u32],
+    modes: &[f64],
+    m: usize,
+) -> (Csr, Vec<usize>, Vec<f64>) {
+    let count = aggregates
+        .iter()
+        .map(|&a| a as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (b, &a) in aggregates.iter().enumerate() {
+        members[a as usize].extend(blocks[b]..blocks[b + 1]);
+    }
+    // Per aggregate: its orthonormal columns (DOF-major, k per DOF) and R.
+    let bases: Vec<(usize, Vec<f64>, Vec<f64>)> = members
+        .par_iter()
+        .map(|dofs| {
+            let rows = dofs.len();
+            let column =
+                |c: usize| -> Vec<f64> { dofs.iter().map(|&i| modes[i * m + c]).collect() };
+            let mut q: Vec<Vec<f64>> = Vec::with_capacity(m);
+            for c in 0..m {
+                let mut v = column(c);
+                let norm0 = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                for _ in 0..2 {
+                    for u in &q {
+                        let p: f64 = u.iter().zip(&v).map(|(a, b)| a * b).sum();
+                        for (x, y) in v.iter_mut().zip(u) {
+                            *x -= p * y;
+                        }
+                    }
+                }
+                let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if norm > RANK_TOLERANCE * norm0 && norm > 0.0 {
+                    v.iter_mut().for_each(|x| *x /= norm);
+                    q.push(v);
+                }
+            }
+            let k = q.len();
+            let mut r = vec![0.0; k * m];
+            for (qi, u) in q.iter().enumerate() {
+                for c in 0..m {
+                    r[qi * m + c] = (0..rows).map(|row| u[row] * modes[dofs[row] * m + c]).sum();
+                }
+            }
+            let mut t = vec![0.0; rows * k];
+            for (qi, u) in q.iter().enumerate() {
+                for row in 0..rows {
+                    t[row * k + qi] = u[row];
+                }
+            }
+            (k, t, r)
+        })
+        .collect();
+    let mut coarse_blocks = vec![0usize];
+    for (k, _, _) in &bases {
+        coarse_blocks.push(coarse_blocks.last().unwrap() + k);
+    }
+    let fine = *blocks.last().unwrap();
+    // Each fine DOF's row: its aggregate's k columns.
+    let mut position = vec![(0u32, 0u32); fine];
+    for (a, dofs) in members.iter().enumerate() {
+        for (row, &i) in dofs.iter().enumerate() {
+            position[i] = (a as u32, row as u32);
+        }
+    }
+    let mut t = Csr {
+        rows: fine,
+        cols: *coarse_blocks.last().unwrap(),
+        row_ptr: vec![0],
+        col: Vec::new(),
+        val: Vec::new(),
+    };
+    for &(a, row) in &position {
+        let (k, values, _) = &bases[a as usize];
+        let start = coarse_blocks[a as usize];
+        t.col.extend((start..start + k).map(|c| c as u32));
+        t.val
+            .extend_from_slice(&values[row as usize * k..(row as usize + 1) * k]);
+        t.row_ptr.push(t.col.len());
+    }
+    let coarse_modes = bases.into_iter().flat_map(|(_, _, r)| r).collect();
+    (t, coarse_blocks, coarse_modes)
+}
+
+/// `P = T - omega D^-1 A T` with `omega = 4 / (3 lambda_max)`: one
+/// damped-Jacobi smoothing of the tentative prolongator.
+fn smooth(a: &Csr, tentative: &Csr, inverse_diagonal: &[f64], lambda_max: f64) -> Csr {
+    let omega = 4.0 / (3.0 * lambda_max);
+    let mut p = a.product(tentative);
+    for (i, &d) in inverse_diagonal.iter().enumerate() {
+        let range = p.row_ptr[i]..p.row_ptr[i + 1];
+        for v in &mut p.val[range.clone()] {
+            *v *= -omega * d;
+        }
+        // T's row i is within the pattern of (A T)'s row i (A has its
+        // diagonal), both sorted.
+        let (t_cols, t_vals) = tentative.row(i);
+        let cols = &p.col[range.clone()];
+        for (&j, &tv) in t_cols.iter().zip(t_vals) {
+            let k = cols.binary_search(&j).expect("T's entry in A T's pattern");
+            p.val[range.start + k] += tv;
+        }
+    }
+    p
+}
+
+/// Why a preconditioned CG solve stopped without converging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum CgFailure {
+    /// A search direction met non-positive curvature.
+    Indefinite,
+    /// The iteration limit.
+    NotConverged,
+}
+
+/// CG vectors: iterate, residual, preconditioned residual, direction,
+/// matrix times direction.
+#[derive(Debug, Default)]
+pub(crate) struct CgVectors([Vec<f64>; 5]);
+
+/// Solves `a x = rhs` by CG preconditioned with one V-cycle of
+/// `multigrid` per iteration, to `|rhs - a x| <= tolerance |rhs|`; writes x
+/// into `rhs` and returns the iterations (on failure `rhs` is kept).
+pub(crate) fn solve(
+    a: &Csr,
+    multigrid: &mut Multigrid,
+    rhs: &mut [f64],
+    tolerance: f64,
+    max_iterations: usize,
+    vectors: &mut CgVectors,
+) -> Result<usize, CgFailure> {
+    let n = a.rows;
+    let b_norm = chunked_sum(n, |i| rhs[i] * rhs[i]).sqrt();
+    if b_norm == 0.0 {
+        return Ok(0);
+    }
+    for v in &mut vectors.0 {
+        v.resize(n, 0.0);
+    }
+    let [x, r, z, p, q] = &mut vectors.0;
+    x.fill(0.0);
+    r.copy_from_slice(rhs);
+    multigrid.precondition(r, z);
+    p.copy_from_slice(z);
+    let mut rz = chunked_sum(n, |i| r[i] * z[i]);
+    for k in 1..=max_iterations {
+        a.multiply(p, q);
+        let curvature = chunked_sum(n, |i| p[i] * q[i]);
+        if !(curvature > 0.0 && rz.is_finite()) {
+            return Err(CgFailure::Indefinite);
+        }
+        let alpha = rz / curvature;
+        x.par_iter_mut()
+            .zip(r.par_iter_mut())
+            .zip(p.par_iter().zip(q.par_iter()))
+            .for_each(|((x, r), (p, q))| {
+                *x += alpha * p;
+                *r -= alpha * q;
+            });
+        if chunked_sum(n, |i| r[i] * r[i]).sqrt() <= tolerance * b_norm {
+            rhs.copy_from_slice(x);
+            return Ok(k);
+        }
+        multigrid.precondition(r, z);
+        let rz_next = chunked_sum(n, |i| r[i] * z[i]);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        p.par_iter_mut()
+            .zip(z.par_iter())
+            .for_each(|(p, z)| *p = z + beta * *p);
+    }
+    Err(CgFailure::NotConverged)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 2D linear-elasticity-like block Laplacian of an `nx` x `ny`
+    /// grid of nodes with 2 DOFs each (5-point coupling per component
+    /// plus a small mass term), and its near-null space of translations
+    /// and the rotation.
+    fn grid_system(nx: usize, ny: usize, mass: f64) -> (Csr, NearNull) {
+        let nodes = nx * ny;
+        let n = 2 * nodes;
+        let mut columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        let id = |x: usize, y: usize| y * nx + x;
+        for y in 0..ny {
+            for x in 0..nx {
+                let a = id(x, y);
+                let mut neighbours = Vec::new();
+                if x + 1 < nx {
+                    neighbours.push(id(x + 1, y));
+                }
+                if y + 1 < ny {
+                    neighbours.push(id(x, y + 1));
+                }
+                for c in 0..2 {
+                    columns[2 * a + c].push((2 * a + c, mass));
+                }
+                for b in neighbours {
+                    for c in 0..2 {
+                        let (i, j) = (2 * a + c, 2 * b + c);
+                        columns[i].push((i, 1.0));
+                        columns[j].push((j, 1.0));
+                        columns[i.min(j)].push((i.max(j), -1.0));
+                    }
+                }
+            }
+        }
+        let mut col_ptr = vec![0];
+        let (mut row_idx, mut values) = (Vec::new(), Vec::new());
+        for mut column in columns {
+            column.sort_by_key(|e| e.0);
+            let mut merged: Vec<(usize, f64)> = Vec::new();
+            for (r, v) in column {
+                match merged.last_mut() {
+                    Some(last) if last.0 == r => last.1 += v,
+                    _ => merged.push((r, v)),
+                }
+            }
+            row_idx.extend(merged.iter().map(|e| e.0));
+            values.extend(merged.iter().map(|e| e.1));
+            col_ptr.push(row_idx.len());
+        }
+        let a = Csr::from_lower(&col_ptr, &row_idx, &values);
+        let mut rows = Vec::new();
+        for y in 0..ny {
+            for x in 0..nx {
+                let (px, py) = (x as f64, y as f64);
+                rows.extend([1.0, 0.0, -py]);
+                rows.extend([0.0, 1.0, px]);
+            }
+        }
+        let near_null = NearNull {
+            block_ptr: (0..=nodes).map(|b| 2 * b).collect(),
+            modes: 3,
+            rows,
+        };
+        (a, near_null)
+    }
+
+    #[test]
+    fn the_full_matrix_from_the_lower_triangle_is_symmetric_and_sorted() {
+        let (a, _) = grid_system(7, 5, 0.1);
+        let t = a.transpose();
+        assert_eq!((&a.row_ptr, &a.col, &a.val), (&t.row_ptr, &t.col, &t.val));
+        for i in 0..a.rows {
+            assert!(a.row(i).0.windows(2).all(|w| w[0] < w[1]));
+        }
+    }
+
+    #[test]
+    fn the_tentative_prolongator_reproduces_the_near_null_space() {
+        // T R = B exactly (to rounding): the rigid modes pass to the
+        // coarse level unchanged.
+        let (a, near_null) = grid_system(12, 9, 0.0);
+        let aggregates = aggregate(&a, &near_null.block_ptr);
+        let (t, coarse_blocks, coarse_modes) =
+            tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3);
+        assert!(t.cols < a.rows / 3, "coarsened {} to {}", a.rows, t.cols);
+        assert_eq!(*coarse_blocks.last().unwrap(), t.cols);
+        for mode in 0..3 {
+            let coarse: Vec<f64> = (0..t.cols).map(|c| coarse_modes[c * 3 + mode]).collect();
+            let mut fine = vec![0.0; t.rows];
+            t.multiply(&coarse, &mut fine);
+            for (i, v) in fine.iter().enumerate() {
+                assert!(
+                    (v - near_null.rows[i * 3 + mode]).abs() < 1e-12,
+                    "mode {mode} DOF {i}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_galerkin_product_matches_dense_arithmetic() {
+        let (a, near_null) = grid_system(6, 5, 0.3);
+        let aggregates = aggregate(&a, &near_null.block_ptr);
+        let (t, _, _) =
+            tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3);
+        let dense = |m: &Csr| {
+            let mut d = DMatrix::<f64>::zeros(m.rows, m.cols);
+            for i in 0..m.rows {
+                let (cols, vals) = m.row(i);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    d[(i, j as usize)] = v;
+                }
+            }
+            d
+        };
+        let coarse = t.transpose().product(&a.product(&t));
+        let expected = dense(&t).transpose() * dense(&a) * dense(&t);
+        // Sums of at most a few hundred terms of size ~4: rounding ~1e-13.
+        assert!((dense(&coarse) - expected).amax() < 1e-12);
+    }
+
+    #[test]
+    fn multigrid_cg_iterations_stay_flat_as_the_grid_grows() {
+        // A grid Laplacian's condition number grows as h^-2 (x16 from 40
+        // to 160 nodes a side); plain CG's iterations would grow x4. With
+        // the multigrid preconditioner they stay within a small band.
+        let mut iterations = Vec::new();
+        for side in [40, 80, 160] {
+            let (a, near_null) = grid_system(side, side, 1e-4);
+            let mut mg = Multigrid::new(&a, &near_null).unwrap();
+            assert!(mg.level_sizes().len() >= 2);
+            let mut rhs: Vec<f64> = (0..a.rows).map(|i| (i as f64 * 0.37).sin()).collect();
+            let b = rhs.clone();
+            let k = solve(&a, &mut mg, &mut rhs, 1e-10, 200, &mut CgVectors::default()).unwrap();
+            let mut ax = vec![0.0; a.rows];
+            a.multiply(&rhs, &mut ax);
+            let residual = ax
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / b.iter().map(|y| y * y).sum::<f64>().sqrt();
+            assert!(residual <= 1e-10, "side {side}: residual {residual}");
+            iterations.push(k);
+        }
+        assert!(
+            iterations[2] <= iterations[0] + iterations[0] / 2 + 3,
+            "iterations {iterations:?}"
+        );
+    }
+}
