@@ -222,56 +222,86 @@ impl Csr {
         t
     }
 
-    /// `self * b` (Gustavson's row-by-row product): each entry sums its
-    /// terms in the order of self's row, then b's rows.
+    /// `self * b` (Gustavson's row-by-row product, in two passes: the
+    /// pattern's row lengths, then the entries straight into the result):
+    /// each entry sums its terms in the order of self's row, then b's rows.
     fn product(&self, b: &Csr) -> Csr {
         let tasks = self.rows.div_ceil(ROWS_PER_TASK);
-        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = (0..tasks)
+        let rows_of =
+            |task: usize| task * ROWS_PER_TASK..((task + 1) * ROWS_PER_TASK).min(self.rows);
+        let lengths: Vec<Vec<usize>> = (0..tasks)
             .into_par_iter()
             .map_init(
-                || (vec![usize::MAX; b.cols], vec![0.0; b.cols]),
-                |(marker, sum), task| {
-                    let (mut lengths, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-                    let rows = task * ROWS_PER_TASK..((task + 1) * ROWS_PER_TASK).min(self.rows);
-                    for i in rows {
-                        let start = cols.len();
-                        let (a_cols, a_vals) = self.row(i);
-                        for (&k, &a) in a_cols.iter().zip(a_vals) {
-                            let (b_cols, b_vals) = b.row(k as usize);
-                            for (&j, &bv) in b_cols.iter().zip(b_vals) {
-                                let j = j as usize;
-                                if marker[j] == i {
-                                    sum[j] += a * bv;
-                                } else {
-                                    (marker[j], sum[j]) = (i, a * bv);
-                                    cols.push(j as u32);
+                || vec![usize::MAX; b.cols],
+                |marker, task| {
+                    rows_of(task)
+                        .map(|i| {
+                            let mut length = 0;
+                            for &k in self.row(i).0 {
+                                for &j in b.row(k as usize).0 {
+                                    if marker[j as usize] != i {
+                                        marker[j as usize] = i;
+                                        length += 1;
+                                    }
                                 }
                             }
-                        }
-                        cols[start..].sort_unstable();
-                        vals.extend(cols[start..].iter().map(|&j| sum[j as usize]));
-                        lengths.push(cols.len() - start);
-                    }
-                    (lengths, cols, vals)
+                            length
+                        })
+                        .collect()
                 },
             )
             .collect();
-        let mut out = Csr {
+        let mut row_ptr = Vec::with_capacity(self.rows + 1);
+        row_ptr.push(0);
+        for l in lengths.iter().flatten() {
+            row_ptr.push(row_ptr.last().unwrap() + l);
+        }
+        let nnz = *row_ptr.last().unwrap();
+        let (mut col, mut val) = (vec![0u32; nnz], vec![0.0; nnz]);
+        let mut parts = Vec::with_capacity(tasks);
+        let (mut col_rest, mut val_rest) = (col.as_mut_slice(), val.as_mut_slice());
+        for task in 0..tasks {
+            let rows = rows_of(task);
+            let size = row_ptr[rows.end] - row_ptr[rows.start];
+            let (c, cr) = std::mem::take(&mut col_rest).split_at_mut(size);
+            let (v, vr) = std::mem::take(&mut val_rest).split_at_mut(size);
+            (col_rest, val_rest) = (cr, vr);
+            parts.push((task, c, v));
+        }
+        parts.into_par_iter().for_each_init(
+            || (vec![usize::MAX; b.cols], vec![0.0; b.cols]),
+            |(marker, sum), (task, cols, vals)| {
+                let mut at = 0;
+                for i in rows_of(task) {
+                    let start = at;
+                    let (a_cols, a_vals) = self.row(i);
+                    for (&k, &a) in a_cols.iter().zip(a_vals) {
+                        let (b_cols, b_vals) = b.row(k as usize);
+                        for (&j, &bv) in b_cols.iter().zip(b_vals) {
+                            let j = j as usize;
+                            if marker[j] == i {
+                                sum[j] += a * bv;
+                            } else {
+                                (marker[j], sum[j]) = (i, a * bv);
+                                cols[at] = j as u32;
+                                at += 1;
+                            }
+                        }
+                    }
+                    cols[start..at].sort_unstable();
+                    for (v, &j) in vals[start..at].iter_mut().zip(&cols[start..at]) {
+                        *v = sum[j as usize];
+                    }
+                }
+            },
+        );
+        Csr {
             rows: self.rows,
             cols: b.cols,
-            row_ptr: Vec::with_capacity(self.rows + 1),
-            col: Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum()),
-            val: Vec::with_capacity(parts.iter().map(|p| p.1.len()).sum()),
-        };
-        out.row_ptr.push(0);
-        for (lengths, cols, vals) in parts {
-            for l in lengths {
-                out.row_ptr.push(out.row_ptr.last().unwrap() + l);
-            }
-            out.col.extend(cols);
-            out.val.extend(vals);
+            row_ptr,
+            col,
+            val,
         }
-        out
     }
 }
 
@@ -288,11 +318,10 @@ pub(crate) struct NearNull {
     pub rows: Vec<f64>,
 }
 
-/// One level of the hierarchy: its operator, the diagonal's inverse, the
-/// spectral estimate, and the prolongator from the next level.
+/// One level of the hierarchy: the diagonal's inverse of its operator,
+/// the spectral estimate, and the prolongator from the next level.
 #[derive(Debug)]
 struct Level {
-    a: Csr,
     inverse_diagonal: Vec<f64>,
     /// Largest eigenvalue of `D^-1 A` (with its margin).
     lambda_max: f64,
@@ -318,6 +347,8 @@ struct Coarsest {
 #[derive(Debug)]
 pub(crate) struct Multigrid {
     levels: Vec<Level>,
+    /// The operators of levels 1.. above the finest, but the coarsest.
+    operators: Vec<Csr>,
     coarsest: Coarsest,
 }
 
@@ -330,12 +361,15 @@ impl Multigrid {
     /// The hierarchy for `a` (symmetric, both triangles) with the
     /// near-null space `near_null`.
     pub fn new(a: &Csr, near_null: &NearNull) -> Result<Self, NotDefinite> {
-        let mut levels = Vec::new();
-        let mut operator = a.clone();
+        let (mut levels, mut operators) = (Vec::new(), Vec::<Csr>::new());
         let mut blocks = near_null.block_ptr.clone();
         let mut modes = near_null.rows.clone();
         let m = near_null.modes;
-        while operator.rows > COARSEST_DOFS && levels.len() < MAX_LEVELS {
+        while levels.len() < MAX_LEVELS {
+            let operator = operators.last().unwrap_or(a);
+            if operator.rows <= COARSEST_DOFS {
+                break;
+            }
             let inverse_diagonal: Vec<f64> = operator
                 .diagonal()
                 .iter()
@@ -344,19 +378,18 @@ impl Multigrid {
             if inverse_diagonal.contains(&0.0) {
                 return Err(NotDefinite);
             }
-            let lambda_max = spectral_radius(&operator, &inverse_diagonal) * SPECTRAL_MARGIN;
-            let aggregates = aggregate(&operator, &blocks);
+            let lambda_max = spectral_radius(operator, &inverse_diagonal) * SPECTRAL_MARGIN;
+            let aggregates = aggregate(operator, &blocks);
             let (tentative, coarse_blocks, coarse_modes) =
                 tentative_prolongator(&blocks, &aggregates, &modes, m);
             if tentative.cols as f64 > MIN_COARSENING * operator.rows as f64 {
                 break;
             }
-            let prolongator = smooth(&operator, &tentative, &inverse_diagonal, lambda_max);
+            let prolongator = smooth(operator, &tentative, &inverse_diagonal, lambda_max);
             let restriction = prolongator.transpose();
             let coarse = restriction.product(&operator.product(&prolongator));
             let n = operator.rows;
             levels.push(Level {
-                a: std::mem::replace(&mut operator, coarse),
                 inverse_diagonal,
                 lambda_max,
                 prolongator,
@@ -367,19 +400,24 @@ impl Multigrid {
                 d: vec![0.0; n],
                 t: vec![0.0; n],
             });
+            operators.push(coarse);
             (blocks, modes) = (coarse_blocks, coarse_modes);
         }
-        let n = operator.rows;
+        let coarsest = operators.last().unwrap_or(a);
+        let n = coarsest.rows;
         let mut dense = DMatrix::<f64>::zeros(n, n);
         for i in 0..n {
-            let (cols, vals) = operator.row(i);
+            let (cols, vals) = coarsest.row(i);
             for (&j, &a) in cols.iter().zip(vals) {
                 dense[(i, j as usize)] = a;
             }
         }
         let factor = nalgebra::Cholesky::new(dense).ok_or(NotDefinite)?;
+        // The coarsest level is solved by its factor alone.
+        operators.pop();
         Ok(Self {
             levels,
+            operators,
             coarsest: Coarsest {
                 factor,
                 x: DVector::zeros(n),
@@ -392,13 +430,13 @@ impl Multigrid {
     pub fn level_sizes(&self) -> Vec<usize> {
         self.levels
             .iter()
-            .map(|l| l.a.rows)
+            .map(|l| l.b.len())
             .chain([self.coarsest.x.len()])
             .collect()
     }
 
-    /// `z = M^-1 r`: one V-cycle from zero.
-    fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
+    /// `z = M^-1 r`: one V-cycle from zero, `fine` the finest level's matrix.
+    fn precondition(&mut self, fine: &Csr, r: &[f64], z: &mut [f64]) {
         if self.levels.is_empty() {
             self.coarsest.x.as_mut_slice().copy_from_slice(r);
             self.coarsest.factor.solve_mut(&mut self.coarsest.x);
@@ -406,30 +444,31 @@ impl Multigrid {
             return;
         }
         self.levels[0].b.copy_from_slice(r);
-        self.cycle(0);
+        self.cycle(fine, 0);
         z.copy_from_slice(&self.levels[0].x);
     }
 
     /// `levels[l].x` from `levels[l].b`: smooth, correct from the next
     /// level, smooth.
-    fn cycle(&mut self, l: usize) {
+    fn cycle(&mut self, fine: &Csr, l: usize) {
+        let a = if l == 0 { fine } else { &self.operators[l - 1] };
+        let coarsest = l + 1 == self.levels.len();
         let level = &mut self.levels[l];
         level.x.fill(0.0);
-        level.smooth();
-        level.a.multiply(&level.x, &mut level.r);
+        level.smooth(a);
+        a.multiply(&level.x, &mut level.r);
         for (r, b) in level.r.iter_mut().zip(&level.b) {
             *r = b - *r;
         }
-        if l + 1 < self.levels.len() {
+        if !coarsest {
             let (this, coarser) = self.levels.split_at_mut(l + 1);
             this[l].restriction.multiply(&this[l].r, &mut coarser[0].b);
-            self.cycle(l + 1);
+            self.cycle(fine, l + 1);
             let (this, coarser) = self.levels.split_at_mut(l + 1);
             this[l]
                 .prolongator
                 .multiply_add(&coarser[0].x, &mut this[l].x);
         } else {
-            let level = &mut self.levels[l];
             let coarse = self.coarsest.x.as_mut_slice();
             level.restriction.multiply(&level.r, coarse);
             self.coarsest.factor.solve_mut(&mut self.coarsest.x);
@@ -437,7 +476,8 @@ impl Multigrid {
                 .prolongator
                 .multiply_add(self.coarsest.x.as_slice(), &mut level.x);
         }
-        self.levels[l].smooth();
+        let a = if l == 0 { fine } else { &self.operators[l - 1] };
+        self.levels[l].smooth(a);
     }
 }
 
@@ -445,14 +485,14 @@ impl Level {
     /// Chebyshev iteration on `A x = b` from the current x, over
     /// `[lambda_max / CHEBYSHEV_RATIO, lambda_max]` of `D^-1 A` (Saad,
     /// "Iterative Methods for Sparse Linear Systems", Algorithm 12.1).
-    fn smooth(&mut self) {
+    fn smooth(&mut self, a: &Csr) {
         let upper = self.lambda_max;
         let lower = upper / CHEBYSHEV_RATIO;
         let (theta, delta) = ((upper + lower) / 2.0, (upper - lower) / 2.0);
         let sigma = theta / delta;
         let mut rho = 1.0 / sigma;
         // d = D^-1 (b - A x) / theta
-        self.a.multiply(&self.x, &mut self.t);
+        a.multiply(&self.x, &mut self.t);
         for i in 0..self.x.len() {
             self.d[i] = (self.b[i] - self.t[i]) * self.inverse_diagonal[i] / theta;
         }
@@ -464,7 +504,7 @@ impl Level {
                 break;
             }
             let rho_next = 1.0 / (2.0 * sigma - rho);
-            self.a.multiply(&self.x, &mut self.t);
+            a.multiply(&self.x, &mut self.t);
             for i in 0..self.x.len() {
                 let r = (self.b[i] - self.t[i]) * self.inverse_diagonal[i];
                 self.d[i] = rho_next * rho * self.d[i] + 2.0 * rho_next / delta * r;
@@ -740,7 +780,7 @@ pub(crate) fn solve(
     let [x, r, z, p, q] = &mut vectors.0;
     x.fill(0.0);
     r.copy_from_slice(rhs);
-    multigrid.precondition(r, z);
+    multigrid.precondition(a, r, z);
     p.copy_from_slice(z);
     let mut rz = chunked_sum(n, |i| r[i] * z[i]);
     for k in 1..=max_iterations {
@@ -761,7 +801,7 @@ pub(crate) fn solve(
             rhs.copy_from_slice(x);
             return Ok(k);
         }
-        multigrid.precondition(r, z);
+        multigrid.precondition(a, r, z);
         let rz_next = chunked_sum(n, |i| r[i] * z[i]);
         let beta = rz_next / rz;
         rz = rz_next;

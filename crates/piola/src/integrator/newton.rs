@@ -355,10 +355,6 @@ struct LinearSystem {
     /// The pattern the elements and masses fill; the matrix pattern is this
     /// plus the couplings of barrier contacts.
     element_pattern: Pattern,
-    /// For each element Hessian entry, its index into the values of
-    /// `element_pattern` (`u32::MAX` when it is prescribed or in the upper
-    /// triangle).
-    element_slots: Vec<u32>,
     /// The node pairs `(a, b)`, a >= b, that barrier Hessian blocks may
     /// join, in the pattern now (sorted).
     couplings: Vec<(u32, u32)>,
@@ -367,16 +363,14 @@ struct LinearSystem {
     /// Whether the pattern grew in a minimisation (its ordering is then
     /// that of an earlier pattern, which a minimisation must not inherit).
     pattern_grown: bool,
-    /// The index into the matrix values of each entry of `element_pattern`
-    /// once barrier couplings have been merged in (`None`: the same index).
-    moved: Option<Vec<u32>>,
-    /// The Hessians of up to [`ASSEMBLY_BLOCK`] elements, computed in
-    /// parallel, then added to the matrix in element order.
+    /// The Hessians of up to [`ASSEMBLY_BLOCK`] elements and the index
+    /// into the matrix values of each entry (`u32::MAX` when it is
+    /// prescribed or in the upper triangle), computed in parallel, then
+    /// added to the matrix in element order.
     element_hessians: Vec<f64>,
+    element_slots: Vec<u32>,
     /// The matrix values of the potentials alone (without the barrier).
     elastic_values: Vec<f64>,
-    /// Start of each body's elements in `element_slots`, in elements.
-    element_offsets: Vec<usize>,
     rhs: Vec<f64>,
     /// Absolute force below which the residual counts as converged:
     /// `FORCE_FLOOR` times the bodies' force scale (P-wave modulus times
@@ -470,28 +464,18 @@ where
                 column.extend(first + j + 1..end);
             }
         }
-        let mut element_offsets = vec![0];
         for (b, body) in bodies.iter().enumerate() {
-            for (i, j) in element_pairs(body, &dof, node_offsets[b])
-                .flatten()
-                .filter(|(i, j)| i > j)
-            {
-                element_columns[j].push(i);
+            for e in 0..body.element_count() {
+                for (i, j) in element_pairs(body, e, &dof, node_offsets[b])
+                    .flatten()
+                    .filter(|(i, j)| i > j)
+                {
+                    element_columns[j].push(i);
+                }
             }
-            element_offsets.push(element_offsets.last().unwrap() + body.element_count());
         }
         let element_pattern = Pattern::from_columns(element_columns);
-        let element_slots: Vec<u32> = bodies
-            .iter()
-            .zip(&node_offsets)
-            .flat_map(|(body, &offset)| element_pairs(body, &dof, offset))
-            .map(|pair| match pair {
-                Some((i, j)) if i >= j => {
-                    element_pattern.find(i, j).expect("an element entry") as u32
-                }
-                _ => u32::MAX,
-            })
-            .collect();
+        let elements = bodies.iter().map(|b| b.element_count()).max().unwrap_or(0);
         let near_null = linear_solver
             .iterative(free)
             .then(|| Arc::new(rigid_modes(bodies, &node_offsets, &dof)));
@@ -499,14 +483,9 @@ where
         let local2 = ((D + 1) * D).pow(2);
         let system = LinearSystem {
             dof,
-            element_hessians: vec![
-                0.0;
-                (*element_offsets.last().unwrap()).min(ASSEMBLY_BLOCK) * local2
-            ],
+            element_hessians: vec![0.0; elements.min(ASSEMBLY_BLOCK) * local2],
+            element_slots: vec![0; elements.min(ASSEMBLY_BLOCK) * local2],
             elastic_values: Vec::new(),
-            moved: None,
-            element_slots,
-            element_offsets,
             matrix,
             element_pattern,
             couplings: Vec::new(),
@@ -746,8 +725,11 @@ where
     }
 }
 
+/// The free-DOF pair `(row, column)` of each entry of element e's Hessian
+/// (local entries row-major), `None` where either DOF is prescribed.
 fn element_pairs<'a, const D: usize>(
     body: &'a DeformableModel<D>,
+    e: usize,
     dof: &'a [u32],
     offset: usize,
 ) -> impl Iterator<Item = Option<(usize, usize)>> + 'a
@@ -755,13 +737,11 @@ where
     Dim<D>: Spatial<D>,
 {
     let local = (D + 1) * D;
-    (0..body.element_count()).flat_map(move |e| {
-        let nodes = body.mesh.element(e);
-        let dof_of = move |p: usize| dof[(offset + nodes[p / D] as usize) * D + p % D];
-        (0..local * local).map(move |pq| {
-            let (i, j) = (dof_of(pq / local), dof_of(pq % local));
-            (i != u32::MAX && j != u32::MAX).then_some((i as usize, j as usize))
-        })
+    let nodes = body.mesh.element(e);
+    let dof_of = move |p: usize| dof[(offset + nodes[p / D] as usize) * D + p % D];
+    (0..local * local).map(move |pq| {
+        let (i, j) = (dof_of(pq / local), dof_of(pq % local));
+        (i != u32::MAX && j != u32::MAX).then_some((i as usize, j as usize))
     })
 }
 
@@ -859,7 +839,7 @@ impl LinearSystem {
         }
         extra.sort_unstable();
         extra.dedup();
-        let (pattern, moved) = self.element_pattern.merged(&extra);
+        let pattern = self.element_pattern.merged(&extra);
         if start {
             self.retired_factorisations += self.matrix.factorisations();
             self.retired_cg_iterations += self.matrix.cg_iterations();
@@ -870,7 +850,6 @@ impl LinearSystem {
         self.pattern_grown = !start;
         self.couplings = couplings;
         self.reference_key = None;
-        self.moved = Some(moved.into_iter().map(|m| m as u32).collect());
         Ok(())
     }
 
@@ -950,37 +929,37 @@ impl LinearSystem {
         let local2 = ((D + 1) * D).pow(2);
         self.matrix.values.fill(0.0);
         let mut offset = 0;
-        for (b, potential) in potentials.iter().enumerate() {
+        for potential in potentials {
             let xb = &x[offset..offset + potential.body.node_count()];
             let elements = potential.body.element_count();
             for first in (0..elements).step_by(ASSEMBLY_BLOCK) {
                 let count = ASSEMBLY_BLOCK.min(elements - first);
+                let (dof, matrix) = (&self.dof, &self.matrix);
                 self.element_hessians[..count * local2]
                     .par_chunks_mut(local2 * CHUNK)
+                    .zip(self.element_slots[..count * local2].par_chunks_mut(local2 * CHUNK))
                     .enumerate()
-                    .for_each(|(chunk, out)| {
-                        for (i, h) in out.chunks_exact_mut(local2).enumerate() {
-                            potential.element_hessian(first + chunk * CHUNK + i, xb, h, filter);
+                    .for_each(|(chunk, (out, slots))| {
+                        let blocks = out
+                            .chunks_exact_mut(local2)
+                            .zip(slots.chunks_exact_mut(local2));
+                        for (i, (h, s)) in blocks.enumerate() {
+                            let e = first + chunk * CHUNK + i;
+                            potential.element_hessian(e, xb, h, filter);
+                            let pairs = element_pairs(potential.body, e, dof, offset);
+                            for (slot, pair) in s.iter_mut().zip(pairs) {
+                                *slot = match pair {
+                                    Some((i, j)) if i >= j => matrix.entry(i, j) as u32,
+                                    _ => u32::MAX,
+                                };
+                            }
                         }
                     });
-                let slots = &self.element_slots[(self.element_offsets[b] + first) * local2..]
-                    [..count * local2];
                 let values = &mut self.matrix.values;
-                let hessians = &self.element_hessians[..count * local2];
-                match &self.moved {
-                    None => {
-                        for (&slot, &h) in slots.iter().zip(hessians) {
-                            if slot != u32::MAX {
-                                values[slot as usize] += h;
-                            }
-                        }
-                    }
-                    Some(moved) => {
-                        for (&slot, &h) in slots.iter().zip(hessians) {
-                            if slot != u32::MAX {
-                                values[moved[slot as usize] as usize] += h;
-                            }
-                        }
+                let slots = &self.element_slots[..count * local2];
+                for (&slot, &h) in slots.iter().zip(&self.element_hessians) {
+                    if slot != u32::MAX {
+                        values[slot as usize] += h;
                     }
                 }
             }

@@ -197,6 +197,7 @@ impl Pattern {
     }
 
     /// Index into the values of entry (row, col), row >= col, if present.
+    #[cfg(test)]
     pub fn find(&self, row: usize, col: usize) -> Option<usize> {
         let start = self.col_ptr[col];
         let rows = &self.row_idx[start..self.col_ptr[col + 1]];
@@ -204,13 +205,11 @@ impl Pattern {
     }
 
     /// This pattern with the entries `extra` (`(column, row)`, row > column,
-    /// sorted, no repetitions) added, and for each entry of this pattern its
-    /// index in the new one.
-    pub fn merged(&self, extra: &[(usize, usize)]) -> (Self, Vec<usize>) {
+    /// sorted, no repetitions) added.
+    pub fn merged(&self, extra: &[(usize, usize)]) -> Self {
         let n = self.col_ptr.len() - 1;
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::with_capacity(self.row_idx.len() + extra.len());
-        let mut moved = Vec::with_capacity(self.row_idx.len());
         let mut extra = extra.iter().peekable();
         col_ptr.push(0);
         for j in 0..n {
@@ -222,7 +221,6 @@ impl Pattern {
                 if extra.peek().is_some_and(|&&e| e == (j, row)) {
                     extra.next();
                 }
-                moved.push(row_idx.len());
                 row_idx.push(row);
             }
             while let Some(&&(_, r)) = extra.peek().filter(|&&&(c, _)| c == j) {
@@ -232,7 +230,7 @@ impl Pattern {
             col_ptr.push(row_idx.len());
         }
         debug_assert!(extra.next().is_none(), "an extra entry is out of range");
-        (Self { col_ptr, row_idx }, moved)
+        Self { col_ptr, row_idx }
     }
 }
 
@@ -792,7 +790,7 @@ mod tests {
     }
 
     #[test]
-    fn a_merged_pattern_is_the_union_and_maps_every_old_entry() {
+    fn a_merged_pattern_is_the_union() {
         // Two columns of rows {j, j + 3, j + 5} in a matrix of order 9, plus
         // entries before, between, equal to and after the existing ones.
         let n = 9;
@@ -801,18 +799,11 @@ mod tests {
             .collect();
         let pattern = Pattern::from_columns(columns.clone());
         let extra = [(0, 1), (0, 3), (0, 4), (0, 8), (2, 6), (7, 8)];
-        let (merged, moved) = pattern.merged(&extra);
         let mut union = columns;
         for &(c, r) in &extra {
             union[c].push(r);
         }
-        assert_eq!(merged, Pattern::from_columns(union));
-        for j in 0..n {
-            let range = pattern.col_ptr[j]..pattern.col_ptr[j + 1];
-            for (&row, &slot) in pattern.row_idx[range.clone()].iter().zip(&moved[range]) {
-                assert_eq!(Some(slot), merged.find(row, j), "entry ({row}, {j})");
-            }
-        }
+        assert_eq!(pattern.merged(&extra), Pattern::from_columns(union));
     }
 
     #[test]
