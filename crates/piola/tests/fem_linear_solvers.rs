@@ -107,8 +107,8 @@ fn iterative_and_direct_solvers_agree_on_a_soft_2d_cantilever() {
 fn multigrid_cg_iterations_are_nearly_independent_of_the_mesh() {
     // The stiff beam at 3,000 and 24,000 tets: the condition number of
     // the Hessian's elastic part grows as h^-2 (x4), so Jacobi-CG's
-    // iterations would double; measured 19.7 and 26.0 per Newton
-    // iteration, and 27.3 at 192,000 tets (docs/benchmarks.md).
+    // iterations would double; measured 20.8 and 27.8 per Newton
+    // iteration, and 29.5 at 192,000 tets (docs/benchmarks.md).
     let per_newton = |cells: [usize; 3]| {
         let model = beam(neo_hookean(1e7), cells).unwrap();
         let (_, reports) = run(&model, LinearSolver::Iterative, 2);
@@ -120,4 +120,36 @@ fn multigrid_cg_iterations_are_nearly_independent_of_the_mesh() {
     println!("CG iterations per Newton iteration: {coarse:.1} at 3k tets, {fine:.1} at 24k");
     assert!(fine <= 35.0, "{fine}");
     assert!(fine <= 1.5 * coarse, "{coarse} -> {fine}");
+}
+
+#[test]
+fn the_reference_hierarchy_serves_a_stiff_run_and_a_resumed_run_is_bitwise_equal() {
+    // E = 1e9: the beam deflects ~1e-4 of its length, every Newton Hessian
+    // is within ~1e-4 of the rest one, so the hierarchy set up for the rest
+    // Hessian preconditions every solve: one setup for the run. It depends
+    // on the model and dt alone, so an integrator built afresh from a
+    // saved state (a resumed run) continues bit for bit.
+    let model = beam(neo_hookean(1e9), [20, 5, 5]).unwrap();
+    let settings = NewtonSettings {
+        linear_solver: LinearSolver::Iterative,
+        ..NewtonSettings::default()
+    };
+    let dt = 1.0 / 60.0;
+    let mut integrator = ImplicitIntegrator::new(&model, settings).unwrap();
+    let mut state = model.initial_state();
+    let mut setups = 0;
+    let mut halfway = None;
+    for step in 0..4 {
+        if step == 2 {
+            halfway = Some(state.clone());
+        }
+        setups += integrator.step(&model, &mut state, dt).unwrap()[0].factorisations;
+    }
+    assert_eq!(setups, 1);
+    let mut resumed = halfway.unwrap();
+    let mut fresh = ImplicitIntegrator::new(&model, settings).unwrap();
+    for _ in 0..2 {
+        fresh.step(&model, &mut resumed, dt).unwrap();
+    }
+    assert!(resumed == state, "the resumed run differs");
 }

@@ -28,6 +28,11 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     let model = beam(material, cells).map_err(|e| e.to_string())?;
     let body = &model.deformables[0];
     let (tets, nodes) = (body.element_count(), body.node_count());
+    let free_dofs: usize = body
+        .constrained_axes
+        .iter()
+        .map(|mask| 3 - mask.count_ones() as usize)
+        .sum();
     let implicit = match args.integrator.as_str() {
         "explicit" => false,
         "implicit" => true,
@@ -120,6 +125,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
         .text("cells", &format!("{}x{}x{}", cells[0], cells[1], cells[2]))
         .integer("tets", tets as i64)
         .integer("nodes", nodes as i64)
+        .integer("free_dofs", free_dofs as i64)
         .integer("steps", steps as i64)
         .integer("threads", threads as i64)
         .number("dt", dt)
@@ -143,7 +149,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
             )
             .text(
                 "linear_solver",
-                if linear_solver.iterative(3 * nodes) {
+                if linear_solver.iterative(free_dofs) {
                     "iterative"
                 } else {
                     "direct"

@@ -68,6 +68,7 @@ where
     let frames = built.schedule.frame_count();
     let mut run = Run::new(built).map_err(|e| format!("{}: {e}", file.path.display()))?;
     let (mut times, mut iterations, mut pairs) = (Vec::new(), 0, 0);
+    let (mut factorisations, mut cg_iterations) = (0, 0);
     let (mut split, mut intersections) = (NewtonTimes::default(), 0);
     let began = Instant::now();
     while run.frame < frames && steps.is_none_or(|n| times.len() < n) {
@@ -76,6 +77,8 @@ where
             times.push(last.elapsed().as_secs_f64() * 1e3);
             for report in run.world().newton_reports() {
                 iterations += report.iterations;
+                factorisations += report.factorisations;
+                cg_iterations += report.cg_iterations;
                 pairs = pairs.max(report.contact_pairs);
                 split = split.plus(&report.times);
             }
@@ -117,6 +120,11 @@ where
         .number("element_steps_per_s", (elements * count) as f64 / stepping)
         .number("stepping_fraction", stepping / wall)
         .number("newton_iterations", iterations as f64 / count as f64)
+        .integer("factorisations", factorisations as i64)
+        .number(
+            "cg_iterations_per_newton",
+            cg_iterations as f64 / iterations.max(1) as f64,
+        )
         .integer("contact_pairs", pairs as i64)
         .number("ccd_fraction", share(split.ccd))
         .number("contact_fraction", share(split.contact))

@@ -43,11 +43,11 @@ const MIN_COARSENING: f64 = 0.75;
 
 const MAX_LEVELS: usize = 12;
 
-/// Power iterations for the largest eigenvalue of `D^-1 A`.
-const POWER_ITERATIONS: usize = 12;
+/// Lanczos steps for the largest eigenvalue of `D^-1 A`.
+const LANCZOS_STEPS: usize = 15;
 
-/// The estimate's margin: power iteration approaches the largest
-/// eigenvalue from below.
+/// The estimate's margin: Lanczos approaches the largest eigenvalue from
+/// below.
 const SPECTRAL_MARGIN: f64 = 1.1;
 
 /// Chebyshev smoothing targets the eigenvalues of `D^-1 A` in
@@ -370,15 +370,8 @@ impl Multigrid {
             if operator.rows <= COARSEST_DOFS {
                 break;
             }
-            let inverse_diagonal: Vec<f64> = operator
-                .diagonal()
-                .iter()
-                .map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 })
-                .collect();
-            if inverse_diagonal.contains(&0.0) {
-                return Err(NotDefinite);
-            }
-            let lambda_max = spectral_radius(operator, &inverse_diagonal) * SPECTRAL_MARGIN;
+            let inverse_diagonal = inverse_diagonal(operator)?;
+            let lambda_max = spectral_radius(operator, &inverse_diagonal);
             let aggregates = aggregate(operator, &blocks);
             let (tentative, coarse_blocks, coarse_modes) =
                 tentative_prolongator(&blocks, &aggregates, &modes, m);
@@ -423,6 +416,19 @@ impl Multigrid {
                 x: DVector::zeros(n),
             },
         })
+    }
+
+    /// Refits the finest level's smoother to `fine`, a matrix of the same
+    /// pattern as the one the hierarchy was set up for: its diagonal and
+    /// spectral estimate. The coarse levels stay those of the old matrix,
+    /// a coarse correction that is still symmetric positive definite.
+    pub fn refresh_finest(&mut self, fine: &Csr) -> Result<(), NotDefinite> {
+        let Some(level) = self.levels.first_mut() else {
+            return Ok(());
+        };
+        level.inverse_diagonal = inverse_diagonal(fine)?;
+        level.lambda_max = spectral_radius(fine, &level.inverse_diagonal);
+        Ok(())
     }
 
     /// The DOFs of each level, finest first.
@@ -514,33 +520,71 @@ impl Level {
     }
 }
 
-/// The largest eigenvalue of `D^-1 A` (`inverse_diagonal` = D^-1), by
-/// power iteration from a fixed start: the Rayleigh quotient
-/// `x^T A x / x^T D x` of the last iterate (a lower bound).
+/// `D^-1` of `a`'s diagonal D, which must be positive.
+fn inverse_diagonal(a: &Csr) -> Result<Vec<f64>, NotDefinite> {
+    a.diagonal()
+        .iter()
+        .map(|&d| {
+            if d > 0.0 {
+                Ok(1.0 / d)
+            } else {
+                Err(NotDefinite)
+            }
+        })
+        .collect()
+}
+
+/// The largest eigenvalue of `D^-1 A` (`inverse_diagonal` = D^-1), that
+/// of the symmetric `D^-1/2 A D^-1/2`: the largest Ritz value of
+/// [`LANCZOS_STEPS`] Lanczos steps from a fixed start (a lower bound that
+/// converges much faster than power iteration's on the clustered top of a
+/// stiffness spectrum), capped by Gershgorin's bound `max_i sum_j
+/// |a_ij| / a_ii` (an upper one).
 fn spectral_radius(a: &Csr, inverse_diagonal: &[f64]) -> f64 {
     let n = a.rows;
-    let mut x: Vec<f64> = (0..n)
+    let scale: Vec<f64> = inverse_diagonal.iter().map(|d| d.sqrt()).collect();
+    let gershgorin = (0..n)
+        .map(|i| a.row(i).1.iter().map(|v| v.abs()).sum::<f64>() * inverse_diagonal[i])
+        .fold(0.0, f64::max);
+    let mut v: Vec<f64> = (0..n)
         .map(|i| 1.0 + (i as f64 * 0.618_033_988_749_895).fract())
         .collect();
-    let mut y = vec![0.0; n];
-    let mut estimate = 0.0;
-    for _ in 0..POWER_ITERATIONS {
-        a.multiply(&x, &mut y);
-        let ax = chunked_sum(n, |i| x[i] * y[i]);
-        let dx = chunked_sum(n, |i| x[i] * x[i] / inverse_diagonal[i]);
-        estimate = ax / dx;
+    let norm = chunked_sum(n, |i| v[i] * v[i]).sqrt();
+    v.iter_mut().for_each(|x| *x /= norm);
+    let (mut previous, mut w, mut scaled) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut alphas, mut betas) = (Vec::new(), Vec::new());
+    let mut beta = 0.0;
+    for _ in 0..LANCZOS_STEPS.min(n) {
         for i in 0..n {
-            y[i] *= inverse_diagonal[i];
+            scaled[i] = v[i] * scale[i];
         }
-        let norm = chunked_sum(n, |i| y[i] * y[i]).sqrt();
-        if norm.is_nan() || norm <= 0.0 {
+        a.multiply(&scaled, &mut w);
+        for i in 0..n {
+            w[i] = w[i] * scale[i] - beta * previous[i];
+        }
+        let alpha = chunked_sum(n, |i| w[i] * v[i]);
+        for i in 0..n {
+            w[i] -= alpha * v[i];
+        }
+        alphas.push(alpha);
+        beta = chunked_sum(n, |i| w[i] * w[i]).sqrt();
+        if beta.is_nan() || beta <= 1e-12 * alpha.abs() {
             break;
         }
+        betas.push(beta);
+        std::mem::swap(&mut previous, &mut v);
         for i in 0..n {
-            x[i] = y[i] / norm;
+            v[i] = w[i] / beta;
         }
     }
-    estimate
+    let k = alphas.len();
+    let tridiagonal = DMatrix::from_fn(k, k, |i, j| match i.abs_diff(j) {
+        0 => alphas[i],
+        1 => betas[i.min(j)],
+        _ => 0.0,
+    });
+    let ritz = tridiagonal.symmetric_eigenvalues().max();
+    (ritz * SPECTRAL_MARGIN).min(gershgorin)
 }
 
 /// Aggregates of the blocks (`blocks[b]..blocks[b + 1]`: block b's DOFs)
@@ -759,8 +803,10 @@ pub(crate) enum CgFailure {
 pub(crate) struct CgVectors([Vec<f64>; 5]);
 
 /// Solves `a x = rhs` by CG preconditioned with one V-cycle of
-/// `multigrid` per iteration, to `|rhs - a x| <= tolerance |rhs|`; writes x
-/// into `rhs` and returns the iterations (on failure `rhs` is kept).
+/// `multigrid` per iteration, to `|rhs - a x| <= tolerance |rhs|`, writing
+/// x into `rhs` (on failure `rhs` is kept). Gives up once the residual's
+/// geometric rate since the first iteration, over 5 or more, predicts more
+/// than `max_iterations`. Returns the outcome and the iterations done.
 pub(crate) fn solve(
     a: &Csr,
     multigrid: &mut Multigrid,
@@ -768,11 +814,11 @@ pub(crate) fn solve(
     tolerance: f64,
     max_iterations: usize,
     vectors: &mut CgVectors,
-) -> Result<usize, CgFailure> {
+) -> (Result<(), CgFailure>, usize) {
     let n = a.rows;
     let b_norm = chunked_sum(n, |i| rhs[i] * rhs[i]).sqrt();
     if b_norm == 0.0 {
-        return Ok(0);
+        return (Ok(()), 0);
     }
     for v in &mut vectors.0 {
         v.resize(n, 0.0);
@@ -783,11 +829,12 @@ pub(crate) fn solve(
     multigrid.precondition(a, r, z);
     p.copy_from_slice(z);
     let mut rz = chunked_sum(n, |i| r[i] * z[i]);
+    let mut first_residual = 0.0;
     for k in 1..=max_iterations {
         a.multiply(p, q);
         let curvature = chunked_sum(n, |i| p[i] * q[i]);
-        if !(curvature > 0.0 && rz.is_finite()) {
-            return Err(CgFailure::Indefinite);
+        if !(curvature > 0.0 && rz > 0.0 && rz.is_finite()) {
+            return (Err(CgFailure::Indefinite), k);
         }
         let alpha = rz / curvature;
         x.par_iter_mut()
@@ -797,9 +844,21 @@ pub(crate) fn solve(
                 *x += alpha * p;
                 *r -= alpha * q;
             });
-        if chunked_sum(n, |i| r[i] * r[i]).sqrt() <= tolerance * b_norm {
+        let residual = chunked_sum(n, |i| r[i] * r[i]).sqrt() / b_norm;
+        if residual <= tolerance {
             rhs.copy_from_slice(x);
-            return Ok(k);
+            return (Ok(()), k);
+        }
+        if k == 1 {
+            first_residual = residual;
+        } else if k >= 5 {
+            // The rate from the first iteration on (CG's residual may grow
+            // at first: it minimises the error's energy norm).
+            let rate = (residual / first_residual).powf(1.0 / (k - 1) as f64);
+            let left = (tolerance / residual).ln() / rate.ln();
+            if rate.is_nan() || rate >= 1.0 || k as f64 + left > max_iterations as f64 {
+                return (Err(CgFailure::NotConverged), k);
+            }
         }
         multigrid.precondition(a, r, z);
         let rz_next = chunked_sum(n, |i| r[i] * z[i]);
@@ -809,7 +868,7 @@ pub(crate) fn solve(
             .zip(z.par_iter())
             .for_each(|(p, z)| *p = z + beta * *p);
     }
-    Err(CgFailure::NotConverged)
+    (Err(CgFailure::NotConverged), max_iterations)
 }
 
 #[cfg(test)]
@@ -947,7 +1006,8 @@ mod tests {
             assert!(mg.level_sizes().len() >= 2);
             let mut rhs: Vec<f64> = (0..a.rows).map(|i| (i as f64 * 0.37).sin()).collect();
             let b = rhs.clone();
-            let k = solve(&a, &mut mg, &mut rhs, 1e-10, 200, &mut CgVectors::default()).unwrap();
+            let (outcome, k) = solve(&a, &mut mg, &mut rhs, 1e-10, 200, &mut CgVectors::default());
+            outcome.unwrap();
             let mut ax = vec![0.0; a.rows];
             a.multiply(&rhs, &mut ax);
             let residual = ax

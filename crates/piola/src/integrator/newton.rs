@@ -880,7 +880,7 @@ impl LinearSystem {
                 ]
             })
             .collect();
-        if self.reference_key.as_ref() == Some(&key) {
+        if self.reference_key.as_ref() == Some(&key) && !self.matrix.reference_lost() {
             return;
         }
         let reference: Vec<Potential<'_, D>> = potentials
@@ -1243,7 +1243,7 @@ impl LinearSystem {
             report.times = report.times.finish(began, contact.as_deref());
             return Ok(report);
         }
-        if contact.is_none() && self.matrix.uses_reference() {
+        if contact.is_none() {
             self.update_reference(potentials, rest_activations, rest_deformation);
         }
         let mut energy = Self::energy(terms, &mut contact, x);

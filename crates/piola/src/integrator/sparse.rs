@@ -77,6 +77,11 @@ const MULTIGRID_TOLERANCE: f64 = 1e-10;
 /// Multigrid-preconditioned CG iterations before a solve counts as failed.
 const MULTIGRID_ITERATIONS: usize = 500;
 
+/// CG iterations tried with a held hierarchy before setting up one for the
+/// matrix: a setup costs about as much as 26 iterations (192k tets), and
+/// a fresh hierarchy needs about 27, so a held one pays up to about 50.
+const HELD_ITERATIONS: usize = 50;
+
 /// Lower triangle (row >= column) in compressed-column form, with the
 /// solver of its systems.
 pub(crate) struct SparseSpd {
@@ -126,6 +131,12 @@ struct MultigridSolver {
     full: Csr,
     cursor: Vec<usize>,
     vectors: CgVectors,
+    /// The hierarchy of the reference matrix (as the direct solver's
+    /// reference factor), and whether a setup dropped it.
+    reference: Option<Multigrid>,
+    reference_lost: bool,
+    /// The hierarchy set up in this minimisation, if any.
+    latest: Option<Multigrid>,
     /// Hierarchy setups so far.
     setups: usize,
 }
@@ -249,6 +260,9 @@ impl SparseSpd {
                 full: Csr::default(),
                 cursor: Vec::new(),
                 vectors: CgVectors::default(),
+                reference: None,
+                reference_lost: false,
+                latest: None,
                 setups: 0,
             })),
         };
@@ -323,22 +337,29 @@ impl SparseSpd {
     /// run resumed from a checkpoint then continues bit for bit as the
     /// uninterrupted run would).
     pub fn forget_factor(&mut self) {
-        if let Method::Direct(cholesky) = &mut self.method {
-            cholesky.factored = false;
-            cholesky.cg_failures = 0;
+        match &mut self.method {
+            Method::Direct(cholesky) => {
+                cholesky.factored = false;
+                cholesky.cg_failures = 0;
+            }
+            Method::Multigrid(solver) => solver.latest = None,
         }
     }
 
-    /// Whether solves use a reference factor ([`Self::set_reference`]):
-    /// the direct method's; multigrid sets up for each matrix.
-    pub fn uses_reference(&self) -> bool {
-        matches!(self.method, Method::Direct(_))
+    /// Whether the reference was dropped since the last
+    /// [`Self::set_reference`] (multigrid holds one hierarchy at a time, to
+    /// bound its memory), so that it must be set again.
+    pub fn reference_lost(&self) -> bool {
+        match &self.method {
+            Method::Direct(_) => false,
+            Method::Multigrid(solver) => solver.reference_lost,
+        }
     }
 
-    /// Factors the current `values` as the reference factor, which
-    /// preconditions every later solve that holds no latest factor, until
-    /// the next call. Returns whether the matrix was positive definite; if
-    /// not, there is no reference factor.
+    /// Factors the current `values` (or sets up their multigrid hierarchy)
+    /// as the reference, which preconditions every later solve that holds
+    /// no latest factor, until the next call. Returns whether the matrix
+    /// was positive definite; if not, there is no reference.
     pub fn set_reference(&mut self) -> bool {
         let lower = Lower {
             n: self.n,
@@ -355,7 +376,7 @@ impl SparseSpd {
                 cholesky.has_reference = cholesky.factorize(&lower, Factor::Reference, 0.0);
                 cholesky.has_reference
             }
-            Method::Multigrid(_) => false,
+            Method::Multigrid(solver) => solver.set_reference(&lower),
         }
     }
 
@@ -405,13 +426,11 @@ impl SparseSpd {
                 }
                 cholesky.factored
             }
-            Method::Multigrid(solver) => match solver.solve(&lower, 0.0, rhs) {
-                Ok(iterations) => {
-                    self.cg_iterations += iterations;
-                    true
-                }
-                Err(_) => false,
-            },
+            Method::Multigrid(solver) => {
+                let (outcome, iterations) = solver.solve(&lower, 0.0, rhs);
+                self.cg_iterations += iterations;
+                outcome.is_ok()
+            }
         }
     }
 
@@ -456,13 +475,11 @@ impl SparseSpd {
             }
             Method::Multigrid(solver) => {
                 for _ in 0..SHIFTS {
-                    match solver.solve(&lower, shift, rhs) {
-                        Ok(iterations) => {
-                            self.cg_iterations += iterations;
-                            return Ok(shift);
-                        }
+                    let (outcome, iterations) = solver.solve(&lower, shift, rhs);
+                    self.cg_iterations += iterations;
+                    match outcome {
+                        Ok(()) => return Ok(shift),
                         Err(CgFailure::NotConverged) => {
-                            self.cg_iterations += MULTIGRID_ITERATIONS;
                             return Err(PiolaError::NotConverged {
                                 solver: "multigrid-preconditioned CG",
                                 detail: format!(
@@ -497,30 +514,74 @@ fn next_shift(shift: f64) -> f64 {
 }
 
 impl MultigridSolver {
-    /// CG on `a` (the diagonal scaled by `1 + shift`) with a hierarchy set
-    /// up for it; the iterations, x in `rhs`. On failure `rhs` is kept.
-    fn solve(
-        &mut self,
-        a: &Lower<'_>,
-        shift: f64,
-        rhs: &mut [f64],
-    ) -> std::result::Result<usize, CgFailure> {
+    /// The full matrix from `a`, its diagonal scaled by `1 + shift`.
+    fn refill(&mut self, a: &Lower<'_>, shift: f64) {
         self.full
             .refill_from_lower(a.col_ptr, a.row_idx, a.values, &mut self.cursor);
         if shift > 0.0 {
             self.full.scale_diagonal(1.0 + shift);
         }
+    }
+
+    /// The hierarchy of `a` as the reference; whether it was definite.
+    fn set_reference(&mut self, a: &Lower<'_>) -> bool {
+        self.refill(a, 0.0);
+        // One hierarchy at a time: the old reference goes first.
+        (self.reference, self.latest) = (None, None);
         self.setups += 1;
-        let mut hierarchy =
-            Multigrid::new(&self.full, &self.near_null).map_err(|_| CgFailure::Indefinite)?;
-        multigrid::solve(
+        self.reference = Multigrid::new(&self.full, &self.near_null).ok();
+        self.reference_lost = false;
+        self.reference.is_some()
+    }
+
+    /// CG on `a` (the diagonal scaled by `1 + shift`): first with the held
+    /// hierarchy (the latest of this minimisation, else the reference; its
+    /// finest level's smoother refreshed for `a`) for at most
+    /// [`HELD_ITERATIONS`], then with one set up for `a`, which becomes the
+    /// latest (the reference is dropped to hold one hierarchy at a time).
+    /// Returns the outcome (x in `rhs`; on failure `rhs` is kept) and the
+    /// CG iterations done.
+    fn solve(
+        &mut self,
+        a: &Lower<'_>,
+        shift: f64,
+        rhs: &mut [f64],
+    ) -> (std::result::Result<(), CgFailure>, usize) {
+        self.refill(a, shift);
+        let mut spent = 0;
+        let held = self.latest.as_mut().or(self.reference.as_mut());
+        if let Some(held) = held.filter(|_| shift == 0.0) {
+            if held.refresh_finest(&self.full).is_ok() {
+                let (outcome, iterations) = multigrid::solve(
+                    &self.full,
+                    held,
+                    rhs,
+                    MULTIGRID_TOLERANCE,
+                    HELD_ITERATIONS,
+                    &mut self.vectors,
+                );
+                if outcome.is_ok() {
+                    return (outcome, iterations);
+                }
+                spent = iterations;
+            }
+        }
+        (self.reference, self.latest) = (None, None);
+        self.reference_lost = true;
+        self.setups += 1;
+        let Ok(mut fresh) = Multigrid::new(&self.full, &self.near_null) else {
+            return (Err(CgFailure::Indefinite), spent);
+        };
+        let (outcome, iterations) = multigrid::solve(
             &self.full,
-            &mut hierarchy,
+            &mut fresh,
             rhs,
             MULTIGRID_TOLERANCE,
             MULTIGRID_ITERATIONS,
             &mut self.vectors,
-        )
+        );
+        self.latest = Some(fresh);
+        (outcome, spent + iterations)
     }
 }
 
