@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use piola::integrator::stable_time_step;
+use piola::integrator::{stable_time_step, LinearSolver};
 use piola::material::MaterialModel;
 use piola::rigid::BodyKind;
 use piola::scene::{BuiltScene, IntegratorChoice, Limits, SceneFile};
@@ -132,6 +132,24 @@ where
         ),
     };
     lines.push(format!("integrator: {integrator}"));
+    if let IntegratorChoice::Implicit { newton, .. } | IntegratorChoice::Static { newton, .. } =
+        &built.integrator
+    {
+        let dofs = model.free_dofs();
+        let method = if newton.linear_solver.iterative(dofs) {
+            "iterative: CG with smoothed-aggregation multigrid"
+        } else {
+            "direct: sparse Cholesky"
+        };
+        let chosen = match newton.linear_solver {
+            LinearSolver::Auto => "auto",
+            LinearSolver::Direct => "direct",
+            LinearSolver::Iterative => "iterative",
+        };
+        lines.push(format!(
+            "linear solver: {method} ({chosen}, {dofs} free DOFs of the deformable bodies)"
+        ));
+    }
     lines.push(format!(
         "stable explicit dt: {:.6e} s (cfl {cfl})",
         stable_time_step(model, cfl)

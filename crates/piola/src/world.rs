@@ -352,6 +352,17 @@ where
         Ok(())
     }
 
+    /// The deformable bodies' free degrees of freedom: D per node, less
+    /// the pinned and scripted axes (the order of an implicit step's
+    /// Newton systems without contact).
+    pub fn free_dofs(&self) -> usize {
+        self.deformables
+            .iter()
+            .flat_map(|b| b.constrained_axes.iter())
+            .map(|mask| D - mask.count_ones() as usize)
+            .sum()
+    }
+
     /// All deformables at rest and the rigid bodies at their initial states, t = 0.
     pub fn initial_state(&self) -> State<D> {
         State {

@@ -107,8 +107,8 @@ fn iterative_and_direct_solvers_agree_on_a_soft_2d_cantilever() {
 fn multigrid_cg_iterations_are_nearly_independent_of_the_mesh() {
     // The stiff beam at 3,000 and 24,000 tets: the condition number of
     // the Hessian's elastic part grows as h^-2 (x4), so Jacobi-CG's
-    // iterations would double; measured 20.8 and 27.8 per Newton
-    // iteration, and 29.5 at 192,000 tets (docs/benchmarks.md).
+    // iterations would double; measured 20.8 and 21.0 per Newton
+    // iteration, and 23 to 26 at 192k and 1.5M tets (docs/benchmarks.md).
     let per_newton = |cells: [usize; 3]| {
         let model = beam(neo_hookean(1e7), cells).unwrap();
         let (_, reports) = run(&model, LinearSolver::Iterative, 2);

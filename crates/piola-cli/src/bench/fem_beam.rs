@@ -28,11 +28,7 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<JsonLine, String> {
     let model = beam(material, cells).map_err(|e| e.to_string())?;
     let body = &model.deformables[0];
     let (tets, nodes) = (body.element_count(), body.node_count());
-    let free_dofs: usize = body
-        .constrained_axes
-        .iter()
-        .map(|mask| 3 - mask.count_ones() as usize)
-        .sum();
+    let free_dofs = model.free_dofs();
     let implicit = match args.integrator.as_str() {
         "explicit" => false,
         "implicit" => true,

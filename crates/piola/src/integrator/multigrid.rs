@@ -34,8 +34,15 @@ use super::newton::chunked_sum;
 const ROWS_PER_TASK: usize = 256;
 
 /// A level with at most this many DOFs is solved by a dense Cholesky
-/// factor (800^3 / 3 flops: a few ms); coarsening stops there.
-const COARSEST_DOFS: usize = 800;
+/// factor (2000^3 / 3 flops: a fraction of a second per setup);
+/// coarsening stops there.
+const COARSEST_DOFS: usize = 2000;
+
+/// Above the finest level, aggregates join only strongly coupled blocks
+/// (`|A_IJ| >= theta sqrt(|A_II| |A_JJ|)`, Frobenius norms): a Galerkin
+/// operator couples each aggregate to all within two rings, and joining
+/// them all coarsened 63,504 DOFs to 1,206 at once (1.5M tets).
+const COARSE_STRENGTH: f64 = 0.08;
 
 /// Coarsening stops when a level keeps more than this share of the DOFs
 /// of the one below (aggregation has stalled).
@@ -372,7 +379,12 @@ impl Multigrid {
             }
             let inverse_diagonal = inverse_diagonal(operator)?;
             let lambda_max = spectral_radius(operator, &inverse_diagonal);
-            let aggregates = aggregate(operator, &blocks);
+            let strength = if levels.is_empty() {
+                0.0
+            } else {
+                COARSE_STRENGTH
+            };
+            let aggregates = aggregate(operator, &blocks, strength);
             let (tentative, coarse_blocks, coarse_modes) =
                 tentative_prolongator(&blocks, &aggregates, &modes, m);
             if tentative.cols as f64 > MIN_COARSENING * operator.rows as f64 {
@@ -588,18 +600,36 @@ fn spectral_radius(a: &Csr, inverse_diagonal: &[f64]) -> f64 {
 }
 
 /// Aggregates of the blocks (`blocks[b]..blocks[b + 1]`: block b's DOFs)
-/// over the graph of nonzero couplings of `a` (Vaněk et al.'s three
+/// over the graph of `a`'s couplings at least `strength` strong (Vaněk et al.'s three
 /// passes, over the blocks in order): a block whose neighbours are all
 /// free founds an aggregate with them; a block left joins the aggregate
 /// it is most strongly coupled to (Frobenius norm of the coupling); any
 /// block still left founds one with its free neighbours. Returns each
 /// block's aggregate.
-fn aggregate(a: &Csr, blocks: &[usize]) -> Vec<u32> {
+fn aggregate(a: &Csr, blocks: &[usize], strength: f64) -> Vec<u32> {
     let nb = blocks.len() - 1;
     let mut block_of = vec![0u32; a.rows];
     for b in 0..nb {
         block_of[blocks[b]..blocks[b + 1]].fill(b as u32);
     }
+    // |A_bb|_F per block.
+    let diagonal: Vec<f64> = (0..nb)
+        .into_par_iter()
+        .map(|b| {
+            let range = blocks[b]..blocks[b + 1];
+            let squares: f64 = range
+                .clone()
+                .flat_map(|i| {
+                    let (cols, vals) = a.row(i);
+                    cols.iter()
+                        .zip(vals)
+                        .filter(|(&j, _)| range.contains(&(j as usize)))
+                        .map(|(_, v)| v * v)
+                })
+                .sum();
+            squares.sqrt()
+        })
+        .collect();
     // The block graph: neighbours of each block with coupling strength.
     let graph: Vec<Vec<(u32, f64)>> = (0..nb)
         .into_par_iter()
@@ -623,6 +653,10 @@ fn aggregate(a: &Csr, blocks: &[usize]) -> Vec<u32> {
                         }
                     }
                 }
+                // Strong couplings: |A_bc|_F >= strength sqrt(|A_bb|_F |A_cc|_F).
+                neighbours.retain(|&(c, squares)| {
+                    squares >= strength * strength * diagonal[b] * diagonal[c as usize]
+                });
                 neighbours.sort_unstable_by_key(|n| n.0);
                 neighbours
             },
@@ -954,7 +988,7 @@ mod tests {
         // T R = B exactly (to rounding): the rigid modes pass to the
         // coarse level unchanged.
         let (a, near_null) = grid_system(12, 9, 0.0);
-        let aggregates = aggregate(&a, &near_null.block_ptr);
+        let aggregates = aggregate(&a, &near_null.block_ptr, 0.0);
         let (t, coarse_blocks, coarse_modes) =
             tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3);
         assert!(t.cols < a.rows / 3, "coarsened {} to {}", a.rows, t.cols);
@@ -975,7 +1009,7 @@ mod tests {
     #[test]
     fn the_galerkin_product_matches_dense_arithmetic() {
         let (a, near_null) = grid_system(6, 5, 0.3);
-        let aggregates = aggregate(&a, &near_null.block_ptr);
+        let aggregates = aggregate(&a, &near_null.block_ptr, 0.0);
         let (t, _, _) =
             tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3);
         let dense = |m: &Csr| {

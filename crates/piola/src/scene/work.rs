@@ -35,6 +35,12 @@ const EXPLICIT_BYTES_PER_ELEMENT: f64 = 650.0;
 /// Cholesky factor's fill growing as n^(4/3) (fit to 9.1 KB at 24k tets and
 /// 13.5 KB at 192k).
 const IMPLICIT_BYTES_PER_ELEMENT: (f64, f64) = (4_700.0, 152.0);
+/// Implicit with the iterative solver (multigrid-preconditioned CG):
+/// bytes per element plus the assembly's element blocks (19 + 9 MiB), from
+/// the peak of the stiff beam's implicit run: 3.6, 2.1 and 2.5 KB per
+/// tetrahedron at 24k, 192k and 1.5M (docs/benchmarks.md, "Implicit at
+/// scale").
+const ITERATIVE_BYTES: (f64, f64) = (2_400.0, 28.0 * 1024.0 * 1024.0);
 /// A rigid body with its collider, its contact scratch included.
 const BYTES_PER_RIGID_BODY: f64 = 16_384.0;
 /// The process itself: the binary, its libraries, the threads' stacks
@@ -191,9 +197,14 @@ impl Work {
                 };
                 (EXPLICIT_BYTES_PER_ELEMENT, stable)
             }
-            IntegratorChoice::Implicit { dt, .. } | IntegratorChoice::Static { dt, .. } => {
-                let (a, b) = IMPLICIT_BYTES_PER_ELEMENT;
-                (a + b * n.cbrt(), dt)
+            IntegratorChoice::Implicit { dt, newton }
+            | IntegratorChoice::Static { dt, newton, .. } => {
+                if newton.linear_solver.iterative(model.free_dofs()) {
+                    (ITERATIVE_BYTES.0 + ITERATIVE_BYTES.1 / n.max(1.0), dt)
+                } else {
+                    let (a, b) = IMPLICIT_BYTES_PER_ELEMENT;
+                    (a + b * n.cbrt(), dt)
+                }
             }
         };
         let frames = whole_count(schedule.duration * schedule.frame_rate);
