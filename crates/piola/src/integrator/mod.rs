@@ -2,7 +2,9 @@
 //! incremental-potential minimisation, and quasistatic equilibrium.
 
 mod affine_body;
+mod aggregation;
 mod contact_term;
+mod csr;
 pub mod explicit;
 pub mod implicit;
 mod multigrid;
