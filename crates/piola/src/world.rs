@@ -359,7 +359,7 @@ where
         self.deformables
             .iter()
             .flat_map(|b| b.constrained_axes.iter())
-            .map(|mask| D - mask.count_ones() as usize)
+            .map(|&mask| (0..D).filter(|k| mask & (1 << k) == 0).count())
             .sum()
     }
 

@@ -75,6 +75,8 @@ where
 fn iterative_and_direct_solvers_agree_on_a_stiff_3d_beam() {
     // The standard beam at 20 x 5 x 5 cells (3,000 tets), E = 1e7.
     let model = beam(neo_hookean(1e7), [20, 5, 5]).unwrap();
+    // 21 x 6 x 6 nodes, the 6 x 6 of the face x = 0 pinned.
+    assert_eq!(model.free_dofs(), 3 * (21 * 6 * 6 - 6 * 6));
     let (state, _) = run(&model, LinearSolver::Iterative, 3);
     let tip = beam_tip_nodes(&model);
     let deflection = mean_y_displacement(&model, &state.deformables[0].positions, &tip);
