@@ -23,3 +23,4 @@ pub use outputs::{element_output, element_outputs, principal_stresses, von_mises
 pub use reaction::{reactions, Reaction};
 pub use rest_lanes::{group_rest_lanes, MetricLanes, RestGroup, RestLanes};
 pub use rigid_modes::free_rigid_modes;
+pub(crate) use rigid_modes::{rigid_mode, rotation_planes};

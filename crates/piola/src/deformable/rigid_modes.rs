@@ -25,25 +25,11 @@ where
         .map(|x| (x - centroid).amax())
         .fold(0.0, f64::max)
         .max(f64::MIN_POSITIVE);
-    let pairs: Vec<(usize, usize)> = (0..D)
-        .flat_map(|a| (a + 1..D).map(move |b| (a, b)))
-        .collect();
+    let pairs = rotation_planes::<D>();
     let modes = D + pairs.len();
-    // Mode values on axis k at x: translation j is delta_jk; rotation
-    // pair (a, b) moves axis a by -(x_b - c_b) / L and axis b by (x_a - c_a) / L.
+    // Rotations about the centroid, in units of the body's size.
     let value = |x: &Vector<D>, k: usize, mode: usize| -> f64 {
-        if mode < D {
-            return f64::from(u8::from(mode == k));
-        }
-        let (a, b) = pairs[mode - D];
-        let r = (x - centroid) / size;
-        if k == a {
-            -r[b]
-        } else if k == b {
-            r[a]
-        } else {
-            0.0
-        }
+        rigid_mode(&pairs, &((x - centroid) / size), k, mode)
     };
     let mut gram = DMatrix::<f64>::zeros(modes, modes);
     let mut row = DVector::<f64>::zeros(modes);
@@ -86,6 +72,37 @@ where
         }
     }
     named
+}
+
+/// The coordinate planes `(a, b)`, a < b, of the rotations among the
+/// rigid modes, in order: (0, 1) in 2D; (0, 1), (0, 2), (1, 2) in 3D.
+pub(crate) fn rotation_planes<const D: usize>() -> Vec<(usize, usize)> {
+    (0..D)
+        .flat_map(|a| (a + 1..D).map(move |b| (a, b)))
+        .collect()
+}
+
+/// Rigid mode `mode` on axis `axis` at the point `r` (relative to the
+/// rotations' centre): translation `mode < D` is `delta(mode, axis)`; the
+/// rotation in plane `planes[mode - D] = (a, b)` moves axis a by `-r_b`
+/// and axis b by `r_a`.
+pub(crate) fn rigid_mode<const D: usize>(
+    planes: &[(usize, usize)],
+    r: &Vector<D>,
+    axis: usize,
+    mode: usize,
+) -> f64 {
+    if mode < D {
+        return f64::from(u8::from(mode == axis));
+    }
+    let (a, b) = planes[mode - D];
+    if axis == a {
+        -r[b]
+    } else if axis == b {
+        r[a]
+    } else {
+        0.0
+    }
 }
 
 /// Words for the rigid motion with mode coefficients `v`.

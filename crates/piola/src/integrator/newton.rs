@@ -18,7 +18,7 @@ use super::contact_term::{ContactScratch, ContactTerm};
 use super::multigrid::NearNull;
 use super::sparse::{LinearSolver, Pattern, SparseSpd};
 use crate::deformable::forces::{accumulate_forces, per_element, ForceScratch};
-use crate::deformable::DeformableModel;
+use crate::deformable::{rigid_mode, rotation_planes, DeformableModel};
 use crate::dim::{Dim, EigenFilter, Matrix, Spatial, Tangent, Vector};
 use crate::error::{PiolaError, Result};
 use crate::ipc::CollisionMesh;
@@ -681,9 +681,7 @@ where
         .collect();
     let centroid = rest.iter().sum::<Vector<D>>() / rest.len().max(1) as f64;
     let body_nodes = *node_offsets.last().unwrap();
-    let planes: Vec<(usize, usize)> = (0..D)
-        .flat_map(|a| (a + 1..D).map(move |b| (a, b)))
-        .collect();
+    let planes = rotation_planes::<D>();
     let modes = D + planes.len();
     let (mut block_ptr, mut rows) = (vec![0], Vec::new());
     for n in 0..dof.len() / D {
@@ -703,14 +701,11 @@ where
                 continue;
             }
             free += 1;
-            rows.extend((0..D).map(|t| f64::from(u8::from(translates && t == axis))));
-            rows.extend(planes.iter().map(|&(a, b)| {
-                if axis == a {
-                    -point[b]
-                } else if axis == b {
-                    point[a]
-                } else {
+            rows.extend((0..modes).map(|m| {
+                if m < D && !translates {
                     0.0
+                } else {
+                    rigid_mode(&planes, &point, axis, m)
                 }
             }));
         }

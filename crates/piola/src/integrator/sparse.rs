@@ -320,15 +320,17 @@ impl SparseSpd {
         (self.col_ptr, self.row_idx) = (col_ptr, row_idx);
     }
 
-    #[cfg(test)]
-    fn lower(&self) -> Lower<'_> {
-        Lower {
+    /// The lower triangle's view beside the solver and its CG count, to
+    /// borrow together.
+    fn parts(&mut self) -> (Lower<'_>, &mut Method, &mut usize) {
+        let lower = Lower {
             n: self.n,
             col_ptr: &self.col_ptr,
             row_idx: &self.row_idx,
             values: &self.values,
             diagonal: &self.diagonal,
-        }
+        };
+        (lower, &mut self.method, &mut self.cg_iterations)
     }
 
     /// Drops the latest factor: the next solve tries the reference factor,
@@ -361,14 +363,8 @@ impl SparseSpd {
     /// no latest factor, until the next call. Returns whether the matrix
     /// was positive definite; if not, there is no reference.
     pub fn set_reference(&mut self) -> bool {
-        let lower = Lower {
-            n: self.n,
-            col_ptr: &self.col_ptr,
-            row_idx: &self.row_idx,
-            values: &self.values,
-            diagonal: &self.diagonal,
-        };
-        match &mut self.method {
+        let (lower, method, _) = self.parts();
+        match method {
             Method::Direct(cholesky) => {
                 cholesky
                     .reference_values
@@ -411,14 +407,8 @@ impl SparseSpd {
     /// setup) if `A` is positive definite; returns false (and leaves
     /// `rhs`) if it is not.
     pub fn solve_if_definite(&mut self, rhs: &mut [f64]) -> bool {
-        let lower = Lower {
-            n: self.n,
-            col_ptr: &self.col_ptr,
-            row_idx: &self.row_idx,
-            values: &self.values,
-            diagonal: &self.diagonal,
-        };
-        match &mut self.method {
+        let (lower, method, cg_iterations) = self.parts();
+        match method {
             Method::Direct(cholesky) => {
                 cholesky.factored = cholesky.factorize(&lower, Factor::Latest, 0.0);
                 if cholesky.factored {
@@ -428,7 +418,7 @@ impl SparseSpd {
             }
             Method::Multigrid(solver) => {
                 let (outcome, iterations) = solver.solve(&lower, 0.0, rhs);
-                self.cg_iterations += iterations;
+                *cg_iterations += iterations;
                 outcome.is_ok()
             }
         }
@@ -445,18 +435,12 @@ impl SparseSpd {
     /// keeps the descent direction; returns the shift used (0 when none
     /// was needed).
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<f64> {
-        let lower = Lower {
-            n: self.n,
-            col_ptr: &self.col_ptr,
-            row_idx: &self.row_idx,
-            values: &self.values,
-            diagonal: &self.diagonal,
-        };
+        let (lower, method, cg_iterations) = self.parts();
         let mut shift = 0.0;
-        match &mut self.method {
+        match method {
             Method::Direct(cholesky) => {
                 let (solved, iterations) = cholesky.solve_held(&lower, rhs);
-                self.cg_iterations += iterations;
+                *cg_iterations += iterations;
                 if solved {
                     return Ok(0.0);
                 }
@@ -476,7 +460,7 @@ impl SparseSpd {
             Method::Multigrid(solver) => {
                 for _ in 0..SHIFTS {
                     let (outcome, iterations) = solver.solve(&lower, shift, rhs);
-                    self.cg_iterations += iterations;
+                    *cg_iterations += iterations;
                     match outcome {
                         Ok(()) => return Ok(shift),
                         Err(CgFailure::NotConverged) => {
@@ -843,9 +827,9 @@ mod tests {
         }
     }
 
-    fn residual(m: &SparseSpd, x: &[f64], b: &[f64]) -> f64 {
+    fn residual(m: &mut SparseSpd, x: &[f64], b: &[f64]) -> f64 {
         let mut ax = vec![0.0; m.n];
-        m.lower().multiply(x, &mut ax);
+        m.parts().0.multiply(x, &mut ax);
         let r: f64 = ax.iter().zip(b).map(|(a, b)| (a - b).powi(2)).sum();
         r.sqrt() / dot(b, b).sqrt()
     }
@@ -892,7 +876,7 @@ mod tests {
         m.values[corner] = -1.0;
         let x = solve_unshifted(&mut m, &b);
         // Condition number below 10 (Gershgorin: eigenvalues in [0.5, 4.5]).
-        assert!(residual(&m, &x, &b) < 1e-13);
+        assert!(residual(&mut m, &x, &b) < 1e-13);
     }
 
     #[test]
@@ -903,13 +887,13 @@ mod tests {
         // condition number below 10, so 1e-13 is ~100 ulps).
         fill(&mut m, |j| 2.5 + 0.01 * j as f64);
         let x = solve(&mut m);
-        assert!(residual(&m, &x, &b) < 1e-13);
+        assert!(residual(&mut m, &x, &b) < 1e-13);
         let factor = cholesky(&m).factor_values.clone();
         // A 0.1% change: CG with the old factor converges, no refactoring;
         // the residual meets CG's stopping tolerance.
         fill(&mut m, |j| (2.5 + 0.01 * j as f64) * 1.001);
         let x = solve(&mut m);
-        assert!(residual(&m, &x, &b) <= CG_TOLERANCE);
+        assert!(residual(&mut m, &x, &b) <= CG_TOLERANCE);
         assert_eq!(
             cholesky(&m).factor_values,
             factor,
@@ -918,7 +902,7 @@ mod tests {
         // A change CG cannot absorb in CG_ITERATIONS: refactored, exact again.
         fill(&mut m, |j| 2.0 + 3.0 * ((j * 7) % 5) as f64);
         let x = solve(&mut m);
-        assert!(residual(&m, &x, &b) < 1e-13);
+        assert!(residual(&mut m, &x, &b) < 1e-13);
         assert_ne!(
             cholesky(&m).factor_values,
             factor,
@@ -940,7 +924,7 @@ mod tests {
             m.forget_factor();
             fill(&mut m, |j| reference(j) * scale);
             let x = solve(&mut m);
-            assert!(residual(&m, &x, &b) <= CG_TOLERANCE);
+            assert!(residual(&mut m, &x, &b) <= CG_TOLERANCE);
             assert_eq!(m.factorisations(), 1, "scale {scale}");
         }
         // Far from it: factored anew (exact to rounding, as above), and
@@ -949,11 +933,11 @@ mod tests {
         let far = |j: usize| 2.0 + 3.0 * ((j * 7) % 5) as f64;
         fill(&mut m, far);
         let x = solve(&mut m);
-        assert!(residual(&m, &x, &b) < 1e-13);
+        assert!(residual(&mut m, &x, &b) < 1e-13);
         assert_eq!(m.factorisations(), 2);
         fill(&mut m, |j| far(j) * 1.001);
         let x = solve(&mut m);
-        assert!(residual(&m, &x, &b) <= CG_TOLERANCE);
+        assert!(residual(&mut m, &x, &b) <= CG_TOLERANCE);
         assert_eq!(m.factorisations(), 2);
         // An indefinite matrix is no reference: the next minimisation factors.
         fill(&mut m, |j| if j == 30 { -1.0 } else { reference(j) });
@@ -961,7 +945,7 @@ mod tests {
         m.forget_factor();
         fill(&mut m, reference);
         let x = solve(&mut m);
-        assert!(residual(&m, &x, &b) < 1e-13);
+        assert!(residual(&mut m, &x, &b) < 1e-13);
         assert_eq!(m.factorisations(), 4);
     }
 }
