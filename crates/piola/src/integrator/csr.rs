@@ -96,14 +96,8 @@ impl Csr {
 
     /// `y = A x`.
     pub fn multiply(&self, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(ROWS_PER_TASK)
-            .enumerate()
-            .for_each(|(c, ys)| {
-                for (k, y) in ys.iter_mut().enumerate() {
-                    let (cols, vals) = self.row(c * ROWS_PER_TASK + k);
-                    *y = cols.iter().zip(vals).map(|(&j, a)| a * x[j as usize]).sum();
-                }
-            });
+        y.fill(0.0);
+        self.multiply_add(x, y);
     }
 
     /// `y += A x`.

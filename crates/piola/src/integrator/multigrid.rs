@@ -503,6 +503,13 @@ mod tests {
         (a, near_null)
     }
 
+    /// The finest level's tentative prolongator of `a`, with the coarse
+    /// blocks and near-null space.
+    fn tentative(a: &Csr, near_null: &NearNull) -> (Csr, Vec<usize>, Vec<f64>) {
+        let aggregates = aggregate(a, &near_null.block_ptr, 0.0);
+        tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3)
+    }
+
     #[test]
     fn the_full_matrix_from_the_lower_triangle_is_symmetric_and_sorted() {
         let (a, _) = grid_system(7, 5, 0.1);
@@ -518,9 +525,7 @@ mod tests {
         // T R = B exactly (to rounding): the rigid modes pass to the
         // coarse level unchanged.
         let (a, near_null) = grid_system(12, 9, 0.0);
-        let aggregates = aggregate(&a, &near_null.block_ptr, 0.0);
-        let (t, coarse_blocks, coarse_modes) =
-            tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3);
+        let (t, coarse_blocks, coarse_modes) = tentative(&a, &near_null);
         assert!(t.cols < a.rows / 3, "coarsened {} to {}", a.rows, t.cols);
         assert_eq!(*coarse_blocks.last().unwrap(), t.cols);
         for mode in 0..3 {
@@ -539,9 +544,7 @@ mod tests {
     #[test]
     fn the_galerkin_product_matches_dense_arithmetic() {
         let (a, near_null) = grid_system(6, 5, 0.3);
-        let aggregates = aggregate(&a, &near_null.block_ptr, 0.0);
-        let (t, _, _) =
-            tentative_prolongator(&near_null.block_ptr, &aggregates, &near_null.rows, 3);
+        let (t, _, _) = tentative(&a, &near_null);
         let dense = |m: &Csr| {
             let mut d = DMatrix::<f64>::zeros(m.rows, m.cols);
             for i in 0..m.rows {
