@@ -911,8 +911,9 @@ impl World {
 
     /// The Newton solves of the last implicit or static step, one dict per
     /// group of bodies solved together: `iterations`, `relative_residual`,
-    /// `converged`, `factorisations`, `contact_pairs` (surface pairs within
-    /// the barrier's reach), `barrier_stiffness` and `friction_updates`.
+    /// `converged`, `factorisations` (or multigrid setups), `cg_iterations`
+    /// (of the linear solves), `contact_pairs` (surface pairs within the
+    /// barrier's reach), `barrier_stiffness` and `friction_updates`.
     /// Empty before the first step and for explicit integration.
     fn newton_reports<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         dispatch!(&self.engine, e => {
@@ -922,6 +923,7 @@ impl World {
                 d.set_item("relative_residual", r.relative_residual)?;
                 d.set_item("converged", r.converged)?;
                 d.set_item("factorisations", r.factorisations)?;
+                d.set_item("cg_iterations", r.cg_iterations)?;
                 d.set_item("contact_pairs", r.contact_pairs)?;
                 d.set_item("barrier_stiffness", r.barrier_stiffness)?;
                 d.set_item("friction_updates", r.friction_updates)?;

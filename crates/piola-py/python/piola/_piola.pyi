@@ -152,7 +152,7 @@ class World:
     def surface_intersections(self) -> int:
         """Pairs of contacting surface faces that intersect now (0: nothing passes through anything)."""
     def newton_reports(self) -> list[dict[str, Any]]:
-        """Newton solves of the last step: iterations, relative_residual, converged, factorisations, contact_pairs, barrier_stiffness, friction_updates."""
+        """Newton solves of the last step: iterations, relative_residual, converged, factorisations, cg_iterations, contact_pairs, barrier_stiffness, friction_updates."""
     def max_penetration(self) -> float:
         """Deepest penetration at the start of the last step (m)."""
     def save_state(self) -> bytes:

@@ -658,9 +658,6 @@ where
     }
 }
 
-/// Every (row, column) free-DOF pair of every element Hessian of `body`
-/// (nodes from `offset` on), in the element-Hessian layout; `None` where
-/// either DOF is prescribed.
 /// The rigid motions at the free DOFs (`dof`: node-major, each node's
 /// free axes consecutive), the multigrid near-null space: D translations
 /// and a rotation in each coordinate plane about the centroid of the
@@ -721,7 +718,8 @@ where
 }
 
 /// The free-DOF pair `(row, column)` of each entry of element e's Hessian
-/// (local entries row-major), `None` where either DOF is prescribed.
+/// of `body` (nodes from `offset` on; local entries row-major), `None`
+/// where either DOF is prescribed.
 fn element_pairs<'a, const D: usize>(
     body: &'a DeformableModel<D>,
     e: usize,

@@ -26,9 +26,10 @@
 //! a solve is bitwise reproducible whatever the thread count.
 //!
 //! Large systems are solved instead by conjugate gradients preconditioned
-//! with smoothed-aggregation multigrid (`multigrid.rs`), set up afresh for
-//! every matrix: no factor, memory and time linear in the matrix
-//! ([`LinearSolver`] chooses).
+//! with smoothed-aggregation multigrid (`multigrid.rs`): no factor, memory
+//! and time linear in the matrix ([`LinearSolver`] chooses). Its
+//! hierarchies are held as the factors are: a reference for the rest
+//! Hessian, and the latest of a minimisation.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
@@ -79,7 +80,7 @@ const MULTIGRID_ITERATIONS: usize = 500;
 
 /// CG iterations tried with a held hierarchy before setting up one for the
 /// matrix: a setup costs about as much as 26 iterations (192k tets), and
-/// a fresh hierarchy needs about 27, so a held one pays up to about 50.
+/// a fresh hierarchy needs about 23, so a held one pays up to about 50.
 const HELD_ITERATIONS: usize = 50;
 
 /// Lower triangle (row >= column) in compressed-column form, with the
