@@ -428,8 +428,9 @@ impl SparseSpd {
     /// Solves `A x = rhs` in place. Direct: by conjugate gradients
     /// preconditioned with a held factor (the latest one if any, else the
     /// reference) when they converge quickly, by a new factorisation
-    /// otherwise. Multigrid: by CG preconditioned with a hierarchy set up
-    /// for this matrix. If the matrix proves not positive definite (a
+    /// otherwise. Multigrid: by CG preconditioned with the held hierarchy
+    /// when it converges within [`HELD_ITERATIONS`], with one set up for
+    /// this matrix otherwise. If the matrix proves not positive definite (a
     /// non-positive pivot, or curvature in CG: a matrix that is only
     /// semi-definite up to rounding), retries with the diagonal scaled by
     /// `1 + shift` for a growing shift, a Levenberg–Marquardt step that
