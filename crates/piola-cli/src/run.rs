@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use clap::Args;
 use piola::io::probe::probe_values;
 use piola::recorder::checkpoint::{self, Checkpoint};
-use piola::recorder::{self, Recorder, MANIFEST};
+use piola::recorder::{self, OutputTiming, Recorder, MANIFEST};
 use piola::scene::{Limits, Run, SceneFile};
 use piola::world::{Model, State};
 use piola::{Dim, Spatial};
@@ -195,19 +195,28 @@ where
             break;
         }
         if args.checkpoint_every.is_some_and(|n| sim.frame % n == 0) {
+            // A checkpoint is never ahead of the frames on disk.
+            if let Err(e) = recorder.flush() {
+                failure = Some(format!("{}: {e}", file.path.display()));
+                break;
+            }
             save_checkpoint(out, &sim)?;
         }
         progress.frame(sim.frame, sim.state.time, sim.steps);
     }
     progress.finish();
+    let finished = recorder.finish();
+    if let (None, Err(e)) = (&failure, finished) {
+        failure = Some(format!("{}: {e}", file.path.display()));
+    }
+    let wall = start.elapsed().as_secs_f64();
     let interrupted = sim.frame < total && failure.is_none();
     // After a failed frame the state is where the failing step left it,
-    // inside the frame: the last periodic checkpoint stays the one to
-    // resume from.
+    // inside the frame, or past a frame that was not written: the last
+    // periodic checkpoint stays the one to resume from.
     if failure.is_none() && (interrupted || args.checkpoint_every.is_some()) {
         save_checkpoint(out, &sim)?;
     }
-    recorder.finish()?;
     if let Some(message) = failure {
         return Err(format!(
             "{message} (outputs up to frame {} are complete)",
@@ -219,11 +228,12 @@ where
         sim.frame,
         sim.steps - first_steps,
         piola::io::time_text(sim.state.time, 1.0 / frame_rate),
-        start.elapsed().as_secs_f64(),
+        wall,
         out.display(),
         recorder.frame_count(),
         recorder::FRAME_RECORD,
     );
+    text.push_str(&output_line(recorder.timing(), wall));
     let time = piola::io::time_text(sim.state.time, 1.0 / frame_rate);
     text.push_str(&probe_lines(&sim.model, &sim.state, &time));
     if args.render {
@@ -243,6 +253,19 @@ where
         ));
     }
     Ok(RunOutcome { text, interrupted })
+}
+
+/// The share of the run that writing frames took: the stepping thread's
+/// (gathering a frame, waiting for the writer) and the writer's, beside it.
+fn output_line(timing: OutputTiming, wall: f64) -> String {
+    let caller = timing.caller.as_secs_f64();
+    let writing = timing.writing.as_secs_f64();
+    format!(
+        "\nframe output: {:.2} s of the run's {wall:.2} s on the stepping thread ({:.1}%), {writing:.2} s of writing beside it ({:.3} s per frame)",
+        caller,
+        100.0 * caller / wall.max(f64::MIN_POSITIVE),
+        writing / timing.frames.max(1) as f64,
+    )
 }
 
 /// One line per probe with its value at the last frame (as in `probes.csv`).

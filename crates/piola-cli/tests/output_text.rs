@@ -91,3 +91,47 @@ fn the_run_summary_prints_each_probe_at_the_last_frame_as_probes_csv_holds_it() 
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn the_run_summary_gives_the_share_of_the_run_spent_on_frames() {
+    let out = fresh_dir("summary-output");
+    let path = scene("jelly-drop.json").to_string_lossy().into_owned();
+    let output = piola_ok(&[
+        "run",
+        &path,
+        "--out",
+        &out.to_string_lossy(),
+        "--frames",
+        "6",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let number = |text: &str, before: &str| -> f64 {
+        let end = text
+            .find(before)
+            .unwrap_or_else(|| panic!("{before}: {stdout}"));
+        let start = text[..end].trim_end().rfind([' ', '(']).unwrap() + 1;
+        text[start..end].trim().parse().unwrap()
+    };
+    let wall = number(&stdout, " s wall time");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("frame output: "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let caller = number(line, " s of the run's");
+    let share = number(line, "%)");
+    let writing = number(line, " s of writing beside it");
+    let per_frame = number(line, " s per frame)");
+    // Printed to 2 decimals (seconds) and 1 (percent): agreement to rounding.
+    assert!(caller <= wall + 0.005, "{line}");
+    assert!(
+        (share - 100.0 * caller / wall).abs() <= 0.05 + 100.0 * 0.005 / wall,
+        "{line}"
+    );
+    // Frames 0 to 6 were written.
+    assert!(
+        (per_frame * 7.0 - writing).abs() <= 0.005 + 7.0 * 0.0005,
+        "{line}"
+    );
+    assert!(writing > 0.0, "{line}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -150,9 +150,12 @@ fn run_recorded(
                     result
                 }
                 .map_err(|e| {
+                    // The frame before may still be in flight: wait for it.
+                    let unwritten = recorder.flush().err().map(|w| format!("; {w}"));
                     value_error(format!(
-                        "frame {k}: {e} (outputs up to frame {} in {} are complete)",
-                        k - 1,
+                        "frame {k}: {e}{} (outputs up to frame {} in {} are complete)",
+                        unwritten.unwrap_or_default(),
+                        recorder.frame_count() - 1,
                         out.display()
                     ))
                 })?;
@@ -524,8 +527,7 @@ impl World {
         dispatch!(&self.engine, e => {
             let b = e.body(body)?;
             let (model, s) = (&e.run.model.deformables[b], &e.run.state.deformables[b]);
-            let outputs = element_outputs(model, &s.positions, &s.activations);
-            let values = NodalTensors::new(model, &outputs).values(field);
+            let values = NodalTensors::new(model, s).values(field);
             let (n, k) = (values.len(), field.quantity.components());
             let flat: Vec<f64> = values.iter().flat_map(|v| v[..k].to_vec()).collect();
             let shape = match k {

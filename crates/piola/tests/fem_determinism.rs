@@ -105,3 +105,70 @@ fn barrier_contact_steps_are_bitwise_identical_for_1_and_3_threads() {
     assert!(pairs > 0, "the cubes touch");
     assert!(one == run(3).0);
 }
+
+/// Every file a recorder writes for two frames of `run`'s model (the
+/// initial state, then a deformed one), recorded on `threads` threads.
+fn recorded_files(threads: usize, tag: &str) -> Vec<(String, Vec<u8>)> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/rigid-box-on-soft-block.json");
+    let mut scene: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    // 10,368 tets: three chunks of element outputs.
+    scene["bodies"][0]["mesh"]["box"]["cells"] = serde_json::json!([12, 12, 12]);
+    scene["outputs"] = serde_json::json!({
+        "cell_fields": ["cauchy_stress", "principal_stresses", "second_piola_stress",
+                        "green_strain", "small_strain", "deformation_gradient"],
+        "point_fields": ["von_mises_l2_projection", "cauchy_stress_volume_average"]
+    });
+    let file = piola::scene::SceneFile::parse(&scene.to_string(), &path).unwrap();
+    let run = piola::scene::Run::new(file.build::<3>().unwrap()).unwrap();
+    let dir = std::env::temp_dir().join(format!("piola-frames-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    with_threads(threads, || {
+        let mut recorder = piola::recorder::Recorder::create(&dir, &run.model, false).unwrap();
+        let mut state = run.state.clone();
+        recorder
+            .record(&run.model, &state, &run.measures())
+            .unwrap();
+        state.time = 0.05;
+        let body = &mut state.deformables[0];
+        for (k, (x, v)) in body
+            .positions
+            .iter_mut()
+            .zip(&mut body.velocities)
+            .enumerate()
+        {
+            let s = (k as f64 * 0.37).sin();
+            *x *= 1.0 + 0.01 * s;
+            v[1] = s;
+        }
+        recorder
+            .record(&run.model, &state, &run.measures())
+            .unwrap();
+        recorder.finish().unwrap();
+    });
+    let mut files: Vec<(String, Vec<u8>)> = ["", "frames"]
+        .iter()
+        .flat_map(|sub| std::fs::read_dir(dir.join(sub)).unwrap())
+        .map(|entry| entry.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            let name = p.strip_prefix(&dir).unwrap().display().to_string();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect();
+    files.sort();
+    std::fs::remove_dir_all(&dir).unwrap();
+    files
+}
+
+#[test]
+fn recorded_frames_are_bitwise_identical_for_1_and_3_threads() {
+    let one = recorded_files(1, "one");
+    let names: Vec<&str> = one.iter().map(|(n, _)| n.as_str()).collect();
+    assert!(
+        names.contains(&"frames/00001.vtu") && names.contains(&"frames.bin"),
+        "{names:?}"
+    );
+    assert_eq!(one, recorded_files(3, "three"));
+}

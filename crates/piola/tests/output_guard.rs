@@ -126,6 +126,7 @@ fn a_frame_whose_energy_overflows_is_not_written_and_the_earlier_frames_stay_com
             },
         )
         .unwrap();
+    recorder.flush().unwrap();
     let record_len = std::fs::metadata(dir.join(recorder::FRAME_RECORD))
         .unwrap()
         .len();
@@ -177,6 +178,7 @@ fn a_frame_whose_energy_overflows_is_not_written_and_the_earlier_frames_stay_com
             },
         )
         .unwrap();
+    recorder.flush().unwrap();
     assert_eq!(recorder.frame_count(), 2);
     assert_eq!(lines(&dir.join("stats.csv")), 3);
     assert_eq!(
@@ -186,6 +188,54 @@ fn a_frame_whose_energy_overflows_is_not_written_and_the_earlier_frames_stay_com
         2 * record_len - header_len(&run)
     );
     assert!(dir.join("frames/00001.vtu").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_frame_the_writer_cannot_write_is_reported_by_the_next_flush_and_leaves_no_trace() {
+    let run = run();
+    let dir = fresh_dir("unwritable");
+    let mut recorder = Recorder::create(&dir, &run.model, false).unwrap();
+    let measures = |steps| FrameMeasures {
+        steps,
+        ..Default::default()
+    };
+    recorder
+        .record(&run.model, &run.state, &measures(0))
+        .unwrap();
+    recorder.flush().unwrap();
+    let record_len = std::fs::metadata(dir.join(recorder::FRAME_RECORD))
+        .unwrap()
+        .len();
+    let rigid_rows = lines(&dir.join("rigid.csv"));
+
+    // Without its frames directory the writer cannot write frame 1: the
+    // frame is accepted, and its failure comes with the flush.
+    std::fs::remove_dir_all(dir.join("frames")).unwrap();
+    let mut state = run.state.clone();
+    state.time = 0.01;
+    recorder.record(&run.model, &state, &measures(1)).unwrap();
+    assert_eq!(recorder.frame_count(), 2, "frame 1 is in flight");
+    let message = recorder.flush().unwrap_err();
+    assert!(message.contains("frame 1 not written"), "{message}");
+    assert_eq!(recorder.frame_count(), 1);
+    assert_eq!(lines(&dir.join("stats.csv")), 2, "header and frame 0");
+    assert_eq!(lines(&dir.join("rigid.csv")), rigid_rows);
+    assert_eq!(
+        std::fs::metadata(dir.join(recorder::FRAME_RECORD))
+            .unwrap()
+            .len(),
+        record_len
+    );
+
+    // With the directory back, frame 1 is written as frame 1.
+    std::fs::create_dir(dir.join("frames")).unwrap();
+    recorder.record(&run.model, &state, &measures(1)).unwrap();
+    recorder.finish().unwrap();
+    assert_eq!(recorder.frame_count(), 2);
+    assert_eq!(lines(&dir.join("stats.csv")), 3);
+    assert!(dir.join("frames/00001.vtu").exists());
+    drop(recorder);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -214,6 +264,7 @@ fn a_frame_record_with_padding_or_a_nan_time_is_refused_naming_the_frame() {
             )
             .unwrap();
     }
+    recorder.flush().unwrap();
     let path = dir.join(recorder::FRAME_RECORD);
     let clean = std::fs::read(&path).unwrap();
     let frame_len = (clean.len() as u64 - header_len(&run)) / 3;
@@ -290,11 +341,13 @@ where
     recorder
         .record(&run.model, &run.state, &run.measures())
         .unwrap();
+    recorder.flush().unwrap();
     let before = written();
     run.advance_frame().unwrap();
     recorder
         .record(&run.model, &run.state, &run.measures())
         .unwrap();
+    recorder.flush().unwrap();
     (run.work.frame_bytes, (written() - before) as f64)
 }
 

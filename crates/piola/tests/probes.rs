@@ -57,6 +57,7 @@ fn probes_read_the_patch_tests_exact_stress_and_displacement_each_frame() {
             .record(&run.model, &run.state, &run.measures())
             .unwrap();
     }
+    recorder.flush().unwrap();
     let csv = std::fs::read_to_string(dir.join("probes.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("time,probe,component,value"));

@@ -436,7 +436,7 @@ fn plane_strain_outputs_carry_the_out_of_plane_stress_of_the_3d_solid() {
         "{}",
         linear.cauchy_stress_3d
     );
-    let p = linear.principal_stresses;
+    let p = linear.principal_stresses();
     assert!(
         close(p[0], sx) && close(p[1], sz) && close(p[2], 0.0),
         "{p:?}"
@@ -482,6 +482,7 @@ fn frames_write_the_cell_fields_the_scene_asks_for() {
         recorder
             .record(&run.model, &run.state, &FrameMeasures::default())
             .unwrap();
+        recorder.flush().unwrap();
         std::fs::read_to_string(dir.join("frames/00000.vtu")).unwrap()
     };
     let default = frame("");

@@ -2,7 +2,8 @@
 //! (Cauchy, second Piola–Kirchhoff), the strains (Green, small), principal
 //! stresses and von Mises stress.
 
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
 
 use super::body::DeformableModel;
 use crate::dim::{Dim, Matrix, Spatial, Vector};
@@ -28,10 +29,15 @@ pub struct ElementOutput<const D: usize> {
     /// Small (Cauchy) strain `eps = (F + F^T) / 2 - I`, the strain of the
     /// linear models.
     pub small_strain: Matrix<D>,
-    /// Eigenvalues of `cauchy_stress_3d`, largest first.
-    pub principal_stresses: [f64; 3],
     /// Von Mises stress of `cauchy_stress_3d`.
     pub von_mises: f64,
+}
+
+impl<const D: usize> ElementOutput<D> {
+    /// Eigenvalues of `cauchy_stress_3d`, largest first.
+    pub fn principal_stresses(&self) -> [f64; 3] {
+        principal_stresses(&self.cauchy_stress_3d)
+    }
 }
 
 /// Von Mises equivalent stress `sqrt(3/2 s:s)` with s the deviator of a
@@ -43,13 +49,14 @@ pub fn von_mises(sigma: &Matrix3<f64>) -> f64 {
 
 /// The eigenvalues of a symmetric 3D stress, largest first.
 pub fn principal_stresses(sigma: &Matrix3<f64>) -> [f64; 3] {
-    let values = SymmetricEigen::new(*sigma).eigenvalues;
+    let values = sigma.symmetric_eigenvalues();
     let mut principal = [values[0], values[1], values[2]];
     principal.sort_by(|a, b| b.total_cmp(a));
     principal
 }
 
-/// Outputs for every element at positions x.
+/// Outputs for every element at positions x (in parallel, each element on
+/// its own: the same values for any thread count).
 pub fn element_outputs<const D: usize>(
     model: &DeformableModel<D>,
     x: &[Vector<D>],
@@ -59,6 +66,7 @@ where
     Dim<D>: Spatial<D>,
 {
     (0..model.element_count())
+        .into_par_iter()
         .map(|e| element_output(model, x, activations, e))
         .collect()
 }
@@ -102,7 +110,6 @@ where
         second_piola_stress: second_piola,
         green_strain: 0.5 * (f.transpose() * f - identity),
         small_strain: 0.5 * (f + f.transpose()) - identity,
-        principal_stresses: principal_stresses(&cauchy_3d),
         von_mises: von_mises(&cauchy_3d),
     }
 }

@@ -5,6 +5,7 @@
 //! the exact little-endian encoding of checkpoints and the frame record.
 
 pub mod binary;
+pub mod frame;
 mod gmsh;
 mod medit;
 pub mod mesh_file;

@@ -7,11 +7,13 @@
 use std::borrow::Cow;
 
 use nalgebra::Matrix3;
+use rayon::prelude::*;
 use schemars::{json_schema, JsonSchema, Schema, SchemaGenerator};
 
 use super::series::CellField;
 use crate::deformable::{
-    nodal_values, principal_stresses, von_mises, DeformableModel, ElementOutput, NodalMethod,
+    element_output, nodal_values, principal_stresses, von_mises, DeformableModel, DeformableState,
+    ElementOutput, NodalMethod,
 };
 use crate::dim::{Dim, Spatial};
 
@@ -137,10 +139,11 @@ impl JsonSchema for PointField {
     }
 }
 
-/// The nodal tensors of one body's element outputs, each computed once.
+/// The element outputs of one body at its state, and their nodal tensors,
+/// each computed once.
 pub struct NodalTensors<'a, const D: usize> {
     body: &'a DeformableModel<D>,
-    outputs: &'a [ElementOutput<D>],
+    state: &'a DeformableState<D>,
     tensors: Vec<(CellField, NodalMethod, Vec<[f64; 9]>)>,
 }
 
@@ -148,17 +151,17 @@ impl<'a, const D: usize> NodalTensors<'a, D>
 where
     Dim<D>: Spatial<D>,
 {
-    pub fn new(body: &'a DeformableModel<D>, outputs: &'a [ElementOutput<D>]) -> Self {
+    pub fn new(body: &'a DeformableModel<D>, state: &'a DeformableState<D>) -> Self {
         Self {
             body,
-            outputs,
+            state,
             tensors: Vec::new(),
         }
     }
 
-    /// The element outputs the nodal values are made from.
-    pub fn outputs(&self) -> &'a [ElementOutput<D>] {
-        self.outputs
+    /// The outputs of element `e`.
+    pub fn output(&self, e: usize) -> ElementOutput<D> {
+        element_output(self.body, &self.state.positions, &self.state.activations, e)
     }
 
     /// The values of `field` per node, padded to 9 as cell values are.
@@ -171,7 +174,11 @@ where
         {
             Some(i) => i,
             None => {
-                let cells: Vec<[f64; 9]> = self.outputs.iter().map(|o| source.value(o)).collect();
+                // Each element on its own: the same values for any thread count.
+                let cells: Vec<[f64; 9]> = (0..self.body.element_count())
+                    .into_par_iter()
+                    .map(|e| source.value(&self.output(e)))
+                    .collect();
                 let nodal = nodal_values(self.body, field.method, &cells, 9);
                 self.tensors.push((source, field.method, nodal));
                 self.tensors.len() - 1

@@ -5,7 +5,7 @@
 
 use super::point_field::{NodalTensors, PointField};
 use super::series::CellField;
-use crate::deformable::{element_outputs, DeformableModel, DeformableState, ElementOutput};
+use crate::deformable::{DeformableModel, DeformableState, ElementOutput};
 use crate::dim::{Dim, Spatial, Vector};
 use crate::world::{Model, State};
 
@@ -206,7 +206,7 @@ where
 
 impl Probe {
     /// The probe's value, one number per [`ProbeField::components`], from
-    /// the body's state `s` and its element outputs (in `nodal`).
+    /// the body's state `s` and its element outputs and nodal tensors (`nodal`).
     pub fn read<const D: usize>(
         &self,
         body: &DeformableModel<D>,
@@ -217,7 +217,6 @@ impl Probe {
         Dim<D>: Spatial<D>,
     {
         let count = self.field.components().len();
-        let outputs = nodal.outputs();
         let value = match &self.site {
             ProbeSite::Point { element, weights } if self.field.is_nodal() => {
                 let values = self.field.at_nodes(body, s, nodal);
@@ -229,7 +228,7 @@ impl Probe {
                 }
                 sum
             }
-            ProbeSite::Point { element, .. } => self.field.of_element(&outputs[*element]),
+            ProbeSite::Point { element, .. } => self.field.of_element(&nodal.output(*element)),
             ProbeSite::Nodes { nodes, reduce } => {
                 let values = self.field.at_nodes(body, s, nodal);
                 reduced(
@@ -241,7 +240,10 @@ impl Probe {
             ProbeSite::Elements { elements, reduce } => reduced(
                 elements.iter().map(|&e| {
                     let e = e as usize;
-                    (body.rest_measure[e], self.field.of_element(&outputs[e]))
+                    (
+                        body.rest_measure[e],
+                        self.field.of_element(&nodal.output(e)),
+                    )
                 }),
                 *reduce,
                 count,
@@ -252,7 +254,7 @@ impl Probe {
 }
 
 /// The value of every probe of `model` at `state`, in order ([`Probe::read`];
-/// each probed body's element outputs computed once).
+/// each probed body's nodal tensors computed once).
 pub fn probe_values<const D: usize>(model: &Model<D>, state: &State<D>) -> Vec<Vec<f64>>
 where
     Dim<D>: Spatial<D>,
@@ -260,8 +262,7 @@ where
     let mut values = vec![Vec::new(); model.probes.len()];
     for (b, (body, s)) in model.deformables.iter().zip(&state.deformables).enumerate() {
         if model.probes.iter().any(|p| p.body == b) {
-            let outputs = element_outputs(body, &s.positions, &s.activations);
-            let mut nodal = NodalTensors::new(body, &outputs);
+            let mut nodal = NodalTensors::new(body, s);
             for (probe, value) in model.probes.iter().zip(&mut values) {
                 if probe.body == b {
                     *value = probe.read(body, s, &mut nodal);

@@ -17,6 +17,15 @@ pub enum Field<'a> {
     Vector(&'a str, &'a [[f64; 3]]),
     /// 3 x 3 tensors, row by row (2D tensors padded with zeros).
     Tensor(&'a str, &'a [[f64; 9]]),
+    /// An array encoded before ([`encode_field`]), written as is.
+    Encoded(&'a [u8]),
+}
+
+/// `field` as its `<DataArray>` element, for writing into many files.
+pub fn encode_field(field: &Field, encoding: VtuEncoding) -> io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    field.write(&mut bytes, encoding)?;
+    Ok(bytes)
 }
 
 /// A D-vector as 3 components, zero-padded in 2D.
@@ -130,6 +139,7 @@ impl Field<'_> {
                 &format!(r#"Name="{name}" NumberOfComponents="9" "#),
                 values.iter().flatten().copied(),
             ),
+            Field::Encoded(bytes) => w.write_all(bytes),
         }
     }
 }
@@ -153,7 +163,9 @@ pub fn write_vtu<const D: usize>(
         offsets: &offsets,
         types: &types,
     };
-    write_cells(w, encoding, positions, &cell_list, point_data, cell_data)
+    let points: Vec<[f64; 3]> = positions.iter().map(pad3).collect();
+    let cells = EncodedCells::new(encoding, &cell_list)?;
+    write_cells(w, encoding, &points, &cells, point_data, cell_data)
 }
 
 /// VTK cell type of a triangle.
@@ -169,21 +181,57 @@ pub struct CellList<'a> {
     pub types: &'a [u8],
 }
 
-/// Writes the cells of a [`CellList`] over `positions`.
-pub fn write_cells<const D: usize>(
+/// The `<Cells>` arrays of a [`CellList`], encoded once to be written
+/// with many sets of points.
+pub struct EncodedCells {
+    count: usize,
+    bytes: Vec<u8>,
+}
+
+impl EncodedCells {
+    pub fn new(encoding: VtuEncoding, cell_list: &CellList) -> io::Result<Self> {
+        let CellList {
+            connectivity,
+            offsets,
+            types,
+        } = cell_list;
+        let mut bytes = Vec::new();
+        let connectivity = connectivity.iter().map(|&n| n as i64);
+        data_array(
+            &mut bytes,
+            encoding,
+            r#"Name="connectivity" "#,
+            connectivity,
+        )?;
+        let offsets = offsets.iter().map(|&o| o as i64);
+        data_array(&mut bytes, encoding, r#"Name="offsets" "#, offsets)?;
+        data_array(
+            &mut bytes,
+            encoding,
+            r#"Name="types" "#,
+            types.iter().copied(),
+        )?;
+        Ok(Self {
+            count: cell_list.offsets.len(),
+            bytes,
+        })
+    }
+
+    /// Cells listed.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+}
+
+/// Writes `cells` over `points` (3 coordinates each, 2D padded with a zero).
+pub fn write_cells(
     w: &mut impl Write,
     encoding: VtuEncoding,
-    positions: &[Vector<D>],
-    cell_list: &CellList,
+    points: &[[f64; 3]],
+    cells: &EncodedCells,
     point_data: &[Field],
     cell_data: &[Field],
 ) -> io::Result<()> {
-    let CellList {
-        connectivity,
-        offsets,
-        types,
-    } = cell_list;
-    let cells = offsets.len();
     writeln!(w, r#"<?xml version="1.0"?>"#)?;
     let compression = match encoding {
         VtuEncoding::Compressed => r#" header_type="UInt64" compressor="vtkZLibDataCompressor""#,
@@ -196,22 +244,15 @@ pub fn write_cells<const D: usize>(
     writeln!(w, "<UnstructuredGrid>")?;
     writeln!(
         w,
-        r#"<Piece NumberOfPoints="{}" NumberOfCells="{cells}">"#,
-        positions.len()
+        r#"<Piece NumberOfPoints="{}" NumberOfCells="{}">"#,
+        points.len(),
+        cells.count
     )?;
     writeln!(w, "<Points>")?;
-    let points = positions.iter().flat_map(pad3);
-    data_array(w, encoding, r#"NumberOfComponents="3" "#, points)?;
+    let coordinates = points.iter().flatten().copied();
+    data_array(w, encoding, r#"NumberOfComponents="3" "#, coordinates)?;
     writeln!(w, "</Points>\n<Cells>")?;
-    let connectivity = connectivity.iter().map(|&n| n as i64);
-    data_array(w, encoding, r#"Name="connectivity" "#, connectivity)?;
-    data_array(
-        w,
-        encoding,
-        r#"Name="offsets" "#,
-        offsets.iter().map(|&o| o as i64),
-    )?;
-    data_array(w, encoding, r#"Name="types" "#, types.iter().copied())?;
+    w.write_all(&cells.bytes)?;
     writeln!(w, "</Cells>\n<PointData>")?;
     for f in point_data {
         f.write(w, encoding)?;

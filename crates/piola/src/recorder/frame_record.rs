@@ -48,8 +48,6 @@ where
 /// Appends frames as a run writes them.
 pub struct FrameRecord {
     file: AppendFile,
-    /// One frame's bytes, appended in one write.
-    frame: Vec<u8>,
 }
 
 impl FrameRecord {
@@ -68,7 +66,6 @@ impl FrameRecord {
         write_u64(&mut head, model.rigid_bodies.len() as u64)?;
         Ok(Self {
             file: AppendFile::create(&dir.join(FILE_NAME), &head)?,
-            frame: Vec::new(),
         })
     }
 
@@ -90,7 +87,6 @@ impl FrameRecord {
         }
         Ok(Self {
             file: AppendFile::reopen(&path, keep)?,
-            frame: Vec::new(),
         })
     }
 
@@ -104,21 +100,29 @@ impl FrameRecord {
         self.file.cut(len)
     }
 
-    /// Appends `state` whole, or on failure nothing.
-    pub fn append<const D: usize>(&mut self, state: &State<D>) -> io::Result<()>
+    /// The bytes of `state`'s frame.
+    pub fn frame_bytes<const D: usize>(state: &State<D>) -> Vec<u8>
     where
         Dim<D>: Spatial<D>,
     {
-        self.frame.clear();
-        write_f64(&mut self.frame, state.time)?;
+        let mut frame = Vec::new();
+        // Writing into memory cannot fail.
+        let in_memory = "a Vec<u8> is written without error";
+        write_f64(&mut frame, state.time).expect(in_memory);
         for s in &state.deformables {
-            write_vectors(&mut self.frame, &s.positions)?;
-            write_f64s(&mut self.frame, &s.activations)?;
+            write_vectors(&mut frame, &s.positions).expect(in_memory);
+            write_f64s(&mut frame, &s.activations).expect(in_memory);
         }
         for s in &state.rigid {
-            write_rigid_state(&mut self.frame, s)?;
+            write_rigid_state(&mut frame, s).expect(in_memory);
         }
-        self.file.append(&self.frame)
+        frame
+    }
+
+    /// Appends one frame's bytes ([`FrameRecord::frame_bytes`]) whole, or
+    /// on failure nothing.
+    pub fn append_bytes(&mut self, frame: &[u8]) -> io::Result<()> {
+        self.file.append(frame)
     }
 }
 

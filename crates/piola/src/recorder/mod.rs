@@ -13,10 +13,14 @@ mod frame_record;
 mod output_lock;
 mod preview;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use crate::dim::{Dim, Spatial};
-use crate::io::series::{Frame, FrameMeasures, FrameSeries, STATICS};
+use crate::io::frame::Frame;
+use crate::io::series::{FrameMeasures, FrameSeries, STATICS};
 use crate::world::{Model, State};
 use frame_record::FrameRecord;
 
@@ -45,11 +49,85 @@ const OUTPUTS: [&str; 12] = [
     STATICS,
 ];
 
-/// Records the frames of one run into its directory.
+/// Records the frames of one run into its directory. A frame is gathered
+/// (and checked finite) on the caller's thread, then written by the
+/// recorder's writer thread while the caller steps on: at most one frame is
+/// in flight, and a checkpoint, [`Recorder::flush`] or
+/// [`Recorder::finish`] waits for it.
 pub struct Recorder {
-    series: FrameSeries,
-    record: FrameRecord,
+    dir: PathBuf,
+    writer: Option<Writer>,
+    /// Frames handed to the writer and not failed (frame 0 included).
+    frames: usize,
+    /// Whether a frame is in flight.
+    pending: bool,
+    timing: OutputTiming,
     _lock: OutputLock,
+}
+
+/// Where a run's time went on its frames.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OutputTiming {
+    /// Time the caller's thread spent in the recorder: gathering frames
+    /// and waiting for the writer.
+    pub caller: Duration,
+    /// Time the writer thread spent writing frames (beside the stepping).
+    pub writing: Duration,
+    /// Frames written.
+    pub frames: usize,
+}
+
+/// One frame for the writer thread: its outputs and its frame record bytes.
+struct Job {
+    index: usize,
+    frame: Frame,
+    record: Vec<u8>,
+    time: f64,
+    steps: usize,
+}
+
+/// The writer thread and its channels.
+struct Writer {
+    jobs: Sender<Job>,
+    done: Receiver<Result<Duration, String>>,
+    thread: JoinHandle<()>,
+}
+
+impl Writer {
+    fn spawn(mut series: FrameSeries, mut record: FrameRecord) -> Result<Self, String> {
+        let (jobs, inbox) = channel::<Job>();
+        let (outbox, done) = channel();
+        let thread = std::thread::Builder::new()
+            .name("piola-writer".into())
+            .spawn(move || {
+                for job in inbox {
+                    let start = Instant::now();
+                    let written = write_job(&mut series, &mut record, &job);
+                    if outbox.send(written.map(|()| start.elapsed())).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| format!("cannot start the frame writer: {e}"))?;
+        Ok(Self { jobs, done, thread })
+    }
+}
+
+/// Writes `job` whole: its entry of `frames.bin`, its `.vtu` and its rows;
+/// on failure nothing of it stays.
+fn write_job(series: &mut FrameSeries, record: &mut FrameRecord, job: &Job) -> Result<(), String> {
+    let mark = record.end();
+    let written = record
+        .append_bytes(&job.record)
+        .and_then(|()| series.write_frame(&job.frame, job.time, job.steps));
+    let Err(e) = written else {
+        return Ok(());
+    };
+    let (dir, index) = (series.dir().display(), job.index);
+    Err(match record.cut(mark) {
+        Ok(()) => format!("{dir}: frame {index} not written: {e}"),
+        Err(c) => format!("{dir}: frame {index} not written: {e}; then {c} while undoing it"),
+    })
 }
 
 impl Recorder {
@@ -81,14 +159,10 @@ impl Recorder {
         for path in earlier.iter().map(|name| dir.join(name)) {
             std::fs::remove_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         }
-        let series = FrameSeries::create(dir).map_err(fail)?;
+        let series = FrameSeries::create(dir, model).map_err(fail)?;
         series.write_statics(model)?;
         let record = FrameRecord::create(dir, model).map_err(fail)?;
-        Ok(Self {
-            series,
-            record,
-            _lock: lock,
-        })
+        Self::start(dir, series, record, 0, lock)
     }
 
     /// The recording of a stopped run in `dir`, continued after its first
@@ -103,20 +177,35 @@ impl Recorder {
         Dim<D>: Spatial<D>,
     {
         let lock = OutputLock::acquire(dir)?;
-        let series = FrameSeries::resume(dir, frames).map_err(|e| e.to_string())?;
+        let series = FrameSeries::resume(dir, model, frames).map_err(|e| e.to_string())?;
         let record = FrameRecord::resume(dir, model, frames).map_err(|e| e.to_string())?;
+        Self::start(dir, series, record, frames, lock)
+    }
+
+    fn start(
+        dir: &Path,
+        series: FrameSeries,
+        record: FrameRecord,
+        frames: usize,
+        lock: OutputLock,
+    ) -> Result<Self, String> {
         Ok(Self {
-            series,
-            record,
+            dir: dir.to_path_buf(),
+            writer: Some(Writer::spawn(series, record)?),
+            frames,
+            pending: false,
+            timing: OutputTiming::default(),
             _lock: lock,
         })
     }
 
     /// Appends the frame of `state` with what the stepping measured
     /// (`measures`: see [`crate::scene::Run::measures`]). Every output of the
-    /// frame is checked finite first; a frame that fails (a non-finite
+    /// frame is checked finite first, then the frame is handed to the
+    /// writer; an error of writing the previous frame is returned here (or
+    /// by the next [`Recorder::flush`]). A frame that fails (a non-finite
     /// output, a full disk) leaves the outputs as they were after the
-    /// previous frame.
+    /// frame before it.
     pub fn record<const D: usize>(
         &mut self,
         model: &Model<D>,
@@ -126,36 +215,91 @@ impl Recorder {
     where
         Dim<D>: Spatial<D>,
     {
-        let index = self.frame_count();
-        let frame = Frame::gather(model, state, measures)
-            .map_err(|e| format!("frame {index} not written: {e}"))?;
-        let mark = self.record.end();
-        let written = self
-            .record
-            .append(state)
-            .and_then(|()| self.series.write_frame(&frame, state.time, measures.steps));
-        if let Err(e) = written {
-            let cut = self.record.cut(mark);
-            let dir = self.series.dir().display();
-            return Err(match cut {
-                Ok(()) => format!("{dir}: frame {index} not written: {e}"),
-                Err(c) => {
-                    format!("{dir}: frame {index} not written: {e}; then {c} while undoing it")
-                }
-            });
-        }
+        let start = Instant::now();
+        let recorded = self.flush().and_then(|()| {
+            let index = self.frames;
+            let frame = Frame::gather(model, state, measures)
+                .map_err(|e| format!("frame {index} not written: {e}"))?;
+            let job = Job {
+                index,
+                frame,
+                record: FrameRecord::frame_bytes(state),
+                time: state.time,
+                steps: measures.steps,
+            };
+            self.send(job)
+        });
+        self.timing.caller += start.elapsed();
+        recorded
+    }
+
+    fn send(&mut self, job: Job) -> Result<(), String> {
+        let stopped = || "the frame writer stopped".to_string();
+        let writer = self.writer.as_ref().ok_or_else(stopped)?;
+        writer.jobs.send(job).map_err(|_| stopped())?;
+        self.pending = true;
+        self.frames += 1;
         Ok(())
     }
 
-    /// Frames recorded so far (frame 0, the initial state, included).
-    pub fn frame_count(&self) -> usize {
-        self.series.frame_count()
+    /// Waits for the frame in flight, if any, and returns how its writing
+    /// went: after `Ok`, every frame recorded is on disk.
+    pub fn flush(&mut self) -> Result<(), String> {
+        if !std::mem::take(&mut self.pending) {
+            return Ok(());
+        }
+        let start = Instant::now();
+        let done = self
+            .writer
+            .as_ref()
+            .map(|w| w.done.recv().map_err(|_| ()))
+            .unwrap_or(Err(()));
+        self.timing.caller += start.elapsed();
+        match done {
+            Ok(Ok(spent)) => {
+                self.timing.writing += spent;
+                self.timing.frames += 1;
+                Ok(())
+            }
+            Ok(Err(e)) => {
+                self.frames -= 1;
+                Err(e)
+            }
+            Err(()) => {
+                self.frames -= 1;
+                Err(format!("{}: the frame writer stopped", self.dir.display()))
+            }
+        }
     }
 
-    /// Writes `energy.svg` from the frames recorded so far; the other
-    /// outputs are complete after every frame.
-    pub fn finish(&self) -> Result<(), String> {
-        energy_plot::write(self.series.dir())
+    /// Frames recorded so far (frame 0, the initial state, included),
+    /// the one in flight counted.
+    pub fn frame_count(&self) -> usize {
+        self.frames
+    }
+
+    /// Where the time on frames went so far.
+    pub fn timing(&self) -> OutputTiming {
+        self.timing
+    }
+
+    /// Waits for the frame in flight, then writes `energy.svg` from the
+    /// frames written (also after a frame failed); the other outputs are
+    /// complete after every frame.
+    pub fn finish(&mut self) -> Result<(), String> {
+        let flushed = self.flush();
+        let plotted = energy_plot::write(&self.dir);
+        flushed.and(plotted)
+    }
+}
+
+impl Drop for Recorder {
+    /// Lets the writer finish the frame in flight before the lock goes.
+    fn drop(&mut self) {
+        if let Some(writer) = self.writer.take() {
+            drop(writer.jobs);
+            let _ = writer.thread.join();
+        }
     }
 }
 
