@@ -47,12 +47,44 @@ pub fn von_mises(sigma: &Matrix3<f64>) -> f64 {
     (1.5 * dev.norm_squared()).sqrt()
 }
 
-/// The eigenvalues of a symmetric 3D stress, largest first.
+/// The eigenvalues of a symmetric 3D stress, largest first, by cyclic
+/// Jacobi rotations: each zeroes one off-diagonal entry, and the sweeps
+/// stop once the off-diagonal part is below half an ulp of the stress's
+/// norm, so each diagonal entry is an eigenvalue to within that (Weyl),
+/// also at double eigenvalues, where closed forms lose half the digits.
 pub fn principal_stresses(sigma: &Matrix3<f64>) -> [f64; 3] {
-    let values = sigma.symmetric_eigenvalues();
-    let mut principal = [values[0], values[1], values[2]];
-    principal.sort_by(|a, b| b.total_cmp(a));
-    principal
+    /// Jacobi converges quadratically: 3x3 stresses take 3 to 5 sweeps.
+    const MAX_SWEEPS: usize = 16;
+    let mut diagonal = [sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]];
+    // The off-diagonal entries (0, 1), (0, 2), (1, 2), indexed by the
+    // third axis: off[r] couples the two axes other than r.
+    let mut off = [sigma[(1, 2)], sigma[(0, 2)], sigma[(0, 1)]];
+    let tolerance = (0.5 * f64::EPSILON * sigma.norm()).powi(2);
+    for _ in 0..MAX_SWEEPS {
+        if off.iter().map(|v| v * v).sum::<f64>() <= tolerance {
+            break;
+        }
+        for (p, q, r) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+            let apq = off[r];
+            if apq == 0.0 {
+                continue;
+            }
+            // The rotation's tangent, the smaller root of t^2 + 2 theta t
+            // - 1 = 0, and its effect on rows p, q (Golub & Van Loan 8.5.2).
+            let theta = (diagonal[q] - diagonal[p]) / (2.0 * apq);
+            let t = theta.signum() / (theta.abs() + theta.hypot(1.0));
+            let c = 1.0 / t.hypot(1.0);
+            let s = t * c;
+            diagonal[p] -= t * apq;
+            diagonal[q] += t * apq;
+            let (rp, rq) = (off[q], off[p]);
+            off[q] = c * rp - s * rq;
+            off[p] = s * rp + c * rq;
+            off[r] = 0.0;
+        }
+    }
+    diagonal.sort_by(|a, b| b.total_cmp(a));
+    diagonal
 }
 
 /// Outputs for every element at positions x (in parallel, each element on
@@ -111,5 +143,71 @@ where
         green_strain: 0.5 * (f.transpose() * f - identity),
         small_strain: 0.5 * (f + f.transpose()) - identity,
         von_mises: von_mises(&cauchy_3d),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix3, SymmetricEigen};
+
+    use super::principal_stresses;
+
+    /// Random symmetric stresses, and the cases that strain a closed form:
+    /// diagonal, two or three equal eigenvalues, a large hydrostatic part.
+    fn stresses() -> Vec<Matrix3<f64>> {
+        let mut seed = 7u64;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut out: Vec<Matrix3<f64>> = (0..2000)
+            .map(|_| {
+                let a = Matrix3::from_fn(|_, _| uniform()) * 1e5;
+                a + a.transpose()
+            })
+            .collect();
+        let rotation = nalgebra::Rotation3::from_euler_angles(0.3, -1.1, 0.7).into_inner();
+        let cases = [
+            [1.0, 2.0, 3.0],
+            [2.0, 2.0, -1.0],
+            [1000.0, 0.0, 0.0],
+            [5.0, 5.0, 5.0],
+            [0.0; 3],
+            [1e6, 1e6 + 1.0, 1e6 - 3.0],
+        ];
+        for d in cases {
+            let diagonal = Matrix3::from_diagonal(&d.into());
+            out.push(diagonal);
+            out.push(rotation * diagonal * rotation.transpose());
+            // Rounding-sized perturbations: near, not at, a double eigenvalue.
+            for _ in 0..50 {
+                let noise = Matrix3::from_fn(|_, _| uniform()) * 1e-13 * (1.0 + d[0].abs());
+                out.push(rotation * diagonal * rotation.transpose() + noise + noise.transpose());
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn principal_stresses_match_a_symmetric_eigensolver() {
+        for sigma in stresses() {
+            let mut expected: Vec<f64> = SymmetricEigen::new(sigma)
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect();
+            expected.sort_by(|a, b| b.total_cmp(a));
+            let got = principal_stresses(&sigma);
+            // Both to a few ulps of |sigma|: 1e-13 is ~500 ulps.
+            let scale = sigma.norm().max(f64::MIN_POSITIVE);
+            for (g, e) in got.iter().zip(&expected) {
+                assert!(
+                    (g - e).abs() <= 1e-13 * scale,
+                    "{sigma}: {got:?} against {expected:?}"
+                );
+            }
+        }
     }
 }

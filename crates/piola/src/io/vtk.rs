@@ -104,7 +104,7 @@ fn data_array<T: Value>(
             }
         }
         VtuEncoding::Compressed => {
-            let mut bytes = Vec::new();
+            let mut bytes = Vec::with_capacity(values.size_hint().0 * size_of::<T>());
             values.for_each(|v| v.bytes(&mut bytes));
             write_compressed(w, &bytes)?;
         }

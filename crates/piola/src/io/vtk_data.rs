@@ -10,6 +10,7 @@
 use std::io::{self, Read, Write};
 
 use base64::engine::general_purpose::STANDARD;
+use base64::write::EncoderWriter;
 use base64::Engine;
 use flate2::read::ZlibDecoder;
 use flate2::write::ZlibEncoder;
@@ -270,7 +271,12 @@ pub(crate) fn write_compressed(w: &mut impl Write, data: &[u8]) -> io::Result<()
         header.extend_from_slice(&(v as u64).to_le_bytes());
     }
     w.write_all(STANDARD.encode(&header).as_bytes())?;
-    w.write_all(STANDARD.encode(blocks.concat()).as_bytes())
+    // The blocks as one base64 stream, encoded as they are written.
+    let mut encoder = EncoderWriter::new(w, &STANDARD);
+    for block in &blocks {
+        encoder.write_all(block)?;
+    }
+    encoder.finish().map(|_| ())
 }
 
 #[cfg(test)]
