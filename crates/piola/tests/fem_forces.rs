@@ -218,3 +218,73 @@ fn forces_are_bitwise_the_same_on_every_instruction_set_3d() {
 fn forces_are_bitwise_the_same_on_every_instruction_set_2d() {
     check_instruction_sets(common::grid2([0.5, 0.4], [5, 3]), 24);
 }
+
+#[test]
+fn forces_do_not_depend_on_the_node_numbering_and_block_buffers_hold_only_touched_nodes() {
+    // 24,000 tets in 12 blocks, its nodes renumbered at random: every block
+    // then spans nearly all nodes, but touches a few hundred.
+    let mesh = common::grid3([0.4, 0.1, 0.1], [40, 10, 10]);
+    let mut rng = Rng::new(31);
+    let n = mesh.positions.len();
+    let mut new_index: Vec<u32> = (0..n as u32).collect();
+    for i in (1..n).rev() {
+        let j = ((rng.uniform() * 0.5 + 0.5) * (i + 1) as f64) as usize % (i + 1);
+        new_index.swap(i, j);
+    }
+    let mut positions = vec![Vector::<3>::zeros(); n];
+    for (old, &new) in new_index.iter().enumerate() {
+        positions[new as usize] = mesh.positions[old];
+    }
+    let elements = mesh
+        .elements
+        .iter()
+        .map(|&e| new_index[e as usize])
+        .collect();
+    let shuffled = SimplexMesh::new(positions, elements).unwrap();
+    let material =
+        MaterialModel::NeoHookean(NeoHookean::new(Lame::from_young_poisson(1e5, 0.3).unwrap()));
+    let body = |mesh: &SimplexMesh<3>| {
+        DeformableModel::new(DeformableDesc::new(
+            "beam",
+            mesh.clone(),
+            material.clone(),
+            1.0,
+        ))
+        .unwrap()
+    };
+    let (sorted, shuffled) = (body(&mesh), body(&shuffled));
+    let x = perturbed(&sorted, &mut rng, 0.002);
+    let mut x_shuffled = vec![Vector::<3>::zeros(); n];
+    for (old, &new) in new_index.iter().enumerate() {
+        x_shuffled[new as usize] = x[old];
+    }
+    let forces = |body: &DeformableModel<3>, x: &[Vector<3>]| {
+        let mut f = vec![Vector::<3>::zeros(); n];
+        let (v, acts) = (
+            vec![Vector::<3>::zeros(); n],
+            vec![0.0; body.element_count()],
+        );
+        internal_forces(body, x, &v, &acts, &mut ForceScratch::new(body), &mut f);
+        f
+    };
+    let (f, f_shuffled) = (forces(&sorted, &x), forces(&shuffled, &x_shuffled));
+    assert!(f.iter().any(|g| g.norm() > 0.0));
+    // Each node sums its elements' forces in element order, block by
+    // block, whatever its number: bitwise the same forces.
+    for (old, &new) in new_index.iter().enumerate() {
+        assert_eq!(f[old], f_shuffled[new as usize], "node {old}");
+    }
+    let rows: usize = shuffled.blocks.iter().map(|b| b.touched.len()).sum();
+    let spans: usize = shuffled
+        .blocks
+        .iter()
+        .map(|b| (b.nodes.1 - b.nodes.0) as usize)
+        .sum();
+    assert!(rows <= 4 * shuffled.element_count(), "{rows} rows");
+    // Buffers over each block's node range would hold every node 12 times
+    // over (59,411 rows); the touched rows are 9,902.
+    assert!(
+        spans as f64 >= 0.95 * (shuffled.blocks.len() * n) as f64 && spans > 5 * rows,
+        "a span buffer would hold {spans} rows, these {rows}"
+    );
+}

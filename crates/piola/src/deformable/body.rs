@@ -459,20 +459,27 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
     ds
 }
 
-/// A contiguous range of elements and the range of node indices they touch.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A contiguous range of elements and the nodes they touch.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ElementBlock {
     pub elements: (u32, u32),
     /// Smallest and one past the largest node index of the block's elements.
     pub nodes: (u32, u32),
+    /// The nodes the block's elements touch, ascending: the rows of its
+    /// force buffer, which holds only those, wherever the mesh numbers them.
+    pub touched: Vec<u32>,
+    /// Per element corner of the block, in element order, its node's row
+    /// in `touched`.
+    pub rows: Vec<u16>,
 }
 
 /// Elements per accumulation block: enough work per parallel item, and a
-/// private force buffer that stays in L1/L2 cache on meshes numbered with
-/// locality (structured grids, or any mesh after a bandwidth-reducing
-/// ordering). A multiple of [`LANES`], so the groups of [`super::rest_lanes`] never straddle blocks.
+/// private force buffer (one row per touched node, at most `(D + 1) *
+/// BLOCK_ELEMENTS`, so a row index fits a `u16`) that stays in L1/L2
+/// cache. A multiple of [`LANES`], so the groups of [`super::rest_lanes`] never straddle blocks.
 pub const BLOCK_ELEMENTS: usize = 2048;
 const _: () = assert!(BLOCK_ELEMENTS.is_multiple_of(LANES));
+const _: () = assert!(4 * BLOCK_ELEMENTS <= u16::MAX as usize + 1);
 
 fn element_blocks<const D: usize>(mesh: &SimplexMesh<D>) -> Vec<ElementBlock>
 where
@@ -483,11 +490,18 @@ where
         .map(|b| {
             let (first, last) = (b * BLOCK_ELEMENTS, ((b + 1) * BLOCK_ELEMENTS).min(count));
             let nodes = &mesh.elements[first * (D + 1)..last * (D + 1)];
-            let lo = *nodes.iter().min().expect("a block has elements");
-            let hi = *nodes.iter().max().expect("a block has elements") + 1;
+            let mut touched = nodes.to_vec();
+            touched.sort_unstable();
+            touched.dedup();
+            let rows = nodes
+                .iter()
+                .map(|n| touched.binary_search(n).expect("a node of the block") as u16)
+                .collect();
             ElementBlock {
                 elements: (first as u32, last as u32),
-                nodes: (lo, hi),
+                nodes: (touched[0], touched[touched.len() - 1] + 1),
+                touched,
+                rows,
             }
         })
         .collect()

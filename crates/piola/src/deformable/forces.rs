@@ -3,8 +3,8 @@
 //!
 //! The elements are cut into fixed blocks of consecutive elements (see
 //! [`ElementBlock`]); each block scatters its node forces, in element
-//! order, into a private buffer covering the node range it touches; then
-//! every node sums the buffers that cover it in block order. Blocks depend
+//! order, into a private buffer with a row per node it touches; then every
+//! node sums the buffers that hold it in block order. Blocks depend
 //! on the mesh alone, so every float sum happens in the same order whatever
 //! the number of threads, and the result is bitwise reproducible.
 
@@ -42,7 +42,7 @@ where
             buffers: model
                 .blocks
                 .iter()
-                .map(|b| vec![[0.0; 4]; (b.nodes.1 - b.nodes.0) as usize])
+                .map(|b| vec![[0.0; 4]; b.touched.len()])
                 .collect(),
         }
     }
@@ -174,12 +174,12 @@ where
             forces,
         } = self;
         buffer.fill([0.0; 4]);
-        let lo = block.nodes.0;
         let (start, end) = (block.elements.0 as usize, block.elements.1 as usize);
         let mut stage = [MatrixLanes::<D>::identity(); STAGE_GROUPS];
         for s0 in (start..end).step_by(LANES * STAGE_GROUPS) {
             let s1 = end.min(s0 + LANES * STAGE_GROUPS);
             let connectivity = &model.mesh.elements[s0 * (D + 1)..s1 * (D + 1)];
+            let rows = &block.rows[(s0 - start) * (D + 1)..(s1 - start) * (D + 1)];
             if (s1 - s0) % LANES != 0 {
                 // The mesh's short last group: its padding lanes hold Ds = I.
                 stage[(s1 - s0) / LANES] = MatrixLanes::identity();
@@ -198,19 +198,19 @@ where
                 stage[g] = forces(e0, LANES.min(end - e0), &stage[g], rest);
             }
             // 3. Scatter G element by element, in element order.
-            for (e, nodes) in connectivity.chunks_exact(D + 1).enumerate() {
+            for (e, rows) in rows.chunks_exact(D + 1).enumerate() {
                 let (g, l) = (&stage[e / LANES], e % LANES);
                 let mut sum = [0.0; 4];
                 for a in 0..D {
                     let col: PaddedForce =
                         std::array::from_fn(|i| if i < D { g.0[a][i][l] } else { 0.0 });
-                    let node = &mut buffer[(nodes[a + 1] - lo) as usize];
+                    let node = &mut buffer[rows[a + 1] as usize];
                     for i in 0..4 {
                         sum[i] += col[i];
                         node[i] += col[i];
                     }
                 }
-                let node = &mut buffer[(nodes[0] - lo) as usize];
+                let node = &mut buffer[rows[0] as usize];
                 for i in 0..4 {
                     node[i] -= sum[i];
                 }
@@ -229,7 +229,7 @@ where
 /// against 4.18e7 tet-evals/s unstaged; the 2.3 KB of stage stays in L1.
 const STAGE_GROUPS: usize = 4;
 
-/// Adds the part of a block buffer that falls in nodes `[first, last)`.
+/// Adds the rows of a block buffer whose nodes fall in `[first, last)`.
 #[inline]
 fn add_overlap<const D: usize>(
     block: &ElementBlock,
@@ -240,12 +240,11 @@ fn add_overlap<const D: usize>(
 ) where
     Dim<D>: Spatial<D>,
 {
-    let (lo, hi) = (block.nodes.0.max(first), block.nodes.1.min(last));
-    if lo < hi {
-        let src = &buffer[(lo - block.nodes.0) as usize..(hi - block.nodes.0) as usize];
-        let dst = &mut forces[(lo - first) as usize..(hi - first) as usize];
-        for (d, s) in dst.iter_mut().zip(src) {
-            *d += Vector::<D>::from_fn(|i, _| s[i]);
+    if block.nodes.0 < last && first < block.nodes.1 {
+        let lo = block.touched.partition_point(|&n| n < first);
+        let hi = lo + block.touched[lo..].partition_point(|&n| n < last);
+        for (&n, s) in block.touched[lo..hi].iter().zip(&buffer[lo..hi]) {
+            forces[(n - first) as usize] += Vector::<D>::from_fn(|i, _| s[i]);
         }
     }
 }
