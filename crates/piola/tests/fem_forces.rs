@@ -244,13 +244,7 @@ fn forces_do_not_depend_on_the_node_numbering_and_block_buffers_hold_only_touche
     let material =
         MaterialModel::NeoHookean(NeoHookean::new(Lame::from_young_poisson(1e5, 0.3).unwrap()));
     let body = |mesh: &SimplexMesh<3>| {
-        DeformableModel::new(DeformableDesc::new(
-            "beam",
-            mesh.clone(),
-            material.clone(),
-            1.0,
-        ))
-        .unwrap()
+        DeformableModel::new(DeformableDesc::new("beam", mesh.clone(), material, 1.0)).unwrap()
     };
     let (sorted, shuffled) = (body(&mesh), body(&shuffled));
     let x = perturbed(&sorted, &mut rng, 0.002);
