@@ -31,6 +31,9 @@ type PaddedForce = [f64; 4];
 #[derive(Debug, Clone)]
 pub struct ForceScratch<const D: usize> {
     buffers: Vec<Vec<PaddedForce>>,
+    /// Per chunk of [`NODE_CHUNK`] nodes, the buffer rows of its nodes, in
+    /// block order: (block, first row, end row).
+    chunk_rows: Vec<Vec<(u32, u32, u32)>>,
 }
 
 impl<const D: usize> ForceScratch<D>
@@ -38,12 +41,25 @@ where
     Dim<D>: Spatial<D>,
 {
     pub fn new(model: &DeformableModel<D>) -> Self {
+        let mut chunk_rows = vec![Vec::new(); model.mesh.positions.len().div_ceil(NODE_CHUNK)];
+        for (b, block) in model.blocks.iter().enumerate() {
+            let touched = &block.touched;
+            let mut lo = 0;
+            while lo < touched.len() {
+                let chunk = touched[lo] as usize / NODE_CHUNK;
+                let end = ((chunk + 1) * NODE_CHUNK) as u32;
+                let hi = lo + touched[lo..].partition_point(|&n| n < end);
+                chunk_rows[chunk].push((b as u32, lo as u32, hi as u32));
+                lo = hi;
+            }
+        }
         Self {
             buffers: model
                 .blocks
                 .iter()
                 .map(|b| vec![[0.0; 4]; b.touched.len()])
                 .collect(),
+            chunk_rows,
         }
     }
 }
@@ -118,13 +134,17 @@ pub fn accumulate_forces_on<const D: usize, S>(
         });
     let buffers = &scratch.buffers;
     out.par_chunks_mut(NODE_CHUNK)
+        .zip(scratch.chunk_rows.par_iter())
         .enumerate()
-        .for_each(|(chunk, forces)| {
+        .for_each(|(chunk, (forces, rows))| {
             let first = (chunk * NODE_CHUNK) as u32;
-            let last = first + forces.len() as u32;
             forces.fill(Vector::<D>::zeros());
-            for (block, buffer) in blocks.iter().zip(buffers) {
-                add_overlap(block, buffer, first, last, forces);
+            for &(b, lo, hi) in rows {
+                let (lo, hi) = (lo as usize, hi as usize);
+                let (touched, buffer) = (&blocks[b as usize].touched, &buffers[b as usize]);
+                for (&n, s) in touched[lo..hi].iter().zip(&buffer[lo..hi]) {
+                    forces[(n - first) as usize] += Vector::<D>::from_fn(|i, _| s[i]);
+                }
             }
         });
 }
@@ -228,26 +248,6 @@ where
 /// to. Measured on the standard beam (paired runs, LANES = 8): 4.39e7
 /// against 4.18e7 tet-evals/s unstaged; the 2.3 KB of stage stays in L1.
 const STAGE_GROUPS: usize = 4;
-
-/// Adds the rows of a block buffer whose nodes fall in `[first, last)`.
-#[inline]
-fn add_overlap<const D: usize>(
-    block: &ElementBlock,
-    buffer: &[PaddedForce],
-    first: u32,
-    last: u32,
-    forces: &mut [Vector<D>],
-) where
-    Dim<D>: Spatial<D>,
-{
-    if block.nodes.0 < last && first < block.nodes.1 {
-        let lo = block.touched.partition_point(|&n| n < first);
-        let hi = lo + block.touched[lo..].partition_point(|&n| n < last);
-        for (&n, s) in block.touched[lo..hi].iter().zip(&buffer[lo..hi]) {
-            forces[(n - first) as usize] += Vector::<D>::from_fn(|i, _| s[i]);
-        }
-    }
-}
 
 /// Internal node forces (elastic plus viscous damping) into `out`.
 pub fn internal_forces<const D: usize>(
