@@ -261,9 +261,10 @@ fn output_line(timing: OutputTiming, wall: f64) -> String {
     let caller = timing.caller.as_secs_f64();
     let writing = timing.writing.as_secs_f64();
     format!(
-        "\nframe output: {:.2} s of the run's {wall:.2} s on the stepping thread ({:.1}%), {writing:.2} s of writing beside it ({:.3} s per frame)",
+        "\nframe output: {:.2} s of the run's {wall:.2} s on the stepping thread ({:.1}%, {:.2} s of it waiting for the writer), {writing:.2} s of writing beside it ({:.3} s per frame)",
         caller,
         100.0 * caller / wall.max(f64::MIN_POSITIVE),
+        timing.waiting.as_secs_f64(),
         writing / timing.frames.max(1) as f64,
     )
 }

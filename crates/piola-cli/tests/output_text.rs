@@ -118,11 +118,12 @@ fn the_run_summary_gives_the_share_of_the_run_spent_on_frames() {
         .find(|l| l.starts_with("frame output: "))
         .unwrap_or_else(|| panic!("{stdout}"));
     let caller = number(line, " s of the run's");
-    let share = number(line, "%)");
+    let share = number(line, "%, ");
+    let waiting = number(line, " s of it waiting");
     let writing = number(line, " s of writing beside it");
     let per_frame = number(line, " s per frame)");
     // Printed to 2 decimals (seconds) and 1 (percent): agreement to rounding.
-    assert!(caller <= wall + 0.005, "{line}");
+    assert!(caller <= wall + 0.005 && waiting <= caller + 0.01, "{line}");
     assert!(
         (share - 100.0 * caller / wall).abs() <= 0.05 + 100.0 * 0.005 / wall,
         "{line}"

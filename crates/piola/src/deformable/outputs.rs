@@ -72,8 +72,11 @@ pub fn principal_stresses(sigma: &Matrix3<f64>) -> [f64; 3] {
             // The rotation's tangent, the smaller root of t^2 + 2 theta t
             // - 1 = 0, and its effect on rows p, q (Golub & Van Loan 8.5.2).
             let theta = (diagonal[q] - diagonal[p]) / (2.0 * apq);
-            let t = theta.signum() / (theta.abs() + theta.hypot(1.0));
-            let c = 1.0 / t.hypot(1.0);
+            // (theta^2 overflows only where apq is below an ulp of the
+            // diagonal's difference: then t = 0, and dropping apq is exact
+            // to rounding.)
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
             diagonal[p] -= t * apq;
             diagonal[q] += t * apq;

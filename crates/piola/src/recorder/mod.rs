@@ -71,6 +71,8 @@ pub struct OutputTiming {
     /// Time the caller's thread spent in the recorder: gathering frames
     /// and waiting for the writer.
     pub caller: Duration,
+    /// The part of `caller` spent waiting for the writer.
+    pub waiting: Duration,
     /// Time the writer thread spent writing frames (beside the stepping).
     pub writing: Duration,
     /// Frames written.
@@ -215,22 +217,20 @@ impl Recorder {
     where
         Dim<D>: Spatial<D>,
     {
+        self.flush()?;
         let start = Instant::now();
-        let recorded = self.flush().and_then(|()| {
-            let index = self.frames;
-            let frame = Frame::gather(model, state, measures)
-                .map_err(|e| format!("frame {index} not written: {e}"))?;
-            let job = Job {
+        let index = self.frames;
+        let gathered = Frame::gather(model, state, measures)
+            .map_err(|e| format!("frame {index} not written: {e}"))
+            .map(|frame| Job {
                 index,
                 frame,
                 record: FrameRecord::frame_bytes(state),
                 time: state.time,
                 steps: measures.steps,
-            };
-            self.send(job)
-        });
+            });
         self.timing.caller += start.elapsed();
-        recorded
+        self.send(gathered?)
     }
 
     fn send(&mut self, job: Job) -> Result<(), String> {
@@ -254,7 +254,9 @@ impl Recorder {
             .as_ref()
             .map(|w| w.done.recv().map_err(|_| ()))
             .unwrap_or(Err(()));
-        self.timing.caller += start.elapsed();
+        let waited = start.elapsed();
+        self.timing.caller += waited;
+        self.timing.waiting += waited;
         match done {
             Ok(Ok(spent)) => {
                 self.timing.writing += spent;
