@@ -272,10 +272,10 @@ fn forces_do_not_depend_on_the_node_numbering_and_block_buffers_hold_only_touche
     let spans: usize = shuffled
         .blocks
         .iter()
-        .map(|b| (b.nodes.1 - b.nodes.0) as usize)
+        .map(|b| (b.touched[b.touched.len() - 1] - b.touched[0] + 1) as usize)
         .sum();
     assert!(rows <= 4 * shuffled.element_count(), "{rows} rows");
-    // Buffers over each block's node range would hold every node 12 times
+    // Buffers over each block's range of node numbers would hold every node 12 times
     // over (59,411 rows); the touched rows are 9,902.
     assert!(
         spans as f64 >= 0.95 * (shuffled.blocks.len() * n) as f64 && spans > 5 * rows,

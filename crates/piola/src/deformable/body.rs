@@ -463,8 +463,6 @@ pub fn edge_matrix<const D: usize>(nodes: &[u32], x: &[Vector<D>]) -> Matrix<D> 
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ElementBlock {
     pub elements: (u32, u32),
-    /// Smallest and one past the largest node index of the block's elements.
-    pub nodes: (u32, u32),
     /// The nodes the block's elements touch, ascending: the rows of its
     /// force buffer, which holds only those, wherever the mesh numbers them.
     pub touched: Vec<u32>,
@@ -499,7 +497,6 @@ where
                 .collect();
             ElementBlock {
                 elements: (first as u32, last as u32),
-                nodes: (touched[0], touched[touched.len() - 1] + 1),
                 touched,
                 rows,
             }
