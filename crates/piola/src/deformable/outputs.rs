@@ -2,7 +2,7 @@
 //! (Cauchy, second Piola–Kirchhoff), the strains (Green, small), principal
 //! stresses and von Mises stress.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 use super::body::DeformableModel;
@@ -47,47 +47,63 @@ pub fn von_mises(sigma: &Matrix3<f64>) -> f64 {
     (1.5 * dev.norm_squared()).sqrt()
 }
 
-/// The eigenvalues of a symmetric 3D stress, largest first, by cyclic
-/// Jacobi rotations: each zeroes one off-diagonal entry, and the sweeps
-/// stop once the off-diagonal part is below half an ulp of the stress's
-/// norm, so each diagonal entry is an eigenvalue to within that (Weyl),
-/// also at double eigenvalues, where closed forms lose half the digits.
+/// The eigenvalues of a symmetric 3D stress, largest first, to a few ulps
+/// of |sigma| also at double eigenvalues, with no iteration: the deviator's
+/// eigenvalue of largest magnitude (a simple one, apart from the others by
+/// at least its own size) by the trigonometric formula, its eigenvector from
+/// a cross product of two rows of `D - lambda I`, and the other two as the
+/// eigenvalues of the 2 x 2 block of D on the plane normal to it, which a
+/// symmetric 2 x 2 formula gives stably however close they are.
 pub fn principal_stresses(sigma: &Matrix3<f64>) -> [f64; 3] {
-    /// Jacobi converges quadratically: 3x3 stresses take 3 to 5 sweeps.
-    const MAX_SWEEPS: usize = 16;
-    let mut diagonal = [sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]];
-    // The off-diagonal entries (0, 1), (0, 2), (1, 2), indexed by the
-    // third axis: off[r] couples the two axes other than r.
-    let mut off = [sigma[(1, 2)], sigma[(0, 2)], sigma[(0, 1)]];
-    let tolerance = (0.5 * f64::EPSILON * sigma.norm()).powi(2);
-    for _ in 0..MAX_SWEEPS {
-        if off.iter().map(|v| v * v).sum::<f64>() <= tolerance {
-            break;
-        }
-        for (p, q, r) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
-            let apq = off[r];
-            if apq == 0.0 {
-                continue;
-            }
-            // The rotation's tangent, the smaller root of t^2 + 2 theta t
-            // - 1 = 0, and its effect on rows p, q (Golub & Van Loan 8.5.2).
-            let theta = (diagonal[q] - diagonal[p]) / (2.0 * apq);
-            // (theta^2 overflows only where apq is below an ulp of the
-            // diagonal's difference: then t = 0, and dropping apq is exact
-            // to rounding.)
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let c = 1.0 / (t * t + 1.0).sqrt();
-            let s = t * c;
-            diagonal[p] -= t * apq;
-            diagonal[q] += t * apq;
-            let (rp, rq) = (off[q], off[p]);
-            off[q] = c * rp - s * rq;
-            off[p] = s * rp + c * rq;
-            off[r] = 0.0;
+    let mean = sigma.trace() / 3.0;
+    let deviator = sigma - Matrix3::identity() * mean;
+    let scale = deviator.amax();
+    if scale == 0.0 {
+        return [mean; 3];
+    }
+    // Scaled to entries of at most 1 (no overflow or underflow below), and
+    // made traceless again: the rounding of `mean` may leave a trace.
+    let d = deviator * scale.recip();
+    let shift = d.trace() / 3.0;
+    let d = d - Matrix3::identity() * shift;
+    let j2 = 0.5 * d.norm_squared();
+    let inverse = 3.0 / j2;
+    let r = (0.5 * d.determinant() * inverse * inverse.sqrt()).clamp(-1.0, 1.0);
+    // The root of largest magnitude of l^3 - j2 l - det = 0; well conditioned
+    // at |r| = 1, where the other two meet.
+    let largest = r.signum() * 2.0 * (j2 / 3.0).sqrt() * (r.abs().acos() / 3.0).cos();
+    let m = d - Matrix3::identity() * largest;
+    let (r0, r1, r2) = (
+        m.row(0).transpose(),
+        m.row(1).transpose(),
+        m.row(2).transpose(),
+    );
+    let [mut v, c02, c12] = [r0.cross(&r1), r0.cross(&r2), r1.cross(&r2)];
+    for c in [c02, c12] {
+        if c.norm_squared() > v.norm_squared() {
+            v = c;
         }
     }
-    diagonal.sort_by(|a, b| b.total_cmp(a));
-    diagonal
+    let v = v.normalize();
+    // An orthonormal basis (u, w) of the plane normal to v.
+    let axis = v.iamin();
+    let u = v.cross(&Vector3::ith(axis, 1.0)).normalize();
+    let w = v.cross(&u);
+    let (du, dw) = (d * u, d * w);
+    let (a, b, c) = (u.dot(&du), u.dot(&dw), w.dot(&dw));
+    let half_sum = 0.5 * (a + c);
+    let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    // The Rayleigh quotient of v: its error is second order in v's.
+    let first = v.dot(&(d * v));
+    let [low, high] = [half_sum - radius, half_sum + radius].map(|l| mean + scale * (l + shift));
+    let first = mean + scale * (first + shift);
+    if first >= high {
+        [first, high, low]
+    } else if first >= low {
+        [high, first, low]
+    } else {
+        [high, low, first]
+    }
 }
 
 /// Outputs for every element at positions x (in parallel, each element on
@@ -179,6 +195,13 @@ mod tests {
             [5.0, 5.0, 5.0],
             [0.0; 3],
             [1e6, 1e6 + 1.0, 1e6 - 3.0],
+            // A beam's stress at rest: equal to an ulp, so the rounded mean
+            // leaves the deviator a trace.
+            [
+                -5.0931703299284e-11,
+                -5.0931703299283994e-11,
+                -5.0931703299283994e-11,
+            ],
         ];
         for d in cases {
             let diagonal = Matrix3::from_diagonal(&d.into());

@@ -9,6 +9,7 @@ use std::io::{self, Write};
 
 use rayon::prelude::*;
 
+use super::field_values::{FieldSlice, FieldValues};
 use super::point_field::{NodalQuantity, NodalTensors, PointField};
 use super::series::CellField;
 use super::vtk::{
@@ -122,11 +123,10 @@ pub struct Frame {
     j: Vec<f64>,
     von_mises: Vec<f64>,
     activation: Vec<f64>,
-    /// The chosen extra cell fields with their values (9 per cell; the
-    /// first 3 of a vector field).
-    extra: Vec<(CellField, Vec<[f64; 9]>)>,
-    /// The chosen point fields with their values (9 per point, as `extra`).
-    point_extra: Vec<(PointField, Vec<[f64; 9]>)>,
+    /// The chosen extra cell fields with their values.
+    extra: Vec<(CellField, FieldValues)>,
+    /// The chosen point fields with their values.
+    point_extra: Vec<(PointField, FieldValues)>,
     encoding: VtuEncoding,
     /// Kinetic, elastic, active and gravitational energy, momentum (3), angular
     /// momentum (3), the deepest penetration: `stats.csv` in its order.
@@ -148,7 +148,7 @@ struct CellChunk<'a> {
     first: usize,
     j: &'a mut [f64],
     von_mises: &'a mut [f64],
-    extra: Vec<(CellField, &'a mut [[f64; 9]])>,
+    extra: Vec<(CellField, FieldSlice<'a>)>,
 }
 
 const TOTALS: [&str; 11] = [
@@ -173,32 +173,6 @@ fn rigid_value(deformation_gradient: bool) -> [f64; 9] {
         (v[0], v[4], v[8]) = (1.0, 1.0, 1.0);
     }
     v
-}
-
-/// A field stored 9 values per point or cell, as the `.vtu` array of its
-/// component count: a scalar or a vector copied out of the 9, a tensor as is.
-enum Padded<'a> {
-    Scalar(&'static str, Vec<f64>),
-    Vector(&'static str, Vec<[f64; 3]>),
-    Tensor(&'static str, &'a [[f64; 9]]),
-}
-
-impl<'a> Padded<'a> {
-    fn of(name: &'static str, components: usize, values: &'a [[f64; 9]]) -> Self {
-        match components {
-            1 => Padded::Scalar(name, values.iter().map(|v| v[0]).collect()),
-            3 => Padded::Vector(name, values.iter().map(|v| [v[0], v[1], v[2]]).collect()),
-            _ => Padded::Tensor(name, values),
-        }
-    }
-
-    fn field(&self) -> Field<'_> {
-        match self {
-            Padded::Scalar(name, v) => Field::Scalar(name, v),
-            Padded::Vector(name, v) => Field::Vector(name, v),
-            Padded::Tensor(name, v) => Field::Tensor(name, v),
-        }
-    }
 }
 
 /// A written value: a number, or an array of them (a vector, a padded tensor).
@@ -226,6 +200,25 @@ fn check<T: Written>(
     time: f64,
 ) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(PiolaError::NonFinite {
+            quantity,
+            location: location(i),
+            time,
+        }),
+    }
+}
+
+/// The first value of `values` from `from` on that is not finite, as an
+/// error naming `quantity` at `location` (counted from `from`).
+fn check_field(
+    values: &FieldValues,
+    from: usize,
+    quantity: &'static str,
+    location: impl Fn(usize) -> String,
+    time: f64,
+) -> Result<()> {
+    match values.first_non_finite(from) {
         None => Ok(()),
         Some(i) => Err(PiolaError::NonFinite {
             quantity,
@@ -293,7 +286,7 @@ impl Frame {
             let node = |n| format!("body '{}' node {n}", body.name);
             let element = |e| format!("body '{}' element {e}", body.name);
             for (field, values) in &frame.extra {
-                check(&values[first_cell..], field.name(), element, time)?;
+                check_field(values, first_cell, field.name(), element, time)?;
             }
             frame.activation.extend_from_slice(&s.activations);
             check(
@@ -312,7 +305,7 @@ impl Frame {
             let mut nodal = NodalTensors::new(body, s);
             for (field, values) in &mut frame.point_extra {
                 values.extend(nodal.values(*field));
-                check(&values[first_point..], field.name(), node, time)?;
+                check_field(values, first_point, field.name(), node, time)?;
             }
             for (probe, slot) in model.probes.iter().zip(&mut frame.probes) {
                 if probe.body == b {
@@ -409,11 +402,15 @@ impl Frame {
             j: Vec::new(),
             von_mises: Vec::new(),
             activation: Vec::new(),
-            extra: model.cell_fields.iter().map(|&f| (f, Vec::new())).collect(),
+            extra: model
+                .cell_fields
+                .iter()
+                .map(|&f| (f, FieldValues::new(f.components())))
+                .collect(),
             point_extra: model
                 .point_fields
                 .iter()
-                .map(|&f| (f, Vec::new()))
+                .map(|&f| (f, FieldValues::new(f.quantity.components())))
                 .collect(),
             encoding: model.vtu_encoding,
             totals: [0.0; 11],
@@ -450,8 +447,7 @@ impl Frame {
             })
             .collect();
         for (field, values) in &mut self.extra {
-            values.resize(first + m, [0.0; 9]);
-            for (chunk, part) in chunks.iter_mut().zip(values[first..].chunks_mut(CHUNK)) {
+            for (chunk, part) in chunks.iter_mut().zip(values.grow(m, CHUNK)) {
                 chunk.extra.push((*field, part));
             }
         }
@@ -461,7 +457,7 @@ impl Frame {
                 chunk.j[k] = out.volume_ratio;
                 chunk.von_mises[k] = out.von_mises;
                 for (field, values) in &mut chunk.extra {
-                    values[k] = field.value(&out);
+                    values.set(k, field.value(&out));
                 }
             }
         });
@@ -524,28 +520,18 @@ impl Frame {
             topology.points == self.positions.len() && topology.cells.count() == self.j.len(),
             "a frame is written over the cells of its own model"
         );
-        let point_fields: Vec<Padded<'_>> = self
-            .point_extra
-            .iter()
-            .map(|(f, v)| Padded::of(f.name(), f.quantity.components(), v))
-            .collect();
-        let cell_fields: Vec<Padded<'_>> = self
-            .extra
-            .iter()
-            .map(|(f, v)| Padded::of(f.name(), f.components(), v))
-            .collect();
         let mut points = vec![
             Field::Vector("displacement", &self.displacement),
             Field::Vector("velocity", &self.velocity),
         ];
-        points.extend(point_fields.iter().map(Padded::field));
+        points.extend(self.point_extra.iter().map(|(f, v)| v.field(f.name())));
         let mut cells = vec![
             Field::Scalar("J", &self.j),
             Field::Scalar("von_mises", &self.von_mises),
             Field::Scalar("activation", &self.activation),
             Field::Encoded(&topology.body),
         ];
-        cells.extend(cell_fields.iter().map(Padded::field));
+        cells.extend(self.extra.iter().map(|(f, v)| v.field(f.name())));
         write_cells(
             w,
             self.encoding,

@@ -5,6 +5,7 @@
 //! the exact little-endian encoding of checkpoints and the frame record.
 
 pub mod binary;
+mod field_values;
 pub mod frame;
 mod gmsh;
 mod medit;

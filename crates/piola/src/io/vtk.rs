@@ -5,7 +5,7 @@ use std::io::{self, Write};
 use schemars::JsonSchema;
 use serde::Deserialize;
 
-use super::vtk_data::write_compressed;
+use super::vtk_data::{write_compressed, Value};
 use crate::dim::Vector;
 
 /// A named per-point or per-cell array with 1, 3 or 9 components.
@@ -45,48 +45,13 @@ pub enum VtuEncoding {
     Ascii,
 }
 
-/// A value of a data array: its VTK type, text and little-endian bytes.
-trait Value: Copy {
-    const TYPE: &'static str;
-    fn text(self, w: &mut impl Write) -> io::Result<()>;
-    fn bytes(self, out: &mut Vec<u8>);
-}
-
-impl Value for f64 {
-    const TYPE: &'static str = "Float64";
-    fn text(self, w: &mut impl Write) -> io::Result<()> {
-        write!(w, "{self:e} ")
-    }
-    fn bytes(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
-}
-
-/// Integer arrays are written as `$t` (the reader of any VTK tool).
-macro_rules! integer_value {
-    ($t:ty, $name:literal) => {
-        impl Value for $t {
-            const TYPE: &'static str = $name;
-            fn text(self, w: &mut impl Write) -> io::Result<()> {
-                write!(w, "{self} ")
-            }
-            fn bytes(self, out: &mut Vec<u8>) {
-                out.extend_from_slice(&self.to_le_bytes());
-            }
-        }
-    };
-}
-integer_value!(i32, "Int32");
-integer_value!(i64, "Int64");
-integer_value!(u8, "UInt8");
-
 /// Writes one `<DataArray>` with the attributes `attributes` (name,
 /// components) and the values `values`.
 fn data_array<T: Value>(
     w: &mut impl Write,
     encoding: VtuEncoding,
     attributes: &str,
-    values: impl Iterator<Item = T>,
+    values: &[T],
 ) -> io::Result<()> {
     let format = match encoding {
         VtuEncoding::Compressed => "binary",
@@ -103,11 +68,7 @@ fn data_array<T: Value>(
                 v.text(w)?;
             }
         }
-        VtuEncoding::Compressed => {
-            let mut bytes = Vec::with_capacity(values.size_hint().0 * size_of::<T>());
-            values.for_each(|v| v.bytes(&mut bytes));
-            write_compressed(w, &bytes)?;
-        }
+        VtuEncoding::Compressed => write_compressed(w, values)?,
     }
     writeln!(w, "\n</DataArray>")
 }
@@ -115,29 +76,26 @@ fn data_array<T: Value>(
 impl Field<'_> {
     fn write(&self, w: &mut impl Write, encoding: VtuEncoding) -> io::Result<()> {
         match self {
-            Field::Scalar(name, values) => data_array(
-                w,
-                encoding,
-                &format!(r#"Name="{name}" "#),
-                values.iter().copied(),
-            ),
+            Field::Scalar(name, values) => {
+                data_array(w, encoding, &format!(r#"Name="{name}" "#), values)
+            }
             Field::Index(name, values) => data_array(
                 w,
                 encoding,
                 &format!(r#"Name="{name}" "#),
-                values.iter().map(|&v| v as i32),
+                &values.iter().map(|&v| v as i32).collect::<Vec<_>>(),
             ),
             Field::Vector(name, values) => data_array(
                 w,
                 encoding,
                 &format!(r#"Name="{name}" NumberOfComponents="3" "#),
-                values.iter().flatten().copied(),
+                values.as_flattened(),
             ),
             Field::Tensor(name, values) => data_array(
                 w,
                 encoding,
                 &format!(r#"Name="{name}" NumberOfComponents="9" "#),
-                values.iter().flatten().copied(),
+                values.as_flattened(),
             ),
             Field::Encoded(bytes) => w.write_all(bytes),
         }
@@ -196,21 +154,16 @@ impl EncodedCells {
             types,
         } = cell_list;
         let mut bytes = Vec::new();
-        let connectivity = connectivity.iter().map(|&n| n as i64);
+        let connectivity: Vec<i64> = connectivity.iter().map(|&n| n as i64).collect();
         data_array(
             &mut bytes,
             encoding,
             r#"Name="connectivity" "#,
-            connectivity,
+            &connectivity,
         )?;
-        let offsets = offsets.iter().map(|&o| o as i64);
-        data_array(&mut bytes, encoding, r#"Name="offsets" "#, offsets)?;
-        data_array(
-            &mut bytes,
-            encoding,
-            r#"Name="types" "#,
-            types.iter().copied(),
-        )?;
+        let offsets: Vec<i64> = offsets.iter().map(|&o| o as i64).collect();
+        data_array(&mut bytes, encoding, r#"Name="offsets" "#, &offsets)?;
+        data_array(&mut bytes, encoding, r#"Name="types" "#, types)?;
         Ok(Self {
             count: cell_list.offsets.len(),
             bytes,
@@ -249,8 +202,12 @@ pub fn write_cells(
         cells.count
     )?;
     writeln!(w, "<Points>")?;
-    let coordinates = points.iter().flatten().copied();
-    data_array(w, encoding, r#"NumberOfComponents="3" "#, coordinates)?;
+    data_array(
+        w,
+        encoding,
+        r#"NumberOfComponents="3" "#,
+        points.as_flattened(),
+    )?;
     writeln!(w, "</Points>\n<Cells>")?;
     w.write_all(&cells.bytes)?;
     writeln!(w, "</Cells>\n<PointData>")?;

@@ -13,8 +13,7 @@ use base64::engine::general_purpose::STANDARD;
 use base64::write::EncoderWriter;
 use base64::Engine;
 use flate2::read::ZlibDecoder;
-use flate2::write::ZlibEncoder;
-use flate2::Compression;
+use flate2::{Compress, Compression, FlushCompress, Status};
 use rayon::prelude::*;
 
 /// VTK's scalar types of data arrays.
@@ -247,22 +246,64 @@ pub(crate) fn base64_pieces(text: &[u8]) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
+/// A value of a data array: its VTK type, text and little-endian bytes.
+pub(crate) trait Value: Copy + Send + Sync {
+    const TYPE: &'static str;
+    fn text(self, w: &mut impl Write) -> io::Result<()>;
+    fn bytes(self, out: &mut Vec<u8>);
+}
+
+impl Value for f64 {
+    const TYPE: &'static str = "Float64";
+    fn text(self, w: &mut impl Write) -> io::Result<()> {
+        write!(w, "{self:e} ")
+    }
+    fn bytes(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+/// Integer arrays are written as `$t` (the reader of any VTK tool).
+macro_rules! integer_value {
+    ($t:ty, $name:literal) => {
+        impl Value for $t {
+            const TYPE: &'static str = $name;
+            fn text(self, w: &mut impl Write) -> io::Result<()> {
+                write!(w, "{self} ")
+            }
+            fn bytes(self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
+            }
+        }
+    };
+}
+integer_value!(i32, "Int32");
+integer_value!(i64, "Int64");
+integer_value!(u8, "UInt8");
+
 /// Bytes per compressed block, as VTK writes them.
 const BLOCK: usize = 1 << 15;
 
-/// Writes `data` as the text of a `format="binary"` array of a file with
+/// Writes `values` as the text of a `format="binary"` array of a file with
 /// `header_type="UInt64"` and `compressor="vtkZLibDataCompressor"`: the
-/// base64 block header, then the base64 zlib blocks (compressed in
-/// parallel; the bytes do not depend on the thread count).
-pub(crate) fn write_compressed(w: &mut impl Write, data: &[u8]) -> io::Result<()> {
-    let blocks: Vec<Vec<u8>> = data
-        .par_chunks(BLOCK)
-        .map(|chunk| {
-            let mut z = ZlibEncoder::new(Vec::new(), Compression::fast());
-            z.write_all(chunk).and_then(|_| z.finish())
-        })
+/// base64 block header, then the base64 zlib blocks (each block's bytes
+/// made and compressed in parallel; the output does not depend on the
+/// thread count).
+pub(crate) fn write_compressed<T: Value>(w: &mut impl Write, values: &[T]) -> io::Result<()> {
+    // Value sizes (1, 4, 8 bytes) divide the block size.
+    let per_block = BLOCK / size_of::<T>();
+    let blocks: Vec<Vec<u8>> = values
+        .par_chunks(per_block)
+        .map_init(
+            || (Compress::new(Compression::fast(), true), Vec::new()),
+            |(z, bytes), chunk| {
+                bytes.clear();
+                chunk.iter().for_each(|v| v.bytes(bytes));
+                deflate_block(z, bytes)
+            },
+        )
         .collect::<io::Result<_>>()?;
-    let last = data.len() % BLOCK;
+    let last = size_of_val(values) % BLOCK;
     let mut header = Vec::with_capacity(8 * (3 + blocks.len()));
     for v in [blocks.len(), BLOCK, last]
         .into_iter()
@@ -277,6 +318,24 @@ pub(crate) fn write_compressed(w: &mut impl Write, data: &[u8]) -> io::Result<()
         encoder.write_all(block)?;
     }
     encoder.finish().map(|_| ())
+}
+
+/// `chunk` as one zlib stream, by compressor `z` (reset first: one
+/// compressor serves many blocks, its tables allocated once).
+fn deflate_block(z: &mut Compress, chunk: &[u8]) -> io::Result<Vec<u8>> {
+    z.reset();
+    // Deflate's worst case is 5 bytes per 16 KiB stored block over the input.
+    let mut out = Vec::with_capacity(chunk.len() + chunk.len() / 1024 + 64);
+    loop {
+        let read = z.total_in() as usize;
+        let status = z
+            .compress_vec(&chunk[read..], &mut out, FlushCompress::Finish)
+            .map_err(io::Error::other)?;
+        match status {
+            Status::StreamEnd => return Ok(out),
+            Status::Ok | Status::BufError => out.reserve(out.capacity().max(64)),
+        }
+    }
 }
 
 #[cfg(test)]
