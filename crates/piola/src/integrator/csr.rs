@@ -7,6 +7,13 @@ use rayon::prelude::*;
 /// Rows per parallel task of the products.
 const ROWS_PER_TASK: usize = 256;
 
+/// Fine rows per block of [`Csr::galerkin`] (at most `GALERKIN_BLOCKS`
+/// blocks): it holds `A P` for one block's fine rows at a time, and
+/// recomputes the rows blocks share, which on the coarse levels (few rows,
+/// each reaching many) would be most of them.
+pub(super) const GALERKIN_ROWS: usize = 8_192;
+const GALERKIN_BLOCKS: usize = 16;
+
 /// A sparse matrix in compressed-row form, the columns of each row sorted.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Csr {
@@ -51,17 +58,28 @@ impl Csr {
         m
     }
 
-    /// New values from the lower triangle this matrix was made from.
-    /// `cursor`: scratch of n + 1 entries.
-    pub fn refill_from_lower(
-        &mut self,
-        col_ptr: &[usize],
-        row_idx: &[usize],
-        values: &[f64],
-        cursor: &mut Vec<usize>,
-    ) {
-        cursor.clone_from(&self.row_ptr);
-        self.fill_from_lower(col_ptr, row_idx, values, cursor);
+    /// Index into the values of entry (i, j), if present.
+    pub fn find(&self, i: usize, j: usize) -> Option<usize> {
+        let (cols, _) = self.row(i);
+        let k = cols.binary_search(&(j as u32)).ok()?;
+        Some(self.row_ptr[i] + k)
+    }
+
+    /// Sets each entry above the diagonal of this symmetric pattern to its
+    /// mirror below it: a symmetric matrix written through its lower
+    /// triangle. `diagonal[i]`: the index of entry (i, i); `cursor`:
+    /// scratch. Row j's entries right of the diagonal are the (i, j) of the
+    /// rows i > j, met in that order.
+    pub fn mirror_lower(&mut self, diagonal: &[usize], cursor: &mut Vec<usize>) {
+        cursor.clear();
+        cursor.extend(diagonal.iter().map(|&d| d + 1));
+        for (&start, &d) in self.row_ptr.iter().zip(diagonal) {
+            for k in start..d {
+                let j = self.col[k] as usize;
+                self.val[cursor[j]] = self.val[k];
+                cursor[j] += 1;
+            }
+        }
     }
 
     /// Rows i receive, in column order, the entries (i, j) with j < i
@@ -116,16 +134,6 @@ impl Csr {
             });
     }
 
-    /// Scales the diagonal entries by `factor`.
-    pub fn scale_diagonal(&mut self, factor: f64) {
-        for i in 0..self.rows {
-            let range = self.row_ptr[i]..self.row_ptr[i + 1];
-            if let Ok(k) = self.col[range.clone()].binary_search(&(i as u32)) {
-                self.val[range.start + k] *= factor;
-            }
-        }
-    }
-
     pub fn diagonal(&self) -> Vec<f64> {
         (0..self.rows)
             .map(|i| {
@@ -165,9 +173,16 @@ impl Csr {
     /// pattern's row lengths, then the entries straight into the result):
     /// each entry sums its terms in the order of self's row, then b's rows.
     pub fn product(&self, b: &Csr) -> Csr {
-        let tasks = self.rows.div_ceil(ROWS_PER_TASK);
-        let rows_of =
-            |task: usize| task * ROWS_PER_TASK..((task + 1) * ROWS_PER_TASK).min(self.rows);
+        self.product_of_rows(&(0..self.rows).collect::<Vec<_>>(), b, |k| k as usize)
+    }
+
+    /// The rows `rows` of `self * b` where self's column k meets b's row
+    /// `b_row(k)` (the product of a selection of rows with a renumbering of
+    /// b's), summed as [`Self::product`] sums.
+    fn product_of_rows(&self, rows: &[usize], b: &Csr, b_row: impl Fn(u32) -> usize + Sync) -> Csr {
+        let count = rows.len();
+        let tasks = count.div_ceil(ROWS_PER_TASK);
+        let rows_of = |task: usize| task * ROWS_PER_TASK..((task + 1) * ROWS_PER_TASK).min(count);
         let lengths: Vec<Vec<usize>> = (0..tasks)
             .into_par_iter()
             .map_init(
@@ -176,8 +191,8 @@ impl Csr {
                     rows_of(task)
                         .map(|i| {
                             let mut length = 0;
-                            for &k in self.row(i).0 {
-                                for &j in b.row(k as usize).0 {
+                            for &k in self.row(rows[i]).0 {
+                                for &j in b.row(b_row(k)).0 {
                                     if marker[j as usize] != i {
                                         marker[j as usize] = i;
                                         length += 1;
@@ -190,7 +205,7 @@ impl Csr {
                 },
             )
             .collect();
-        let mut row_ptr = Vec::with_capacity(self.rows + 1);
+        let mut row_ptr = Vec::with_capacity(count + 1);
         row_ptr.push(0);
         for l in lengths.iter().flatten() {
             row_ptr.push(row_ptr.last().unwrap() + l);
@@ -213,9 +228,9 @@ impl Csr {
                 let mut at = 0;
                 for i in rows_of(task) {
                     let start = at;
-                    let (a_cols, a_vals) = self.row(i);
+                    let (a_cols, a_vals) = self.row(rows[i]);
                     for (&k, &a) in a_cols.iter().zip(a_vals) {
-                        let (b_cols, b_vals) = b.row(k as usize);
+                        let (b_cols, b_vals) = b.row(b_row(k));
                         for (&j, &bv) in b_cols.iter().zip(b_vals) {
                             let j = j as usize;
                             if marker[j] == i {
@@ -235,11 +250,58 @@ impl Csr {
             },
         );
         Csr {
-            rows: self.rows,
+            rows: count,
             cols: b.cols,
             row_ptr,
             col,
             val,
         }
+    }
+
+    /// `R A P` for `R = P^T` (self), the Galerkin coarse operator, with
+    /// `A P` held only for the fine rows that one block of R's rows reaches
+    /// (recomputed where blocks share a fine row): each entry sums its terms
+    /// in the order of `self.product(&a.product(p))`, so the two are
+    /// bitwise equal.
+    pub fn galerkin(&self, a: &Csr, p: &Csr) -> Csr {
+        let blocks = (a.rows / GALERKIN_ROWS).clamp(1, GALERKIN_BLOCKS);
+        let block = self.rows.div_ceil(blocks).max(1);
+        let mut local = vec![0u32; a.rows];
+        let mut out = Csr {
+            rows: 0,
+            cols: p.cols,
+            row_ptr: vec![0],
+            col: Vec::new(),
+            val: Vec::new(),
+        };
+        for start in (0..self.rows).step_by(block) {
+            let end = (start + block).min(self.rows);
+            let reached = &self.col[self.row_ptr[start]..self.row_ptr[end]];
+            let mut fine: Vec<usize> = reached.iter().map(|&i| i as usize).collect();
+            fine.sort_unstable();
+            fine.dedup();
+            for (k, &i) in fine.iter().enumerate() {
+                local[i] = k as u32;
+            }
+            // Those rows of A P, then the block's rows of R times them, R's
+            // column i meeting row local[i] of the block's A P.
+            let ap = a.product_of_rows(&fine, p, |k| k as usize);
+            let block = (start..end).collect::<Vec<_>>();
+            out.append(&self.product_of_rows(&block, &ap, |i| local[i as usize] as usize));
+        }
+        out
+    }
+
+    /// Appends the rows of `below` (of as many columns), growing the
+    /// arrays by exactly that much.
+    fn append(&mut self, below: &Csr) {
+        let offset = self.col.len();
+        self.col.reserve_exact(below.col.len());
+        self.val.reserve_exact(below.val.len());
+        self.row_ptr
+            .extend(below.row_ptr[1..].iter().map(|&k| offset + k));
+        self.col.extend_from_slice(&below.col);
+        self.val.extend_from_slice(&below.val);
+        self.rows += below.rows;
     }
 }

@@ -145,7 +145,7 @@ impl Multigrid {
             }
             let prolongator = smooth(operator, &tentative, &inverse_diagonal, lambda_max);
             let restriction = prolongator.transpose();
-            let coarse = restriction.product(&operator.product(&prolongator));
+            let coarse = restriction.galerkin(operator, &prolongator);
             let n = operator.rows;
             levels.push(Level {
                 inverse_diagonal,
@@ -521,6 +521,20 @@ mod tests {
     }
 
     #[test]
+    fn mirroring_the_lower_triangle_gives_back_the_symmetric_matrix() {
+        let (a, _) = grid_system(7, 5, 0.1);
+        let diagonal: Vec<usize> = (0..a.rows).map(|i| a.find(i, i).unwrap()).collect();
+        let mut written = a.clone();
+        // The entries right of the diagonal hold garbage until mirrored.
+        for (&d, &end) in diagonal.iter().zip(&a.row_ptr[1..]) {
+            written.val[d + 1..end].fill(f64::NAN);
+        }
+        written.mirror_lower(&diagonal, &mut Vec::new());
+        assert_eq!(written.val, a.val);
+        assert_eq!(a.find(0, a.cols - 1), None);
+    }
+
+    #[test]
     fn the_tentative_prolongator_reproduces_the_near_null_space() {
         // T R = B exactly (to rounding): the rigid modes pass to the
         // coarse level unchanged.
@@ -559,6 +573,16 @@ mod tests {
         let expected = dense(&t).transpose() * dense(&a) * dense(&t);
         // Sums of at most a few hundred terms of size ~4: rounding ~1e-13.
         assert!((dense(&coarse) - expected).amax() < 1e-12);
+        // In blocks of coarse rows (three here), the same sums in the same order.
+        let (a, near_null) = grid_system(160, 160, 0.3);
+        assert!(a.rows >= 3 * crate::integrator::csr::GALERKIN_ROWS);
+        let (t, _, _) = tentative(&a, &near_null);
+        let coarse = t.transpose().product(&a.product(&t));
+        let blocked = t.transpose().galerkin(&a, &t);
+        assert_eq!(
+            (blocked.rows, &blocked.row_ptr, &blocked.col, &blocked.val),
+            (coarse.rows, &coarse.row_ptr, &coarse.col, &coarse.val)
+        );
     }
 
     #[test]

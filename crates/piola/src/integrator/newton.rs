@@ -312,10 +312,12 @@ const ENERGY_FLOOR: f64 = 1e-12;
 /// Items per parallel work item of the sums and element loops here.
 const CHUNK: usize = 1024;
 
-/// Elements whose Hessians are held at once during assembly (19 MB in
-/// 3D): they are computed in parallel, then added in element order, so
-/// the matrix is the same as if all were held.
-const ASSEMBLY_BLOCK: usize = 16 * CHUNK;
+/// Elements whose Hessians are held at once during assembly (4.7 MB in
+/// 3D, with 2.4 MB of slots): they are computed in parallel, in tasks of
+/// `ASSEMBLY_TASK` (enough of them to balance the threads), then added in
+/// element order, so the matrix is the same as if all were held.
+const ASSEMBLY_BLOCK: usize = 4 * CHUNK;
+const ASSEMBLY_TASK: usize = 256;
 
 /// Sum of `f(i)` for i in 0..n in fixed chunks of `CHUNK`, partial
 /// sums added in chunk order: deterministic for any thread count.
@@ -352,9 +354,10 @@ struct LinearSystem {
     /// Free index of DOF `node * D + axis`, or `u32::MAX` if prescribed.
     dof: Vec<u32>,
     matrix: SparseSpd,
-    /// The pattern the elements and masses fill; the matrix pattern is this
-    /// plus the couplings of barrier contacts.
-    element_pattern: Pattern,
+    /// The pattern the elements and masses fill, kept where barrier
+    /// contact joins the bodies: the matrix pattern is this plus the
+    /// couplings of the contacts.
+    element_pattern: Option<Pattern>,
     /// The node pairs `(a, b)`, a >= b, that barrier Hessian blocks may
     /// join, in the pattern now (sorted).
     couplings: Vec<(u32, u32)>,
@@ -474,12 +477,13 @@ where
                 }
             }
         }
-        let element_pattern = Pattern::from_columns(element_columns);
+        let pattern = Pattern::from_columns(element_columns);
         let elements = bodies.iter().map(|b| b.element_count()).max().unwrap_or(0);
         let near_null = linear_solver
             .iterative(free)
             .then(|| Arc::new(rigid_modes(bodies, &node_offsets, &dof)));
-        let matrix = SparseSpd::new(element_pattern.clone(), near_null.clone())?;
+        let element_pattern = contact.is_some().then(|| pattern.clone());
+        let matrix = SparseSpd::new(pattern, near_null.clone())?;
         let local2 = ((D + 1) * D).pow(2);
         let system = LinearSystem {
             dof,
@@ -832,7 +836,11 @@ impl LinearSystem {
         }
         extra.sort_unstable();
         extra.dedup();
-        let pattern = self.element_pattern.merged(&extra);
+        let pattern = self
+            .element_pattern
+            .as_ref()
+            .expect("a solver with contact keeps its element pattern")
+            .merged(&extra);
         if start {
             self.retired_factorisations += self.matrix.factorisations();
             self.retired_cg_iterations += self.matrix.cg_iterations();
@@ -920,7 +928,7 @@ impl LinearSystem {
     {
         let potentials = terms.potentials;
         let local2 = ((D + 1) * D).pow(2);
-        self.matrix.values.fill(0.0);
+        self.matrix.values_mut().fill(0.0);
         let mut offset = 0;
         for potential in potentials {
             let xb = &x[offset..offset + potential.body.node_count()];
@@ -929,15 +937,17 @@ impl LinearSystem {
                 let count = ASSEMBLY_BLOCK.min(elements - first);
                 let (dof, matrix) = (&self.dof, &self.matrix);
                 self.element_hessians[..count * local2]
-                    .par_chunks_mut(local2 * CHUNK)
-                    .zip(self.element_slots[..count * local2].par_chunks_mut(local2 * CHUNK))
+                    .par_chunks_mut(local2 * ASSEMBLY_TASK)
+                    .zip(
+                        self.element_slots[..count * local2].par_chunks_mut(local2 * ASSEMBLY_TASK),
+                    )
                     .enumerate()
                     .for_each(|(chunk, (out, slots))| {
                         let blocks = out
                             .chunks_exact_mut(local2)
                             .zip(slots.chunks_exact_mut(local2));
                         for (i, (h, s)) in blocks.enumerate() {
-                            let e = first + chunk * CHUNK + i;
+                            let e = first + chunk * ASSEMBLY_TASK + i;
                             potential.element_hessian(e, xb, h, filter);
                             let pairs = element_pairs(potential.body, e, dof, offset);
                             for (slot, pair) in s.iter_mut().zip(pairs) {
@@ -948,7 +958,7 @@ impl LinearSystem {
                             }
                         }
                     });
-                let values = &mut self.matrix.values;
+                let values = self.matrix.values_mut();
                 let slots = &self.element_slots[..count * local2];
                 for (&slot, &h) in slots.iter().zip(&self.element_hessians) {
                     if slot != u32::MAX {
@@ -968,8 +978,8 @@ impl LinearSystem {
                     for k in 0..D {
                         let i = self.dof[(offset + n) * D + k];
                         if i != u32::MAX {
-                            let d = self.matrix.diagonal[i as usize];
-                            self.matrix.values[d] += body.mass[n] * inertia;
+                            let d = self.matrix.diagonal(i as usize);
+                            self.matrix.values_mut()[d] += body.mass[n] * inertia;
                         }
                     }
                 }
@@ -1001,7 +1011,7 @@ impl LinearSystem {
                 let (r, c) = (self.dof[a * D + i], self.dof[b * D + k]);
                 if r != u32::MAX && c != u32::MAX && r >= c {
                     let slot = self.matrix.entry(r as usize, c as usize);
-                    self.matrix.values[slot] += h[(i, k)];
+                    self.matrix.values_mut()[slot] += h[(i, k)];
                 }
             }
         }
@@ -1268,7 +1278,8 @@ impl LinearSystem {
             if let Some(c) = contact.as_deref_mut().filter(|_| full_step) {
                 for elastic in [EigenFilter::Keep, EigenFilter::Clamp] {
                     self.assemble(terms, x, elastic);
-                    self.elastic_values.clone_from(&self.matrix.values);
+                    self.elastic_values.clear();
+                    self.elastic_values.extend_from_slice(self.matrix.values());
                     self.add_contact(c, x, false);
                     let solve_start = Instant::now();
                     exact = self.matrix.solve_if_definite(&mut self.rhs);
@@ -1276,7 +1287,9 @@ impl LinearSystem {
                     if exact {
                         break;
                     }
-                    self.matrix.values.clone_from(&self.elastic_values);
+                    self.matrix
+                        .values_mut()
+                        .copy_from_slice(&self.elastic_values);
                 }
                 if !exact {
                     self.add_contact(c, x, true);

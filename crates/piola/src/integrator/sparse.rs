@@ -83,18 +83,27 @@ const MULTIGRID_ITERATIONS: usize = 500;
 /// a fresh hierarchy needs about 23, so a held one pays up to about 50.
 const HELD_ITERATIONS: usize = 50;
 
-/// Lower triangle (row >= column) in compressed-column form, with the
-/// solver of its systems.
+/// A symmetric matrix, written through its lower triangle (row >= column),
+/// with the solver of its systems.
 pub(crate) struct SparseSpd {
     n: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    pub values: Vec<f64>,
-    /// Index into `values` of each diagonal entry.
-    pub diagonal: Vec<usize>,
+    storage: Storage,
     method: Method,
     /// Conjugate-gradient iterations so far, of either method.
     cg_iterations: usize,
+}
+
+/// The entries of a [`SparseSpd`], held once in the form its solver reads:
+/// the lower triangle in compressed columns for the Cholesky factorisation;
+/// both triangles in compressed rows for multigrid's parallel products,
+/// where the lower entries are written and mirrored before each solve.
+enum Storage {
+    Lower(Lower),
+    Full {
+        matrix: Csr,
+        /// Index into the values of each diagonal entry.
+        diagonal: Vec<usize>,
+    },
 }
 
 enum Method {
@@ -125,11 +134,11 @@ struct Cholesky {
     cg: [Vec<f64>; 5],
 }
 
-/// The multigrid solver: the matrix with both triangles, the fine level's
-/// near-null space, CG's scratch.
+/// The multigrid solver: the fine level's near-null space, CG's scratch.
 struct MultigridSolver {
     near_null: std::sync::Arc<NearNull>,
-    full: Csr,
+    /// The unshifted diagonal while a shifted matrix is solved.
+    unshifted: Vec<f64>,
     cursor: Vec<usize>,
     vectors: CgVectors,
     /// The hierarchy of the reference matrix (as the direct solver's
@@ -142,13 +151,15 @@ struct MultigridSolver {
     setups: usize,
 }
 
-/// A view of the lower triangle the solvers read.
-struct Lower<'a> {
+/// The lower triangle in compressed columns, the rows of each column
+/// sorted, the diagonal first.
+struct Lower {
     n: usize,
-    col_ptr: &'a [usize],
-    row_idx: &'a [usize],
-    values: &'a [f64],
-    diagonal: &'a [usize],
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Index into `values` of each diagonal entry.
+    diagonal: Vec<usize>,
 }
 
 /// Which held factor preconditions a solve.
@@ -194,13 +205,15 @@ pub(crate) struct Pattern {
 impl Pattern {
     /// `columns[j]`: the row indices (>= j, including j) present in column
     /// j, in any order, repetitions allowed.
-    pub fn from_columns(columns: Vec<Vec<usize>>) -> Self {
-        let mut col_ptr = Vec::with_capacity(columns.len() + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0);
-        for (j, mut rows) in columns.into_iter().enumerate() {
+    pub fn from_columns(mut columns: Vec<Vec<usize>>) -> Self {
+        for rows in &mut columns {
             rows.sort_unstable();
             rows.dedup();
+        }
+        let mut col_ptr = Vec::with_capacity(columns.len() + 1);
+        let mut row_idx = Vec::with_capacity(columns.iter().map(Vec::len).sum());
+        col_ptr.push(0);
+        for (j, rows) in columns.into_iter().enumerate() {
             debug_assert!(rows.first() == Some(&j));
             row_idx.extend(rows);
             col_ptr.push(row_idx.len());
@@ -258,7 +271,7 @@ impl SparseSpd {
             )?))),
             Some(near_null) => Method::Multigrid(Box::new(MultigridSolver {
                 near_null,
-                full: Csr::default(),
+                unshifted: Vec::new(),
                 cursor: Vec::new(),
                 vectors: CgVectors::default(),
                 reference: None,
@@ -269,10 +282,10 @@ impl SparseSpd {
         };
         let mut matrix = Self {
             n: 0,
-            col_ptr: Vec::new(),
-            row_idx: Vec::new(),
-            values: Vec::new(),
-            diagonal: Vec::new(),
+            storage: Storage::Full {
+                matrix: Csr::default(),
+                diagonal: Vec::new(),
+            },
             method,
             cg_iterations: 0,
         };
@@ -302,36 +315,53 @@ impl SparseSpd {
     }
 
     /// Sizes the storage for `pattern` (of which a direct solver's
-    /// symbolic factorisation is the analysis), reusing the allocations.
+    /// symbolic factorisation is the analysis), the values zero.
     fn take_pattern(&mut self, pattern: Pattern) {
         let Pattern { col_ptr, row_idx } = pattern;
         let n = col_ptr.len() - 1;
-        let nnz = row_idx.len();
         self.n = n;
-        self.diagonal.clear();
-        self.diagonal.extend_from_slice(&col_ptr[..n]);
-        self.values.clear();
-        self.values.resize(nnz, 0.0);
-        match &mut self.method {
-            Method::Direct(cholesky) => cholesky.take_pattern(n, nnz),
-            Method::Multigrid(solver) => {
-                solver.full = Csr::from_lower(&col_ptr, &row_idx, &self.values);
+        self.storage = match &mut self.method {
+            Method::Direct(cholesky) => {
+                cholesky.take_pattern(n, row_idx.len());
+                Storage::Lower(Lower {
+                    n,
+                    diagonal: col_ptr[..n].to_vec(),
+                    values: vec![0.0; row_idx.len()],
+                    col_ptr,
+                    row_idx,
+                })
             }
-        }
-        (self.col_ptr, self.row_idx) = (col_ptr, row_idx);
+            Method::Multigrid(_) => {
+                let matrix = Csr::from_lower(&col_ptr, &row_idx, &vec![0.0; row_idx.len()]);
+                let diagonal = (0..n)
+                    .map(|i| matrix.find(i, i).expect("a diagonal entry"))
+                    .collect();
+                Storage::Full { matrix, diagonal }
+            }
+        };
     }
 
-    /// The lower triangle's view beside the solver and its CG count, to
-    /// borrow together.
-    fn parts(&mut self) -> (Lower<'_>, &mut Method, &mut usize) {
-        let lower = Lower {
-            n: self.n,
-            col_ptr: &self.col_ptr,
-            row_idx: &self.row_idx,
-            values: &self.values,
-            diagonal: &self.diagonal,
-        };
-        (lower, &mut self.method, &mut self.cg_iterations)
+    /// The values the entries are written into (see [`Self::entry`]).
+    pub fn values(&self) -> &[f64] {
+        match &self.storage {
+            Storage::Lower(lower) => &lower.values,
+            Storage::Full { matrix, .. } => &matrix.val,
+        }
+    }
+
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        match &mut self.storage {
+            Storage::Lower(lower) => &mut lower.values,
+            Storage::Full { matrix, .. } => &mut matrix.val,
+        }
+    }
+
+    /// Index into the values of diagonal entry (i, i).
+    pub fn diagonal(&self, i: usize) -> usize {
+        match &self.storage {
+            Storage::Lower(lower) => lower.diagonal[i],
+            Storage::Full { diagonal, .. } => diagonal[i],
+        }
     }
 
     /// Drops the latest factor: the next solve tries the reference factor,
@@ -364,16 +394,18 @@ impl SparseSpd {
     /// no latest factor, until the next call. Returns whether the matrix
     /// was positive definite; if not, there is no reference.
     pub fn set_reference(&mut self) -> bool {
-        let (lower, method, _) = self.parts();
-        match method {
-            Method::Direct(cholesky) => {
+        match (&mut self.method, &mut self.storage) {
+            (Method::Direct(cholesky), Storage::Lower(lower)) => {
                 cholesky
                     .reference_values
                     .resize(cholesky.symbolic.len_val(), 0.0);
-                cholesky.has_reference = cholesky.factorize(&lower, Factor::Reference, 0.0);
+                cholesky.has_reference = cholesky.factorize(lower, Factor::Reference, 0.0);
                 cholesky.has_reference
             }
-            Method::Multigrid(solver) => solver.set_reference(&lower),
+            (Method::Multigrid(solver), Storage::Full { matrix, diagonal }) => {
+                solver.set_reference(matrix, diagonal)
+            }
+            _ => unreachable!("{STORAGE_OF_METHOD}"),
         }
     }
 
@@ -394,34 +426,37 @@ impl SparseSpd {
         self.n
     }
 
-    /// Index into `values` of entry (row, col) with row >= col.
+    /// Index into the values of entry (row, col) with row >= col.
     pub fn entry(&self, row: usize, col: usize) -> usize {
-        let start = self.col_ptr[col];
-        let rows = &self.row_idx[start..self.col_ptr[col + 1]];
-        start
-            + rows
-                .binary_search(&row)
-                .expect("entry is in the sparsity pattern")
+        let found = match &self.storage {
+            Storage::Lower(lower) => {
+                let start = lower.col_ptr[col];
+                let rows = &lower.row_idx[start..lower.col_ptr[col + 1]];
+                rows.binary_search(&row).ok().map(|k| start + k)
+            }
+            Storage::Full { matrix, .. } => matrix.find(row, col),
+        };
+        found.expect("entry is in the sparsity pattern")
     }
 
     /// Solves `A x = rhs` in place by a new factorisation (or multigrid
     /// setup) if `A` is positive definite; returns false (and leaves
     /// `rhs`) if it is not.
     pub fn solve_if_definite(&mut self, rhs: &mut [f64]) -> bool {
-        let (lower, method, cg_iterations) = self.parts();
-        match method {
-            Method::Direct(cholesky) => {
-                cholesky.factored = cholesky.factorize(&lower, Factor::Latest, 0.0);
+        match (&mut self.method, &mut self.storage) {
+            (Method::Direct(cholesky), Storage::Lower(lower)) => {
+                cholesky.factored = cholesky.factorize(lower, Factor::Latest, 0.0);
                 if cholesky.factored {
                     cholesky.precondition(lower.n, Factor::Latest, rhs);
                 }
                 cholesky.factored
             }
-            Method::Multigrid(solver) => {
-                let (outcome, iterations) = solver.solve(&lower, 0.0, rhs);
-                *cg_iterations += iterations;
+            (Method::Multigrid(solver), Storage::Full { matrix, diagonal }) => {
+                let (outcome, iterations) = solver.solve(matrix, diagonal, 0.0, rhs);
+                self.cg_iterations += iterations;
                 outcome.is_ok()
             }
+            _ => unreachable!("{STORAGE_OF_METHOD}"),
         }
     }
 
@@ -437,17 +472,16 @@ impl SparseSpd {
     /// keeps the descent direction; returns the shift used (0 when none
     /// was needed).
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<f64> {
-        let (lower, method, cg_iterations) = self.parts();
         let mut shift = 0.0;
-        match method {
-            Method::Direct(cholesky) => {
-                let (solved, iterations) = cholesky.solve_held(&lower, rhs);
-                *cg_iterations += iterations;
+        match (&mut self.method, &mut self.storage) {
+            (Method::Direct(cholesky), Storage::Lower(lower)) => {
+                let (solved, iterations) = cholesky.solve_held(lower, rhs);
+                self.cg_iterations += iterations;
                 if solved {
                     return Ok(0.0);
                 }
                 for _ in 0..SHIFTS {
-                    cholesky.factored = cholesky.factorize(&lower, Factor::Latest, shift);
+                    cholesky.factored = cholesky.factorize(lower, Factor::Latest, shift);
                     if cholesky.factored {
                         cholesky.precondition(lower.n, Factor::Latest, rhs);
                         return Ok(shift);
@@ -459,10 +493,10 @@ impl SparseSpd {
                     detail: INDEFINITE.into(),
                 })
             }
-            Method::Multigrid(solver) => {
+            (Method::Multigrid(solver), Storage::Full { matrix, diagonal }) => {
                 for _ in 0..SHIFTS {
-                    let (outcome, iterations) = solver.solve(&lower, shift, rhs);
-                    *cg_iterations += iterations;
+                    let (outcome, iterations) = solver.solve(matrix, diagonal, shift, rhs);
+                    self.cg_iterations += iterations;
                     match outcome {
                         Ok(()) => return Ok(shift),
                         Err(CgFailure::NotConverged) => {
@@ -481,9 +515,12 @@ impl SparseSpd {
                     detail: INDEFINITE.into(),
                 })
             }
+            _ => unreachable!("{STORAGE_OF_METHOD}"),
         }
     }
 }
+
+const STORAGE_OF_METHOD: &str = "a matrix is stored as its method reads it (take_pattern)";
 
 /// Diagonal shifts tried on a matrix that is not positive definite.
 const SHIFTS: usize = 12;
@@ -500,46 +537,62 @@ fn next_shift(shift: f64) -> f64 {
 }
 
 impl MultigridSolver {
-    /// The full matrix from `a`, its diagonal scaled by `1 + shift`.
-    fn refill(&mut self, a: &Lower<'_>, shift: f64) {
-        self.full
-            .refill_from_lower(a.col_ptr, a.row_idx, a.values, &mut self.cursor);
-        if shift > 0.0 {
-            self.full.scale_diagonal(1.0 + shift);
-        }
-    }
-
-    /// The hierarchy of `a` as the reference; whether it was definite.
-    fn set_reference(&mut self, a: &Lower<'_>) -> bool {
-        self.refill(a, 0.0);
+    /// The hierarchy of `a` (its lower triangle mirrored first) as the
+    /// reference; whether it was definite.
+    fn set_reference(&mut self, a: &mut Csr, diagonal: &[usize]) -> bool {
+        a.mirror_lower(diagonal, &mut self.cursor);
         // One hierarchy at a time: the old reference goes first.
         (self.reference, self.latest) = (None, None);
         self.setups += 1;
-        self.reference = Multigrid::new(&self.full, &self.near_null).ok();
+        self.reference = Multigrid::new(a, &self.near_null).ok();
         self.reference_lost = false;
         self.reference.is_some()
     }
 
-    /// CG on `a` (the diagonal scaled by `1 + shift`): first with the held
-    /// hierarchy (the latest of this minimisation, else the reference; its
-    /// finest level's smoother refreshed for `a`) for at most
-    /// [`HELD_ITERATIONS`], then with one set up for `a`, which becomes the
-    /// latest (the reference is dropped to hold one hierarchy at a time).
-    /// Returns the outcome (x in `rhs`; on failure `rhs` is kept) and the
-    /// CG iterations done.
+    /// CG on `a` (its lower triangle mirrored first; its diagonal, at the
+    /// entries `diagonal`, scaled by `1 + shift` for the solve and then
+    /// restored): first with the held hierarchy (the latest of this
+    /// minimisation, else the reference; its finest level's smoother
+    /// refreshed for `a`) for at most [`HELD_ITERATIONS`], then with one set
+    /// up for `a`, which becomes the latest (the reference is dropped to
+    /// hold one hierarchy at a time). Returns the outcome (x in `rhs`; on
+    /// failure `rhs` is kept) and the CG iterations done.
     fn solve(
         &mut self,
-        a: &Lower<'_>,
+        a: &mut Csr,
+        diagonal: &[usize],
         shift: f64,
         rhs: &mut [f64],
     ) -> (std::result::Result<(), CgFailure>, usize) {
-        self.refill(a, shift);
+        a.mirror_lower(diagonal, &mut self.cursor);
+        if shift > 0.0 {
+            self.unshifted.clear();
+            self.unshifted.extend(diagonal.iter().map(|&d| a.val[d]));
+            for &d in diagonal {
+                a.val[d] *= 1.0 + shift;
+            }
+        }
+        let solved = self.solve_mirrored(a, shift, rhs);
+        if shift > 0.0 {
+            for (&d, &v) in diagonal.iter().zip(&self.unshifted) {
+                a.val[d] = v;
+            }
+        }
+        solved
+    }
+
+    fn solve_mirrored(
+        &mut self,
+        a: &Csr,
+        shift: f64,
+        rhs: &mut [f64],
+    ) -> (std::result::Result<(), CgFailure>, usize) {
         let mut spent = 0;
         let held = self.latest.as_mut().or(self.reference.as_mut());
         if let Some(held) = held.filter(|_| shift == 0.0) {
-            if held.refresh_finest(&self.full).is_ok() {
+            if held.refresh_finest(a).is_ok() {
                 let (outcome, iterations) = multigrid::solve(
-                    &self.full,
+                    a,
                     held,
                     rhs,
                     MULTIGRID_TOLERANCE,
@@ -555,11 +608,11 @@ impl MultigridSolver {
         (self.reference, self.latest) = (None, None);
         self.reference_lost = true;
         self.setups += 1;
-        let Ok(mut fresh) = Multigrid::new(&self.full, &self.near_null) else {
+        let Ok(mut fresh) = Multigrid::new(a, &self.near_null) else {
             return (Err(CgFailure::Indefinite), spent);
         };
         let (outcome, iterations) = multigrid::solve(
-            &self.full,
+            a,
             &mut fresh,
             rhs,
             MULTIGRID_TOLERANCE,
@@ -605,15 +658,15 @@ impl Cholesky {
 
     /// Factors `a`, with the diagonal scaled by `1 + shift`, into the
     /// storage of `target`; false at a non-positive pivot.
-    fn factorize(&mut self, a: &Lower<'_>, target: Factor, shift: f64) -> bool {
+    fn factorize(&mut self, a: &Lower, target: Factor, shift: f64) -> bool {
         self.factorisations += 1;
-        self.shifted.copy_from_slice(a.values);
+        self.shifted.copy_from_slice(&a.values);
         if shift > 0.0 {
-            for &d in a.diagonal {
+            for &d in &a.diagonal {
                 self.shifted[d] *= 1.0 + shift;
             }
         }
-        let pattern = SymbolicSparseColMatRef::new_checked(a.n, a.n, a.col_ptr, None, a.row_idx);
+        let pattern = SymbolicSparseColMatRef::new_checked(a.n, a.n, &a.col_ptr, None, &a.row_idx);
         let matrix = SparseColMatRef::new(pattern, &self.shifted);
         let out = match target {
             Factor::Latest => &mut self.factor_values,
@@ -650,7 +703,7 @@ impl Cholesky {
     /// CG preconditioned with a held factor (the latest if any, else the
     /// reference), unless such solves keep failing: whether it solved
     /// (x in `rhs`), and the iterations it took.
-    fn solve_held(&mut self, a: &Lower<'_>, rhs: &mut [f64]) -> (bool, usize) {
+    fn solve_held(&mut self, a: &Lower, rhs: &mut [f64]) -> (bool, usize) {
         let held = if self.factored {
             Some(Factor::Latest)
         } else {
@@ -676,12 +729,7 @@ impl Cholesky {
     /// `rhs` as it was) without convergence within [`CG_ITERATIONS`] or when
     /// a search direction meets non-positive curvature. Returns whether it
     /// converged and the iterations done.
-    fn solve_preconditioned(
-        &mut self,
-        a: &Lower<'_>,
-        with: Factor,
-        rhs: &mut [f64],
-    ) -> (bool, usize) {
+    fn solve_preconditioned(&mut self, a: &Lower, with: Factor, rhs: &mut [f64]) -> (bool, usize) {
         let n = a.n;
         let b_norm = dot(rhs, rhs).sqrt();
         if b_norm == 0.0 {
@@ -745,7 +793,7 @@ impl Cholesky {
     }
 }
 
-impl Lower<'_> {
+impl Lower {
     /// `y = A x` from the stored lower triangle, summed in a fixed order.
     fn multiply(&self, x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
@@ -821,17 +869,20 @@ mod tests {
     /// beside it.
     fn fill(m: &mut SparseSpd, diagonal: impl Fn(usize) -> f64) {
         for j in 0..m.n {
-            let d = m.diagonal[j];
-            m.values[d] = diagonal(j);
+            let d = m.diagonal(j);
+            m.values_mut()[d] = diagonal(j);
             if j + 1 < m.n {
-                m.values[d + 1] = -1.0;
+                m.values_mut()[d + 1] = -1.0;
             }
         }
     }
 
     fn residual(m: &mut SparseSpd, x: &[f64], b: &[f64]) -> f64 {
         let mut ax = vec![0.0; m.n];
-        m.parts().0.multiply(x, &mut ax);
+        let Storage::Lower(lower) = &m.storage else {
+            panic!("a direct solver's matrix");
+        };
+        lower.multiply(x, &mut ax);
         let r: f64 = ax.iter().zip(b).map(|(a, b)| (a - b).powi(2)).sum();
         r.sqrt() / dot(b, b).sqrt()
     }
@@ -875,7 +926,7 @@ mod tests {
         assert_eq!(order_after, order);
         fill(&mut m, |_| 2.5);
         let corner = grown.find(m.n - 1, 0).unwrap();
-        m.values[corner] = -1.0;
+        m.values_mut()[corner] = -1.0;
         let x = solve_unshifted(&mut m, &b);
         // Condition number below 10 (Gershgorin: eigenvalues in [0.5, 4.5]).
         assert!(residual(&mut m, &x, &b) < 1e-13);
