@@ -78,3 +78,26 @@ fn bench_scene_steps_whole_frames_as_piola_run_does() {
     assert_eq!(field(&json, "dimension"), 3.0, "{json}");
     assert!(field(&json, "peak_rss_bytes") > 0.0, "{json}");
 }
+
+#[test]
+fn the_rigid_pile_takes_its_box_count_and_reports_its_memory() {
+    // 30 cubes: a grid of side 4 (4^3 >= 30), filled from the bottom: one
+    // layer of 16, then 14. They fall freely for 0.05 s (12 steps): none
+    // reaches the ground (1 m below), so no contact yet.
+    let out = piola_ok(&[
+        "bench",
+        "rigid-pile",
+        "--boxes",
+        "30",
+        "--duration",
+        "0.05",
+        "--json",
+    ]);
+    let json = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(field(&json, "bodies"), 30.0, "{json}");
+    assert_eq!(field(&json, "steps"), 12.0, "{json}");
+    assert_eq!(field(&json, "contacts"), 0.0, "{json}");
+    assert!(field(&json, "peak_rss_bytes") > 0.0, "{json}");
+    let stderr = piola_refused(&["bench", "rigid-pile", "--boxes", "0"]);
+    assert!(stderr.contains("--boxes"), "{stderr}");
+}

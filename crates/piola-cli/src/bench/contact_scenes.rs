@@ -12,7 +12,7 @@ use piola::rigid::{RigidBodyState, RigidSpace};
 use piola::world::{Model, State};
 use piola::{Dim, Simulation};
 
-use super::{checked_steps, BenchArgs, JsonLine};
+use super::{checked_steps, peak_rss_bytes, BenchArgs, JsonLine};
 
 struct Run {
     ms_per_step: f64,
@@ -115,19 +115,24 @@ fn report(name: &str, run: &Run, bodies: usize) -> JsonLine {
         .integer("reused_pairs", run.reused_pairs as i64)
 }
 
-/// 1000 cubes of edge 0.5 m, density 1, in a 10x10x10 grid at a 0.6 m
-/// pitch centred on x = y = 0, lowest faces 1 m above the ground;
-/// friction 0.5, restitution 0, dt = 1/240 s, 5 s.
+/// `--boxes` cubes (default 1000) of edge 0.5 m, density 1, in a square
+/// grid of side ceil(cbrt N) at a 0.6 m pitch centred on x = y = 0, filled
+/// from the bottom layer (1000: 10x10x10), lowest faces 1 m above the
+/// ground; friction 0.5, restitution 0, dt = 1/240 s, 5 s. Reports the
+/// peak memory.
 pub fn rigid_pile(args: &BenchArgs) -> Result<JsonLine, String> {
+    let count = args.boxes.unwrap_or(1000) as usize;
+    let side = (1..).find(|s: &usize| s.pow(3) >= count).unwrap_or(1);
+    let half = 0.5 * (side as f64 - 1.0);
     let material = ContactMaterial::new(0.0, 0.5).map_err(|e| e.to_string())?;
     let mut model = Model::<3>::new(Vector3::new(0.0, 0.0, -9.81));
     ground(&mut model, material)?;
-    for i in 0..10 {
-        for j in 0..10 {
-            for k in 0..10 {
+    for i in 0..side {
+        for j in 0..side {
+            for k in (0..side).take_while(|k| (k * side + j) * side + i < count) {
                 let at = Vector3::new(
-                    0.6 * (i as f64 - 4.5),
-                    0.6 * (j as f64 - 4.5),
+                    0.6 * (i as f64 - half),
+                    0.6 * (j as f64 - half),
                     1.0 + 0.25 + 0.6 * k as f64,
                 );
                 cube(
@@ -149,7 +154,8 @@ pub fn rigid_pile(args: &BenchArgs) -> Result<JsonLine, String> {
         args.duration.unwrap_or(5.0),
         |_| {},
     )?;
-    Ok(report("rigid-pile", &run, 1000))
+    Ok(report("rigid-pile", &run, count)
+        .integer("peak_rss_bytes", peak_rss_bytes().map_or(-1, |b| b as i64)))
 }
 
 /// 210 unit cubes of 1 kg in the x-z plane, base row of 20, each row

@@ -47,6 +47,10 @@ pub struct BenchArgs {
     /// fem-beam: the beam's box cells along x, y and z (default 40 10 10).
     #[arg(long, num_args = 3, value_names = ["NX", "NY", "NZ"])]
     pub cells: Option<Vec<usize>>,
+    /// rigid-pile: the number of cubes (default 1000, a 10 x 10 x 10 grid;
+    /// N fills layers of a square grid of side ceil(cbrt N) from the bottom).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub boxes: Option<u32>,
     /// fem-beam, implicit: the Newton systems' solver, auto | direct | iterative.
     #[arg(long, default_value = "auto")]
     pub linear_solver: String,
