@@ -173,14 +173,19 @@ impl Csr {
     /// pattern's row lengths, then the entries straight into the result):
     /// each entry sums its terms in the order of self's row, then b's rows.
     pub fn product(&self, b: &Csr) -> Csr {
-        self.product_of_rows(&(0..self.rows).collect::<Vec<_>>(), b, |k| k as usize)
+        self.product_of_rows(self.rows, |i| i, b, |k| k as usize)
     }
 
-    /// The rows `rows` of `self * b` where self's column k meets b's row
-    /// `b_row(k)` (the product of a selection of rows with a renumbering of
-    /// b's), summed as [`Self::product`] sums.
-    fn product_of_rows(&self, rows: &[usize], b: &Csr, b_row: impl Fn(u32) -> usize + Sync) -> Csr {
-        let count = rows.len();
+    /// `count` rows of `self * b`, row i being self's row `row(i)`, where
+    /// self's column k meets b's row `b_row(k)` (a selection of rows and a
+    /// renumbering of b's), summed as [`Self::product`] sums.
+    fn product_of_rows(
+        &self,
+        count: usize,
+        row: impl Fn(usize) -> usize + Sync,
+        b: &Csr,
+        b_row: impl Fn(u32) -> usize + Sync,
+    ) -> Csr {
         let tasks = count.div_ceil(ROWS_PER_TASK);
         let rows_of = |task: usize| task * ROWS_PER_TASK..((task + 1) * ROWS_PER_TASK).min(count);
         let lengths: Vec<Vec<usize>> = (0..tasks)
@@ -191,7 +196,7 @@ impl Csr {
                     rows_of(task)
                         .map(|i| {
                             let mut length = 0;
-                            for &k in self.row(rows[i]).0 {
+                            for &k in self.row(row(i)).0 {
                                 for &j in b.row(b_row(k)).0 {
                                     if marker[j as usize] != i {
                                         marker[j as usize] = i;
@@ -228,7 +233,7 @@ impl Csr {
                 let mut at = 0;
                 for i in rows_of(task) {
                     let start = at;
-                    let (a_cols, a_vals) = self.row(rows[i]);
+                    let (a_cols, a_vals) = self.row(row(i));
                     for (&k, &a) in a_cols.iter().zip(a_vals) {
                         let (b_cols, b_vals) = b.row(b_row(k));
                         for (&j, &bv) in b_cols.iter().zip(b_vals) {
@@ -285,9 +290,14 @@ impl Csr {
             }
             // Those rows of A P, then the block's rows of R times them, R's
             // column i meeting row local[i] of the block's A P.
-            let ap = a.product_of_rows(&fine, p, |k| k as usize);
-            let block = (start..end).collect::<Vec<_>>();
-            out.append(&self.product_of_rows(&block, &ap, |i| local[i as usize] as usize));
+            let ap = a.product_of_rows(fine.len(), |i| fine[i], p, |k| k as usize);
+            let r_ap = self.product_of_rows(
+                end - start,
+                |i| start + i,
+                &ap,
+                |i| local[i as usize] as usize,
+            );
+            out.append(&r_ap);
         }
         out
     }

@@ -80,17 +80,6 @@ impl FieldValues {
         }
     }
 
-    /// The position, from `from` on, of the first value with a component
-    /// that is not finite.
-    pub(super) fn first_non_finite(&self, from: usize) -> Option<usize> {
-        let finite = |v: &[f64]| v.iter().all(|c| c.is_finite());
-        match self {
-            FieldValues::Scalar(v) => v[from..].iter().position(|c| !c.is_finite()),
-            FieldValues::Vector(v) => v[from..].iter().position(|c| !finite(c)),
-            FieldValues::Tensor(v) => v[from..].iter().position(|c| !finite(c)),
-        }
-    }
-
     /// The values as the `.vtu` array `name`.
     pub(super) fn field<'a>(&'a self, name: &'a str) -> Field<'a> {
         match self {
@@ -131,10 +120,11 @@ mod tests {
             v,
             &[[0.0, 1.0, 2.0], [0.0, 1.0, 2.0], [0.0; 3], [0.0, 1.0, 2.0]]
         );
-        assert_eq!(vector.first_non_finite(0), None);
         let mut scalar = FieldValues::new(1);
-        scalar.extend([[f64::NAN; 9], value]);
-        assert_eq!((scalar.len(), scalar.first_non_finite(0)), (2, Some(0)));
-        assert_eq!(scalar.first_non_finite(1), None);
+        scalar.extend([value, value]);
+        let FieldValues::Scalar(v) = &scalar else {
+            panic!("a 1-component field holds scalars");
+        };
+        assert_eq!((scalar.len(), v.as_slice()), (2, &[0.0, 0.0][..]));
     }
 }

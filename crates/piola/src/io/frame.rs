@@ -209,8 +209,7 @@ fn check<T: Written>(
     }
 }
 
-/// The first value of `values` from `from` on that is not finite, as an
-/// error naming `quantity` at `location` (counted from `from`).
+/// [`check`] on the values of `values` from `from` on.
 fn check_field(
     values: &FieldValues,
     from: usize,
@@ -218,13 +217,10 @@ fn check_field(
     location: impl Fn(usize) -> String,
     time: f64,
 ) -> Result<()> {
-    match values.first_non_finite(from) {
-        None => Ok(()),
-        Some(i) => Err(PiolaError::NonFinite {
-            quantity,
-            location: location(i),
-            time,
-        }),
+    match values {
+        FieldValues::Scalar(v) => check(&v[from..], quantity, location, time),
+        FieldValues::Vector(v) => check(&v[from..], quantity, location, time),
+        FieldValues::Tensor(v) => check(&v[from..], quantity, location, time),
     }
 }
 
