@@ -134,15 +134,6 @@ impl Csr {
             });
     }
 
-    pub fn diagonal(&self) -> Vec<f64> {
-        (0..self.rows)
-            .map(|i| {
-                let (cols, vals) = self.row(i);
-                cols.binary_search(&(i as u32)).map_or(0.0, |k| vals[k])
-            })
-            .collect()
-    }
-
     pub fn transpose(&self) -> Self {
         let mut count = vec![0usize; self.cols + 1];
         for &j in &self.col {

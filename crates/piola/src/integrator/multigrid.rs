@@ -130,8 +130,19 @@ impl Multigrid {
             if operator.rows <= COARSEST_DOFS {
                 break;
             }
-            let inverse_diagonal = inverse_diagonal(operator)?;
-            let lambda_max = spectral_radius(operator, &inverse_diagonal);
+            let n = operator.rows;
+            let mut level = Level {
+                inverse_diagonal: Vec::with_capacity(n),
+                lambda_max: 0.0,
+                prolongator: Csr::default(),
+                restriction: Csr::default(),
+                b: vec![0.0; n],
+                x: vec![0.0; n],
+                r: vec![0.0; n],
+                d: vec![0.0; n],
+                t: vec![0.0; n],
+            };
+            level.fit_smoother(operator)?;
             let strength = if levels.is_empty() {
                 0.0
             } else {
@@ -143,21 +154,15 @@ impl Multigrid {
             if tentative.cols as f64 > MIN_COARSENING * operator.rows as f64 {
                 break;
             }
-            let prolongator = smooth(operator, &tentative, &inverse_diagonal, lambda_max);
-            let restriction = prolongator.transpose();
-            let coarse = restriction.galerkin(operator, &prolongator);
-            let n = operator.rows;
-            levels.push(Level {
-                inverse_diagonal,
-                lambda_max,
-                prolongator,
-                restriction,
-                b: vec![0.0; n],
-                x: vec![0.0; n],
-                r: vec![0.0; n],
-                d: vec![0.0; n],
-                t: vec![0.0; n],
-            });
+            level.prolongator = smooth(
+                operator,
+                &tentative,
+                &level.inverse_diagonal,
+                level.lambda_max,
+            );
+            level.restriction = level.prolongator.transpose();
+            let coarse = level.restriction.galerkin(operator, &level.prolongator);
+            levels.push(level);
             operators.push(coarse);
             (blocks, modes) = (coarse_blocks, coarse_modes);
         }
@@ -191,9 +196,7 @@ impl Multigrid {
         let Some(level) = self.levels.first_mut() else {
             return Ok(());
         };
-        level.inverse_diagonal = inverse_diagonal(fine)?;
-        level.lambda_max = spectral_radius(fine, &level.inverse_diagonal);
-        Ok(())
+        level.fit_smoother(fine)
     }
 
     /// The DOFs of each level, finest first.
@@ -253,6 +256,22 @@ impl Multigrid {
 }
 
 impl Level {
+    /// The smoother's `D^-1` and spectral bound for `a`, computed in the
+    /// level's own vectors (the cycle's scratch, free between cycles): no
+    /// allocation once they have their size.
+    fn fit_smoother(&mut self, a: &Csr) -> Result<(), NotDefinite> {
+        inverse_diagonal(a, &mut self.inverse_diagonal)?;
+        let work = [
+            &mut self.b,
+            &mut self.x,
+            &mut self.r,
+            &mut self.d,
+            &mut self.t,
+        ];
+        self.lambda_max = spectral_radius(a, &self.inverse_diagonal, work);
+        Ok(())
+    }
+
     /// Chebyshev iteration on `A x = b` from the current x, over
     /// `[lambda_max / CHEBYSHEV_RATIO, lambda_max]` of `D^-1 A` (Saad,
     /// "Iterative Methods for Sparse Linear Systems", Algorithm 12.1).
@@ -285,18 +304,19 @@ impl Level {
     }
 }
 
-/// `D^-1` of `a`'s diagonal D, which must be positive.
-fn inverse_diagonal(a: &Csr) -> Result<Vec<f64>, NotDefinite> {
-    a.diagonal()
-        .iter()
-        .map(|&d| {
-            if d > 0.0 {
-                Ok(1.0 / d)
-            } else {
-                Err(NotDefinite)
-            }
-        })
-        .collect()
+/// `D^-1` of `a`'s diagonal D, which must be positive, into `out`.
+fn inverse_diagonal(a: &Csr, out: &mut Vec<f64>) -> Result<(), NotDefinite> {
+    out.clear();
+    for i in 0..a.rows {
+        let (cols, vals) = a.row(i);
+        let d = cols.binary_search(&(i as u32)).map_or(0.0, |k| vals[k]);
+        if d > 0.0 {
+            out.push(1.0 / d);
+        } else {
+            return Err(NotDefinite);
+        }
+    }
+    Ok(())
 }
 
 /// The largest eigenvalue of `D^-1 A` (`inverse_diagonal` = D^-1), that
@@ -304,26 +324,33 @@ fn inverse_diagonal(a: &Csr) -> Result<Vec<f64>, NotDefinite> {
 /// [`LANCZOS_STEPS`] Lanczos steps from a fixed start (a lower bound that
 /// converges much faster than power iteration's on the clustered top of a
 /// stiffness spectrum), capped by Gershgorin's bound `max_i sum_j
-/// |a_ij| / a_ii` (an upper one).
-fn spectral_radius(a: &Csr, inverse_diagonal: &[f64]) -> f64 {
+/// |a_ij| / a_ii` (an upper one). `work`: five vectors of any content,
+/// sized to a's order here.
+fn spectral_radius(a: &Csr, inverse_diagonal: &[f64], work: [&mut Vec<f64>; 5]) -> f64 {
     let n = a.rows;
-    let scale: Vec<f64> = inverse_diagonal.iter().map(|d| d.sqrt()).collect();
+    let [scale, mut v, mut previous, w, scaled] = work;
+    for x in [&mut *scale, &mut *v, &mut *previous, &mut *w, &mut *scaled] {
+        x.clear();
+        x.resize(n, 0.0);
+    }
+    for (s, d) in scale.iter_mut().zip(inverse_diagonal) {
+        *s = d.sqrt();
+    }
     let gershgorin = (0..n)
         .map(|i| a.row(i).1.iter().map(|v| v.abs()).sum::<f64>() * inverse_diagonal[i])
         .fold(0.0, f64::max);
-    let mut v: Vec<f64> = (0..n)
-        .map(|i| 1.0 + (i as f64 * 0.618_033_988_749_895).fract())
-        .collect();
+    for (i, x) in v.iter_mut().enumerate() {
+        *x = 1.0 + (i as f64 * 0.618_033_988_749_895).fract();
+    }
     let norm = chunked_sum(n, |i| v[i] * v[i]).sqrt();
     v.iter_mut().for_each(|x| *x /= norm);
-    let (mut previous, mut w, mut scaled) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut alphas, mut betas) = (Vec::new(), Vec::new());
     let mut beta = 0.0;
     for _ in 0..LANCZOS_STEPS.min(n) {
         for i in 0..n {
             scaled[i] = v[i] * scale[i];
         }
-        a.multiply(&scaled, &mut w);
+        a.multiply(scaled, w);
         for i in 0..n {
             w[i] = w[i] * scale[i] - beta * previous[i];
         }
